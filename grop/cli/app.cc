@@ -1,0 +1,90 @@
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "grop/cli/commands.h"
+#include "grop/error.h"
+#include "grop/version.h"
+
+namespace grop::cli {
+
+namespace {
+
+struct Entry {
+  Command (*add)(CLI::App&);
+};
+
+// The table of subcommands. Later issues add: make-pairs, run, report, train, render, methods,
+// merge, sweep.
+const Entry kCommands[] = {
+    {AddEvalCommand},
+    {AddPairsCommand},
+};
+
+// CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the
+// leading words of argv down the subcommand tree and returns an error for the first word that is
+// not a subcommand where one is required, or "" when there is none.
+std::string UnknownSubcommand(CLI::App& app, int argc, const char* const* argv) {
+  CLI::App* level = &app;
+  for (int i = 1; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word.empty() || word[0] == '-') return "";
+    const auto subs = level->get_subcommands([](CLI::App*) { return true; });
+    if (subs.empty()) return "";
+    CLI::App* next = nullptr;
+    std::string known;
+    for (CLI::App* s : subs) {
+      if (s->get_name() == word) next = s;
+      known += (known.empty() ? "" : ", ") + s->get_name();
+    }
+    if (!next) {
+      const std::string where = level == &app ? "" : " of '" + level->get_name() + "'";
+      return "unknown subcommand '" + word + "'" + where + " (known: " + known + ")";
+    }
+    level = next;
+  }
+  return "";
+}
+
+}  // namespace
+
+int Main(int argc, const char* const* argv) {
+  CLI::App app{
+      "GROP: benchmark and evaluation harness for generalizable relative object pose "
+      "estimation.\nRelative rotation of an unseen object between a reference and a query image.",
+      "grop"};
+  app.set_version_flag("--version", VersionLine(), "Print the version and git revision");
+  app.require_subcommand(1);
+  app.fallthrough(false);
+
+  std::vector<Command> commands;
+  for (const Entry& e : kCommands) commands.push_back(e.add(app));
+
+  if (const std::string unknown = UnknownSubcommand(app, argc, argv); !unknown.empty()) {
+    std::cerr << "grop: error: " << unknown << "\n";
+    return 2;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string what = e.what();
+    std::cerr << "grop: error: " << what << " (see --help)\n";
+    return 2;
+  }
+
+  try {
+    for (auto& c : commands)
+      if (c.sub->parsed()) return c.run();
+    std::cerr << "grop: error: no subcommand given (see --help)\n";
+    return 2;
+  } catch (const UsageError& e) {
+    std::cerr << "grop: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "grop: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace grop::cli

@@ -1,0 +1,59 @@
+// grop eval --pairs P --results R [--json]
+#include <iostream>
+#include <memory>
+
+#include "grop/cli/commands.h"
+#include "grop/eval.h"
+#include "grop/pair_list.h"
+#include "grop/results.h"
+
+namespace grop::cli {
+
+namespace {
+struct EvalArgs {
+  std::string pairs, results;
+  bool json = false;
+};
+
+int RunEval(const EvalArgs& a) {
+  const PairList list = ReadPairList(a.pairs);
+  std::vector<std::string> warnings;
+  if (auto prov = ReadProvenance(a.results)) {
+    CheckProvenanceMatches(*prov, list, ProvenancePath(a.results).string());
+  } else {
+    warnings.push_back(a.results + ": no provenance file (" + ProvenancePath(a.results).string() +
+                       ") beside it; accepted without checking which pair list it was made on");
+  }
+  const ResultsFile results = ReadResults(a.results);
+  if (results.truncated_tail_bytes)
+    warnings.push_back(a.results + ": the last line is incomplete (" +
+                       std::to_string(results.truncated_tail_bytes) +
+                       " bytes; a run killed mid-write?) and was ignored");
+  EvalReport report = Evaluate(list, results, a.results);
+  report.warnings = warnings;
+  for (const auto& w : warnings) std::cerr << "grop: warning: " << w << "\n";
+  if (a.json)
+    std::cout << EvalReportToJson(report).dump(2) << "\n";
+  else
+    std::cout << FormatEvalReport(report);
+  return 0;
+}
+}  // namespace
+
+Command AddEvalCommand(CLI::App& app) {
+  auto args = std::make_shared<EvalArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "eval",
+      "Score a results file against its pair list: mean and median angular error, Acc@15, Acc@30 "
+      "(strictly below), per object and overall (averaged as the list says).");
+  sub->add_option("--pairs", args->pairs, "Pair list (grop-pairs JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--results", args->results, "Results CSV (with its provenance JSON beside it)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_flag("--json", args->json, "Print one JSON object instead of a table");
+  return {sub, [args] { return RunEval(*args); }};
+}
+
+}  // namespace grop::cli

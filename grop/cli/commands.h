@@ -1,0 +1,30 @@
+// The `grop` program's table of subcommands.
+//
+// Each subcommand lives in its own cmd_*.cc: an Add* function declares its flags on a CLI11
+// subcommand and returns the action that does the work once parsing succeeded. Adding a command
+// means adding one line to the table in app.cc.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <iosfwd>
+
+namespace grop::cli {
+
+// Returns the process exit code: 0 success, 1 failure.
+using Action = std::function<int()>;
+
+struct Command {
+  CLI::App* sub = nullptr;  // the subcommand, owned by the parent app
+  Action run;               // called when `sub` was parsed
+};
+
+Command AddEvalCommand(CLI::App& app);
+Command AddPairsCommand(CLI::App& app);
+
+// Runs the program: parses argv, dispatches, and turns every error into one line on stderr.
+// Exit codes: 0 success, 1 failure (bad file content, I/O), 2 usage error (unknown subcommand or
+// flag, missing file, bad value).
+int Main(int argc, const char* const* argv);
+
+}  // namespace grop::cli

@@ -1,0 +1,308 @@
+#include "grop/results.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "grop/error.h"
+#include "grop/files.h"
+#include "grop/version.h"
+
+namespace grop {
+
+namespace {
+
+// RFC 4180 quoting. Hand-written: Debian ships no maintained C++ CSV library, and the format here
+// is six columns of which only `message` can hold commas, quotes or line breaks.
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"')
+      q += "\"\"";
+    else
+      q += c;
+  }
+  return q + "\"";
+}
+
+std::string FormatDouble(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  // Shortest representation that reads back to the same double.
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, end);
+}
+
+bool ParseDouble(std::string_view s, double* out) {
+  if (s == "nan" || s == "NaN") {
+    *out = std::nan("");
+    return true;
+  }
+  if (s == "inf" || s == "Inf") {
+    *out = INFINITY;
+    return true;
+  }
+  if (s == "-inf" || s == "-Inf") {
+    *out = -INFINITY;
+    return true;
+  }
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), *out);
+  return ec == std::errc() && end == s.data() + s.size() && !s.empty();
+}
+
+// Splits one CSV record starting at `pos`; returns false when the text ends inside a quoted field
+// or before the record's newline (a truncated record). Advances pos past the newline.
+bool NextRecord(std::string_view text, size_t& pos, std::vector<std::string>& fields,
+                bool& bad_quote) {
+  fields.assign(1, "");
+  bad_quote = false;
+  bool quoted = false, in_quotes = false;
+  size_t i = pos;
+  while (i < text.size()) {
+    const char c = text[i];
+    if (in_quotes) {
+      if (c == '"') {
+        if (i + 1 < text.size() && text[i + 1] == '"') {
+          fields.back() += '"';
+          i += 2;
+          continue;
+        }
+        in_quotes = false;
+        ++i;
+        continue;
+      }
+      fields.back() += c;
+      ++i;
+      continue;
+    }
+    if (c == '"') {
+      if (!fields.back().empty() || quoted) bad_quote = true;
+      quoted = in_quotes = true;
+      ++i;
+    } else if (c == ',') {
+      fields.emplace_back();
+      quoted = false;
+      ++i;
+    } else if (c == '\n' || c == '\r') {
+      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+      pos = i + 1;
+      return true;
+    } else {
+      if (quoted) bad_quote = true;
+      fields.back() += c;
+      ++i;
+    }
+  }
+  return false;  // no newline: truncated (or quote left open)
+}
+
+}  // namespace
+
+const char* StatusName(Status s) {
+  switch (s) {
+    case Status::kOk:
+      return "ok";
+    case Status::kFallback:
+      return "fallback";
+    case Status::kError:
+      return "error";
+  }
+  return "error";
+}
+
+std::string FormatResultRow(const ResultRow& row) {
+  std::string r;
+  if (row.R) {
+    const auto v = RowMajor(*row.R);
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (i) r += ' ';
+      r += FormatDouble(v[i]);
+    }
+  }
+  std::string line = CsvField(row.pair_id);
+  for (const std::string& field : {r, FormatDouble(row.score), FormatDouble(row.time_s),
+                                   std::string(StatusName(row.status)), CsvField(row.message)}) {
+    line += ',';
+    line += field;
+  }
+  line += '\n';
+  return line;
+}
+
+ResultsFile ParseResults(std::string_view text, const std::string& file) {
+  ResultsFile out;
+  size_t pos = 0;
+  std::vector<std::string> f;
+  bool bad_quote = false;
+  int line = 2;  // line number of the next record (the header is line 1)
+  size_t start = 0;
+  if (!NextRecord(text, pos, f, bad_quote)) {
+    if (text.empty()) throw FormatError(file, "line 1", "empty file (expected the header)");
+    throw FormatError(file, "line 1", "the header line is incomplete");
+  }
+  std::string header;
+  for (size_t i = 0; i < f.size(); ++i) header += (i ? "," : "") + f[i];
+  if (!header.empty() && static_cast<unsigned char>(header[0]) == 0xEF)  // UTF-8 BOM
+    header.erase(0, 3);
+  if (header != kResultsHeader)
+    throw FormatError(file, "line 1",
+                      "header is \"" + header + "\", expected \"" + kResultsHeader + "\"");
+  out.complete_bytes = pos;
+  while (pos < text.size()) {
+    start = pos;
+    const int record_line = line;
+    if (!NextRecord(text, pos, f, bad_quote)) {
+      out.truncated_tail_bytes = text.size() - start;
+      break;
+    }
+    line += static_cast<int>(std::count(text.begin() + start, text.begin() + pos, '\n'));
+    out.complete_bytes = pos;
+    const std::string where = "line " + std::to_string(record_line);
+    if (f.size() == 1 && f[0].empty()) continue;  // blank line
+    if (bad_quote) throw FormatError(file, where, "malformed quoting");
+    if (f.size() != 6)
+      throw FormatError(file, where,
+                        "expected 6 columns (" + std::string(kResultsHeader) + "), got " +
+                            std::to_string(f.size()));
+    ResultRow row;
+    row.line = record_line;
+    row.pair_id = f[0];
+    if (row.pair_id.empty()) throw FormatError(file, where + ", column pair_id", "empty pair id");
+    // R: parse leniently; problems are kept for evaluation.
+    if (!f[1].empty()) {
+      std::istringstream rs(f[1]);
+      std::vector<double> v;
+      std::string tok;
+      bool ok = true;
+      while (rs >> tok) {
+        double d;
+        if (!ParseDouble(tok, &d)) {
+          ok = false;
+          row.R_problem = "R has a non-number \"" + tok + "\"";
+          break;
+        }
+        v.push_back(d);
+      }
+      if (ok && v.size() != 9) {
+        row.R_problem = "R has " + std::to_string(v.size()) + " numbers, expected 9";
+      } else if (ok) {
+        const Mat3 m = Mat3FromRowMajor(v.data());
+        std::string why;
+        if (!IsRotation(m, 1e-3, &why))
+          row.R_problem = "R " + why;
+        else
+          row.R = m;
+      }
+    } else {
+      row.R_problem = "R is empty";
+    }
+    if (f[2].empty())
+      row.score = std::nan("");
+    else if (!ParseDouble(f[2], &row.score))
+      throw FormatError(file, where + ", column score", "not a number: \"" + f[2] + "\"");
+    if (f[3].empty())
+      row.time_s = std::nan("");
+    else if (!ParseDouble(f[3], &row.time_s))
+      throw FormatError(file, where + ", column time_s", "not a number: \"" + f[3] + "\"");
+    if (f[4] == "ok")
+      row.status = Status::kOk;
+    else if (f[4] == "fallback")
+      row.status = Status::kFallback;
+    else if (f[4] == "error")
+      row.status = Status::kError;
+    else
+      throw FormatError(file, where + ", column status",
+                        "\"" + f[4] + "\" is not one of ok, fallback, error");
+    row.message = f[5];
+    out.rows.push_back(std::move(row));
+  }
+  return out;
+}
+
+ResultsFile ReadResults(const std::filesystem::path& path) {
+  return ParseResults(ReadFile(path), path.string());
+}
+
+std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv) {
+  std::filesystem::path p = results_csv;
+  if (p.extension() == ".csv") return p.replace_extension(".json");
+  return p.string() + ".json";
+}
+
+std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv) {
+  const auto p = ProvenancePath(results_csv);
+  std::error_code ec;
+  if (!std::filesystem::exists(p, ec)) return std::nullopt;
+  JsonIn in(p.string());
+  Json j = in.Parse(ReadFile(p));
+  in.Object(j, "");
+  return j;
+}
+
+Json BuildAndMachineInfo() {
+  Json j;
+  j["grop_version"] = VersionString();
+  j["git_revision"] = GitRevision();
+  j["build_type"] = BuildType();
+  char host[256] = {0};
+  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "unknown");
+  std::string cpu = "unknown";
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  for (std::string l; std::getline(cpuinfo, l);) {
+    if (l.rfind("model name", 0) == 0) {
+      auto c = l.find(':');
+      if (c != std::string::npos) cpu = l.substr(c + 2);
+      break;
+    }
+  }
+  j["machine"] = {
+      {"hostname", host}, {"cpu", cpu}, {"logical_cores", std::thread::hardware_concurrency()}};
+  return j;
+}
+
+std::string UtcTimestamp() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+ResultsAppender::ResultsAppender(const std::filesystem::path& path) : path_(path) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  std::error_code ec;
+  const bool fresh =
+      !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
+  f_ = std::fopen(path.c_str(), "ab");
+  if (!f_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  if (fresh) {
+    std::fputs(kResultsHeader, f_);
+    std::fputc('\n', f_);
+    std::fflush(f_);
+  }
+}
+
+ResultsAppender::~ResultsAppender() {
+  if (f_) std::fclose(f_);
+}
+
+void ResultsAppender::Append(const ResultRow& row) {
+  const std::string line = FormatResultRow(row);
+  if (std::fwrite(line.data(), 1, line.size(), f_) != line.size() || std::fflush(f_) != 0)
+    throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+}
+
+}  // namespace grop

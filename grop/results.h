@@ -1,0 +1,84 @@
+// Results files (DESIGN.md, "Contracts").
+//
+// CSV (RFC 4180 quoting) with the header `pair_id,R,score,time_s,status,message`:
+//   R       9 space-separated numbers, row-major, query from reference (as in BOP results files);
+//           may be empty on `error` rows
+//   score   the method's confidence (free scale; empty or nan when it has none)
+//   time_s  wall time the method spent on the pair, seconds
+//   status  ok | fallback (the method gave up and returned a default; message says why) | error
+// Beside it, the provenance JSON (ProvenancePath): method and options, pair list name and sha256,
+// program version and git revision, build type, threads, machine, start and end time.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "grop/json_fields.h"
+#include "grop/rotation.h"
+
+namespace grop {
+
+enum class Status { kOk, kFallback, kError };
+const char* StatusName(Status s);
+
+struct ResultRow {
+  std::string pair_id;
+  std::optional<Mat3> R;  // absent when the R field is empty or unreadable
+  std::string R_problem;  // why R is absent or not a rotation; empty when R is a rotation
+  double score = 0.0;
+  double time_s = 0.0;
+  Status status = Status::kOk;
+  std::string message;
+  int line = 0;  // 1-based line in the file it was read from (0 when not read)
+};
+
+inline constexpr const char* kResultsHeader = "pair_id,R,score,time_s,status,message";
+
+// One CSV line (with a trailing newline) for a row.
+std::string FormatResultRow(const ResultRow& row);
+
+struct ResultsFile {
+  std::vector<ResultRow> rows;
+  // Bytes at the end of the file that do not form a complete line (a run killed mid-write);
+  // they are ignored by readers and cut off by `grop run --resume`.
+  size_t truncated_tail_bytes = 0;
+  size_t complete_bytes = 0;  // length of the file up to the last complete line
+};
+
+// Reads a results CSV. Structural problems (wrong header, wrong column count, bad number, unknown
+// status, broken quoting) throw FormatError naming the file, the line and the column. A malformed
+// R does not throw: the row keeps R_problem (evaluation then counts the pair as an error).
+ResultsFile ParseResults(std::string_view text, const std::string& file);
+ResultsFile ReadResults(const std::filesystem::path& path);
+
+// `ours.csv` -> `ours.json`; a name not ending in .csv gets `.json` appended.
+std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv);
+
+// Reads the provenance beside a results file, if there is one.
+std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv);
+
+// Machine and build facts for provenance: program version, git revision, build type, hostname,
+// CPU model, logical cores.
+Json BuildAndMachineInfo();
+// Current UTC time as ISO 8601 ("2026-12-13T10:26:26Z").
+std::string UtcTimestamp();
+
+// Appends rows to a results file, one flushed line per row, so a killed run loses nothing that
+// finished. Writes the header when the file is new or empty. Not thread-safe: callers serialise.
+class ResultsAppender {
+ public:
+  explicit ResultsAppender(const std::filesystem::path& path);
+  ~ResultsAppender();
+  ResultsAppender(const ResultsAppender&) = delete;
+  ResultsAppender& operator=(const ResultsAppender&) = delete;
+  void Append(const ResultRow& row);
+
+ private:
+  std::filesystem::path path_;
+  std::FILE* f_ = nullptr;
+};
+
+}  // namespace grop

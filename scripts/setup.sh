@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs every build and run dependency of GROP from Debian 12's archive.
+# Nothing is vendored or downloaded from anywhere else. Idempotent: re-running is cheap.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git clang-format python3
+  libeigen3-dev
+  libopencv-dev libopencv-contrib-dev
+  libassimp-dev
+  libosmesa6-dev
+  nlohmann-json3-dev
+  libcli11-dev
+  libgtest-dev libgmock-dev
+  libbenchmark-dev
+  libssl-dev
+  libtorch-dev
+  # LibTorch links the reference BLAS unless an optimised one is present: OpenBLAS made the
+  # attention layers 8x faster on these machines.
+  libopenblas0-pthread libopenblas-dev
+  # Plots for the reports.
+  gnuplot-nox
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if ((${#missing[@]})); then
+  SUDO=""
+  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

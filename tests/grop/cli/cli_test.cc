@@ -1,0 +1,181 @@
+// End-to-end tests of the `grop` program: exit codes, one-line errors, eval and pairs commands.
+#include <gtest/gtest.h>
+
+#include "grop/files.h"
+#include "grop/pair_list.h"
+#include "grop/results.h"
+#include "test_util.h"
+
+namespace grop {
+namespace {
+
+using testing::MakeSyntheticPairList;
+using testing::RunGrop;
+using testing::TempDir;
+using testing::WriteText;
+
+int Lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+TEST(Cli, VersionNamesTheGitRevision) {
+  const auto r = RunGrop({"--version"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("grop 0."), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("git "), std::string::npos) << r.out;
+}
+
+TEST(Cli, HelpWorksOnEveryLevel) {
+  for (const auto& args : std::vector<std::vector<std::string>>{{"--help"},
+                                                                {"eval", "--help"},
+                                                                {"pairs", "--help"},
+                                                                {"pairs", "info", "--help"},
+                                                                {"pairs", "seal", "--help"}}) {
+    const auto r = RunGrop(args);
+    EXPECT_EQ(r.exit_code, 0) << args[0];
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
+  }
+}
+
+TEST(Cli, UsageErrorsExitTwoWithOneLine) {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {},
+           {"frobnicate"},
+           {"eval", "--bogus"},
+           {"eval", "--pairs", "/no/such/file.json", "--results", "/no/such.csv"},
+           {"pairs"},
+           {"pairs", "info"}}) {
+    const auto r = RunGrop(args);
+    EXPECT_EQ(r.exit_code, 2) << (args.empty() ? "" : args[0]) << ": " << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("grop: error: ", 0), 0u) << r.err;
+  }
+}
+
+class CliWithFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    list = MakeSyntheticPairList(6, {"cat", "duck"}, 11, Averaging::kPerObject);
+    WritePairList(tmp / "pairs.json", list);
+    ResultsAppender app(tmp / "r.csv");
+    for (const auto& p : list.pairs) {
+      ResultRow row;
+      row.pair_id = p.id;
+      row.R = p.R_gt * RotZ(RadFromDeg(p.object == "cat" ? 10 : 40));
+      row.time_s = 0.5;
+      app.Append(row);
+    }
+  }
+  void WriteProvenance(const std::string& sha) {
+    WriteText(tmp / "r.json", Json({{"pairs", {{"name", list.name}, {"sha256", sha}}}}).dump());
+  }
+  TempDir tmp;
+  PairList list;
+};
+
+TEST_F(CliWithFiles, EvalPrintsTheProtocolFiguresAsJson) {
+  WriteProvenance(list.sha256);
+  const auto r = RunGrop({"eval", "--pairs", (tmp / "pairs.json").string(), "--results",
+                          (tmp / "r.csv").string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j["n"], 6);
+  EXPECT_EQ(j["failures"], 0);
+  EXPECT_NEAR(j["mean_err_deg"].get<double>(), 25.0, 1e-6);  // (10 + 40) / 2, per object
+  EXPECT_NEAR(j["acc30_pct"].get<double>(), 50.0, 1e-9);
+  EXPECT_EQ(j["averaging"], "per-object");
+  EXPECT_EQ(j["pairs_sha256"], list.sha256);
+  EXPECT_NEAR(j["per_object"]["duck"]["mean_err_deg"].get<double>(), 40.0, 1e-6);
+  EXPECT_TRUE(r.err.empty()) << r.err;
+}
+
+TEST_F(CliWithFiles, EvalTablePrintsFailuresAlways) {
+  WriteProvenance(list.sha256);
+  const auto r = RunGrop(
+      {"eval", "--pairs", (tmp / "pairs.json").string(), "--results", (tmp / "r.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("failures: 0 of 6"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("cat"), std::string::npos);
+}
+
+TEST_F(CliWithFiles, EvalWarnsWithoutProvenanceAndRefusesAnotherList) {
+  auto r = RunGrop({"eval", "--pairs", (tmp / "pairs.json").string(), "--results",
+                    (tmp / "r.csv").string(), "--json"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no provenance"), std::string::npos) << r.err;
+  WriteProvenance("0123abcd");
+  r = RunGrop(
+      {"eval", "--pairs", (tmp / "pairs.json").string(), "--results", (tmp / "r.csv").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("0123abcd"), std::string::npos);
+  EXPECT_NE(r.err.find(list.sha256), std::string::npos);
+}
+
+TEST_F(CliWithFiles, MalformedFilesFailWithExitOneNamingTheFile) {
+  WriteText(tmp / "broken.json", "{\"format\": \"grop-pairs\", ");
+  const auto r = RunGrop({"pairs", "info", (tmp / "broken.json").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("broken.json"), std::string::npos) << r.err;
+}
+
+TEST_F(CliWithFiles, PairsInfoReportsCountsHistogramAndHash) {
+  const auto r = RunGrop({"pairs", "info", (tmp / "pairs.json").string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  EXPECT_EQ(j["count"], 6);
+  EXPECT_EQ(j["sha256"], list.sha256);
+  EXPECT_EQ(j["pairs_per_object"]["cat"], 3);
+  int total = 0;
+  for (const auto& b : j["angle_histogram"]) total += b["count"].get<int>();
+  EXPECT_EQ(total, 6);
+  EXPECT_EQ(j["angle_histogram"].size(), 18u);
+  const auto text = RunGrop({"pairs", "info", (tmp / "pairs.json").string()});
+  EXPECT_NE(text.out.find(list.sha256), std::string::npos);
+}
+
+TEST_F(CliWithFiles, PairsSealFillsCountAndHashOfAForeignList) {
+  PairList copy = list;
+  Json foreign = Json::parse(SerializePairList(copy));
+  foreign.erase("sha256");
+  foreign["count"] = 1;  // stale
+  WriteText(tmp / "foreign.json", foreign.dump(2));
+  EXPECT_EQ(RunGrop({"pairs", "info", (tmp / "foreign.json").string()}).exit_code, 1);
+  const auto r =
+      RunGrop({"pairs", "seal", (tmp / "foreign.json").string(), (tmp / "sealed.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(list.sha256), std::string::npos);
+  const PairList sealed = ReadPairList(tmp / "sealed.json");
+  EXPECT_EQ(sealed.sha256, list.sha256);
+  EXPECT_EQ(sealed.pairs.size(), 6u);
+}
+
+}  // namespace
+}  // namespace grop
+
+namespace grop {
+namespace {
+
+TEST(Cli, AListWrittenInPythonHashesAsGropHashesIt) {
+  // examples/foreign_list.py computes the canonical hash with Python's json module alone.
+  if (std::system("python3 --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "no python3";
+  TempDir tmp;
+  const std::string script = std::string(GROP_SOURCE_DIR) + "/examples/foreign_list.py";
+  ASSERT_EQ(std::system(("python3 " + script + " " + tmp.path().string() + " --pairs 300").c_str()),
+            0);
+  const auto r = RunGrop(
+      {"pairs", "seal", (tmp / "foreign-pairs.json").string(), (tmp / "sealed.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string py = ReadFile(tmp / "foreign-pairs.sha256");
+  py.erase(py.find_last_not_of("\n") + 1);
+  EXPECT_EQ(ReadPairList(tmp / "sealed.json").sha256, py);
+  const auto ev = RunGrop({"eval", "--pairs", (tmp / "sealed.json").string(), "--results",
+                           (tmp / "foreign-results.csv").string(), "--json"});
+  ASSERT_EQ(ev.exit_code, 0) << ev.err;
+  EXPECT_EQ(Json::parse(ev.out)["n"], 300);
+}
+
+}  // namespace
+}  // namespace grop

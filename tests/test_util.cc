@@ -1,0 +1,98 @@
+#include "test_util.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "grop/files.h"
+#include "grop/random.h"
+
+extern char** environ;
+
+namespace grop::testing {
+
+TempDir::TempDir() {
+  std::string tmpl = (std::filesystem::temp_directory_path() / "grop-test-XXXXXX").string();
+  if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
+  path_ = tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+ProcessResult RunGrop(const std::vector<std::string>& args) {
+  TempDir tmp;
+  const std::string out_path = (tmp / "out").string(), err_path = (tmp / "err").string();
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  std::vector<std::string> all = {GROP_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid;
+  ProcessResult r;
+  if (posix_spawn(&pid, GROP_BINARY, &fa, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot start " GROP_BINARY);
+  posix_spawn_file_actions_destroy(&fa);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = ReadFile(out_path);
+  r.err = ReadFile(err_path);
+  return r;
+}
+
+std::filesystem::path SharedDataDir() {
+  std::filesystem::path p = std::filesystem::path(GROP_SHARED_DIR) / "data";
+  std::error_code ec;
+  return std::filesystem::is_directory(p, ec) ? p : std::filesystem::path();
+}
+
+PairList MakeSyntheticPairList(int n, const std::vector<std::string>& objects, uint64_t seed,
+                               Averaging averaging) {
+  PairList list;
+  list.name = "synthetic-test";
+  list.dataset = {{"kind", "synthetic"}, {"root", "."}};
+  list.protocol = {{"seed", seed}, {"note", "made by the test suite"}};
+  list.averaging = averaging;
+  Rng rng(seed);
+  Mat3 k;
+  k << 572.4114, 0, 325.2611, 0, 573.57043, 242.04899, 0, 0, 1;
+  for (int i = 0; i < n; ++i) {
+    Pair p;
+    char id[32];
+    std::snprintf(id, sizeof id, "p%05d", i);
+    p.id = id;
+    p.object = objects[i % objects.size()];
+    for (PairView* v : {&p.reference, &p.query}) {
+      v->image = "images/" + p.object + "/" + std::to_string(rng.Below(1000)) + ".png";
+      v->K = k;
+      v->R = RandomRotation(rng);
+      v->bbox = {rng.Uniform(0, 300), rng.Uniform(0, 200), rng.Uniform(50, 200),
+                 rng.Uniform(50, 200)};
+    }
+    FinalizePair(p);
+    list.pairs.push_back(std::move(p));
+  }
+  list.sha256 = CanonicalPairsSha256(PairsToJson(list.pairs));
+  list.Reindex();
+  return list;
+}
+
+void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+}
+
+}  // namespace grop::testing

@@ -1,0 +1,41 @@
+// Helpers shared by GROP's tests: temporary folders, running the `grop` binary, synthetic lists.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "grop/pair_list.h"
+
+namespace grop::testing {
+
+// A fresh empty folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct ProcessResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+// Runs the built `grop` binary with `args` (no shell), capturing stdout and stderr.
+ProcessResult RunGrop(const std::vector<std::string>& args);
+
+// ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
+std::filesystem::path SharedDataDir();
+
+// A valid pair list with n pairs over the given objects: random view rotations from `seed`,
+// K of a 640x480 camera, boxes inside the image.
+PairList MakeSyntheticPairList(int n, const std::vector<std::string>& objects, uint64_t seed,
+                               Averaging averaging = Averaging::kPooled);
+
+void WriteText(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace grop::testing
