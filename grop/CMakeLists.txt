@@ -4,6 +4,7 @@ add_library(grop_core
   eval.cc
   files.cc
   json_fields.cc
+  method.cc
   pair_list.cc
   random.cc
   results.cc

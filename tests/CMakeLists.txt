@@ -19,6 +19,7 @@ endfunction()
 grop_add_test(grop_core_test
   grop/crop_test.cc
   grop/eval_test.cc
+  grop/method_test.cc
   grop/pair_list_test.cc
   grop/random_test.cc
   grop/results_test.cc

@@ -1,0 +1,126 @@
+// The method interface: every method, built-in or plugin, runs through this.
+//
+// A method receives a pair: the two crops as PROTOCOL.md makes them (crop.h; 256 x 256 RGB by
+// default) with each crop's intrinsics, and, only when it asks for them, the full images, boxes
+// and full-image intrinsics. It never receives the ground truth or the masks. It returns the
+// relative rotation R = R_query * R_reference^T ("query from reference", rotation.h), a score and
+// a status.
+//
+// Threading: the runner creates one Method instance per worker thread, and calls Predict on an
+// instance from one thread at a time, so a method needs no locking of its own state. A method
+// whose MethodInfo says `internally_parallel` gets one instance and one pair at a time, and may
+// use all threads itself (no oversubscription).
+//
+// Determinism: a method that draws random numbers seeds them from the run's seed and the pair id
+// (random.h: Rng(options seed, pair_id)), never from time or thread.
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "grop/crop.h"
+#include "grop/json_fields.h"
+#include "grop/results.h"
+#include "grop/rotation.h"
+
+namespace grop {
+
+struct ViewInput {
+  cv::Mat crop;                    // size x size, CV_8UC3, RGB order, zero padding outside the box
+  Mat3 K_crop = Mat3::Identity();  // intrinsics of the crop (CropTransform::CropK)
+  // Filled only when MethodInfo::wants_full_images:
+  cv::Mat image;              // the full image, CV_8UC3, RGB (after the list's in-plane rotation)
+  Box bbox;                   // the cropped box in the full image (edge coordinates)
+  Mat3 K = Mat3::Identity();  // full-image intrinsics
+};
+
+struct PairInput {
+  std::string pair_id;
+  ViewInput reference, query;
+};
+
+struct Prediction {
+  Mat3 R = Mat3::Identity();  // query from reference
+  double score = std::numeric_limits<double>::quiet_NaN();
+  Status status = Status::kOk;  // kFallback: gave up and returned a default; kError: failed
+  std::string message;          // why, for fallback and error
+};
+
+// One declared option of a method.
+struct OptionSpec {
+  enum class Type { kInt, kDouble, kBool, kString };
+  std::string name;
+  Type type = Type::kString;
+  Json default_value;                // of the declared type
+  std::string help;                  // one line, with units
+  std::vector<std::string> choices;  // kString only: the allowed values (empty = any)
+  double min = -std::numeric_limits<double>::infinity();  // kInt and kDouble: allowed range
+  double max = std::numeric_limits<double>::infinity();
+
+  // Constructors that say what they declare:
+  //   OptionSpec::Int("features", 2000, "keypoints per image", 8, 100000)
+  static OptionSpec Int(std::string name, int64_t def, std::string help,
+                        double min = -std::numeric_limits<double>::infinity(),
+                        double max = std::numeric_limits<double>::infinity());
+  static OptionSpec Double(std::string name, double def, std::string help,
+                           double min = -std::numeric_limits<double>::infinity(),
+                           double max = std::numeric_limits<double>::infinity());
+  static OptionSpec Bool(std::string name, bool def, std::string help);
+  static OptionSpec String(std::string name, std::string def, std::string help,
+                           std::vector<std::string> choices = {});
+};
+
+// Checked option values: every declared option has a value (its default unless set).
+class Options {
+ public:
+  Options() = default;
+  // Starts from the defaults of `specs`; Set/Merge then check every key and value and throw
+  // UsageError naming the method, the key and the problem (unknown key, wrong type, out of range,
+  // not one of the choices).
+  Options(std::string method, std::vector<OptionSpec> specs);
+  // "key=value" from --set; the value is parsed by the option's type.
+  void SetFromString(const std::string& key_equals_value);
+  void Set(const std::string& key, const Json& value);
+  // Every key of a JSON object (an options file).
+  void Merge(const Json& object);
+
+  int64_t Int(const std::string& key) const;
+  double Double(const std::string& key) const;
+  bool Bool(const std::string& key) const;
+  std::string String(const std::string& key) const;
+  // All values, for provenance: {"key": value, ...}.
+  const Json& Values() const { return values_; }
+  const std::vector<OptionSpec>& Specs() const { return specs_; }
+
+ private:
+  const OptionSpec& Spec(const std::string& key) const;
+  std::string method_;
+  std::vector<OptionSpec> specs_;
+  Json values_ = Json::object();
+};
+
+struct MethodInfo {
+  std::string name;         // as given to --method
+  std::string description;  // one line
+  std::vector<OptionSpec> options;
+  bool internally_parallel = false;  // see the threading note above
+  bool wants_full_images = false;
+  // The crop side the method wants, as an option name to read it from ("" = 256 fixed).
+  std::string crop_size_option;
+};
+
+class Method {
+ public:
+  virtual ~Method() = default;
+  // Must not throw for ordinary failures (return status kError or kFallback with a message);
+  // an exception is still caught by the runner and recorded as an error row.
+  virtual Prediction Predict(const PairInput& pair) = 0;
+};
+
+using MethodFactory = std::function<std::unique_ptr<Method>(const Options&)>;
+
+}  // namespace grop
