@@ -11,6 +11,7 @@ add_library(grop_core
   rotation.cc
   sha256.cc
   version.cc
+  view_loader.cc
 )
 target_include_directories(grop_core PUBLIC ${PROJECT_SOURCE_DIR}
                                      PRIVATE ${CMAKE_BINARY_DIR}/generated)
