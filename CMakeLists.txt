@@ -39,6 +39,7 @@ add_custom_target(grop_version_stamp
   COMMENT "Stamping git revision")
 
 add_subdirectory(grop)
+add_subdirectory(pairs)
 
 if(GROP_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,8 @@
 # grop_core: the bottom layer every other module builds on.
 add_library(grop_core
   crop.cc
+  datasets.cc
+  npy.cc
   eval.cc
   files.cc
   json_fields.cc
@@ -27,10 +29,11 @@ add_dependencies(grop_core grop_version_stamp)
 # library).
 add_library(grop_cli STATIC
   cli/cmd_eval.cc
+  cli/cmd_make_pairs.cc
   cli/cmd_pairs.cc
   cli/app.cc
 )
-target_link_libraries(grop_cli PUBLIC grop_core CLI11::CLI11)
+target_link_libraries(grop_cli PUBLIC grop_core grop_pairs CLI11::CLI11)
 
 add_executable(grop cli/main.cc)
 target_link_libraries(grop PRIVATE grop_cli)

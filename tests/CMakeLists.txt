@@ -18,6 +18,7 @@ endfunction()
 
 grop_add_test(grop_core_test
   grop/crop_test.cc
+  grop/datasets_test.cc
   grop/eval_test.cc
   grop/method_test.cc
   grop/pair_list_test.cc
@@ -25,5 +26,7 @@ grop_add_test(grop_core_test
   grop/results_test.cc
   grop/rotation_test.cc
 )
+grop_add_test(grop_pairs_test pairs/protocols_test.cc)
+target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)

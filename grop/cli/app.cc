@@ -17,6 +17,7 @@ struct Entry {
 // The table of subcommands. Later issues add: make-pairs, run, report, train, render, methods,
 // merge, sweep.
 const Entry kCommands[] = {
+    {AddMakePairsCommand},
     {AddEvalCommand},
     {AddPairsCommand},
 };

@@ -179,3 +179,60 @@ TEST(Cli, AListWrittenInPythonHashesAsGropHashesIt) {
 
 }  // namespace
 }  // namespace grop
+
+namespace grop {
+namespace {
+
+TEST(CliMakePairs, BadRootsAndImpossibleRequestsAreOneLineErrors) {
+  TempDir tmp;
+  auto r = RunGrop({"make-pairs", "--protocol", "linemod", "--root", tmp.path().string(), "--out",
+                    (tmp / "l.json").string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(tmp.path().string()), std::string::npos) << r.err;
+  r = RunGrop({"make-pairs", "--protocol", "nope", "--root", ".", "--out", "x.json"});
+  EXPECT_EQ(r.exit_code, 2);
+  const auto data = testing::SharedDataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  r = RunGrop({"make-pairs", "--protocol", "lmo", "--root", (data / "lmo-mini").string(), "--out",
+               (tmp / "l.json").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("candidate pairs"), std::string::npos) << r.err;
+  r = RunGrop({"make-pairs", "--protocol", "lmo", "--root", (data / "lmo-mini").string(), "--out",
+               (tmp / "l.json").string(), "--objects", "cat,toaster", "--pairs-per-object", "5"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("toaster"), std::string::npos) << r.err;
+}
+
+TEST(CliMakePairs, JitterLevelsWriteOneByteStableListPerLevel) {
+  const auto data = testing::SharedDataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  TempDir tmp;
+  const std::vector<std::string> args = {"make-pairs",
+                                         "--protocol",
+                                         "lmo",
+                                         "--root",
+                                         (data / "lmo-mini").string(),
+                                         "--pairs-per-object",
+                                         "20",
+                                         "--jitter-levels",
+                                         "0,0.1,0.3",
+                                         "--out"};
+  auto a = args, b = args;
+  a.push_back((tmp / "a" / "lmo.json").string());
+  b.push_back((tmp / "b" / "lmo.json").string());
+  ASSERT_EQ(RunGrop(a).exit_code, 0);
+  ASSERT_EQ(RunGrop(b).exit_code, 0);
+  const PairList l0 = ReadPairList(tmp / "a" / "lmo.jitter-0.00.json");
+  const PairList l3 = ReadPairList(tmp / "a" / "lmo.jitter-0.30.json");
+  EXPECT_EQ(l0.pairs.size(), 60u);
+  for (size_t i = 0; i < l0.pairs.size(); ++i) EXPECT_EQ(l0.pairs[i].id, l3.pairs[i].id);
+  for (const char* f : {"lmo.jitter-0.00.json", "lmo.jitter-0.10.json", "lmo.jitter-0.30.json"})
+    EXPECT_EQ(ReadFile(tmp / "a" / f), ReadFile(tmp / "b" / f)) << f;
+  // The stored root is relative to the list, so the list finds its images.
+  EXPECT_TRUE(std::filesystem::exists(tmp / "a" / l0.dataset["root"].get<std::string>() /
+                                      l0.pairs[0].query.image));
+}
+
+}  // namespace
+}  // namespace grop

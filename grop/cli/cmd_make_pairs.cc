@@ -1,0 +1,167 @@
+// grop make-pairs: draws a benchmark's pair list from a dataset by a published protocol.
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "grop/cli/commands.h"
+#include "grop/datasets.h"
+#include "grop/error.h"
+#include "grop/pair_list.h"
+#include "pairs/protocols.h"
+
+namespace grop::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct MakePairsArgs {
+  std::string protocol = "synth";
+  std::string root, out, split = "test", name, backgrounds;
+  uint64_t seed = pairs::kDefaultSeed;
+  double max_angle = 90.0, jitter = 0.0;
+  std::string jitter_levels;
+  int pairs_per_object = 1000, min_visib_px = 25, test_objects = 128, max_pairs = 0;
+  std::vector<std::string> objects;
+  std::vector<int> scenes;
+  bool no_inplane = false;
+};
+
+std::vector<double> ParseLevels(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    try {
+      size_t used = 0;
+      const double v = std::stod(tok, &used);
+      if (used != tok.size() || v < 0 || v > 1) throw std::invalid_argument(tok);
+      out.push_back(v);
+    } catch (const std::exception&) {
+      throw UsageError("--jitter-levels: \"" + tok + "\" is not a level in [0, 1]");
+    }
+  }
+  if (out.empty()) throw UsageError("--jitter-levels: no levels given");
+  return out;
+}
+
+// `out.json` -> `out.jitter-0.05.json`.
+fs::path LevelPath(const fs::path& out, double level) {
+  char tag[32];
+  std::snprintf(tag, sizeof tag, ".jitter-%.2f", level);
+  fs::path p = out;
+  const std::string stem = p.stem().string();
+  return p.replace_filename(stem + tag + p.extension().string());
+}
+
+void Write(PairList list, const fs::path& out) {
+  // The dataset root is stored relative to the list's folder, so lists can be moved with their
+  // data and published.
+  const fs::path root = list.dataset.at("root").get<std::string>();
+  const fs::path dir = fs::absolute(out).parent_path();
+  list.dataset["root"] = fs::absolute(root).lexically_normal().lexically_relative(dir).string();
+  WritePairList(out, list);
+  std::cout << "wrote " << out.string() << ": " << list.pairs.size() << " pairs, "
+            << list.Objects().size() << " objects, sha256 " << list.sha256 << "\n";
+}
+
+int RunMakePairs(const MakePairsArgs& a) {
+  if (a.out.empty()) throw UsageError("--out is required (where to write the pair list)");
+  if (a.root.empty()) throw UsageError("--root is required for protocol " + a.protocol);
+  PairList list;
+  if (a.protocol == "linemod" || a.protocol == "lmo") {
+    if (DetectDatasetKind(a.root) != "bop")
+      throw UsageError("--root " + a.root + " is not a BOP dataset (no camera.json)");
+    BopLoadOptions lo;
+    lo.root = a.root;
+    lo.scenes = a.scenes;
+    if (a.protocol == "lmo" && lo.scenes.empty()) lo.scenes = {2};
+    pairs::LinemodOptions o;
+    o.protocol = a.protocol;
+    o.split = a.split;
+    o.objects = a.objects;
+    for (const auto& name :
+         o.objects.empty() ? pairs::LinemodObjects(a.protocol, a.split) : o.objects) {
+      const int id = LinemodObjectId(name);
+      if (id < 0) throw UsageError("unknown object \"" + name + "\"");
+      lo.object_ids.push_back(id);
+    }
+    o.seed = a.seed;
+    o.max_angle_deg = a.max_angle;
+    o.pairs_per_object = a.pairs_per_object;
+    o.min_visib_px = a.min_visib_px;
+    o.name = a.name;
+    list = pairs::MakeLinemodPairs(LoadBop(lo), o);
+  } else if (a.protocol == "objaverse") {
+    const std::string kind = DetectDatasetKind(a.root);
+    if (kind == "bop")
+      throw UsageError("--root " + a.root + " is a BOP dataset: use --protocol linemod");
+    const Dataset d = kind == "zero123" ? LoadZero123(a.root) : LoadRenderFolders(a.root);
+    pairs::ObjaverseOptions o;
+    o.split = a.split;
+    o.test_objects = a.test_objects;
+    o.seed = a.seed;
+    o.max_angle_deg = a.max_angle;
+    o.inplane = !a.no_inplane;
+    o.backgrounds = a.backgrounds;
+    o.max_pairs = a.max_pairs;
+    o.name = a.name;
+    list = pairs::MakeObjaversePairs(d, o);
+  } else {
+    throw UsageError("unknown protocol \"" + a.protocol + "\" (known: linemod, lmo, objaverse)");
+  }
+  if (!a.jitter_levels.empty()) {
+    for (double level : ParseLevels(a.jitter_levels))
+      Write(level == 0 ? list : pairs::JitterVariant(list, level), LevelPath(a.out, level));
+    return 0;
+  }
+  Write(a.jitter > 0 ? pairs::JitterVariant(list, a.jitter) : list, a.out);
+  return 0;
+}
+
+}  // namespace
+
+Command AddMakePairsCommand(CLI::App& app) {
+  auto a = std::make_shared<MakePairsArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "make-pairs",
+      "Draw a benchmark's reference/query pair list from a dataset by a published protocol, "
+      "from a fixed seed (byte-identical for the same data, protocol and seed)");
+  sub->add_option("--protocol", a->protocol, "linemod | lmo | objaverse")
+      ->check(CLI::IsMember({"linemod", "lmo", "objaverse", "synth"}));
+  sub->add_option("--root", a->root,
+                  "Dataset folder (BOP dataset, Zero123 views, grop render output)");
+  sub->add_option("--out", a->out, "Pair list to write (JSON)");
+  sub->add_option("--split", a->split, "test (unseen objects) or train")
+      ->check(CLI::IsMember({"test", "train"}));
+  sub->add_option("--seed", a->seed, "Seed of every draw")->capture_default_str();
+  sub->add_option("--name", a->name, "List name (default PROTOCOL-SPLIT)");
+  sub->add_option("--max-angle", a->max_angle, "Pairs strictly below this angle, degrees")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
+  sub->add_option("--jitter", a->jitter, "Box jitter level n (0 = none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--jitter-levels", a->jitter_levels,
+                  "Comma-separated levels (e.g. 0,0.05,0.1,0.15,0.2,0.25,0.3): one list per level, "
+                  "same pairs, only the boxes change; OUT.jitter-L.json");
+  sub->add_option("--objects", a->objects, "LINEMOD: object names (default: the protocol's)")
+      ->delimiter(',');
+  sub->add_option("--scenes", a->scenes, "BOP: scene ids (default: all; lmo: 2)")->delimiter(',');
+  sub->add_option("--pairs-per-object", a->pairs_per_object, "LINEMOD: pairs drawn per object")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--min-visib-px", a->min_visib_px,
+                  "LINEMOD: skip instances with fewer visible pixels")
+      ->capture_default_str();
+  sub->add_option("--test-objects", a->test_objects,
+                  "Objaverse: the last N object folders are the unseen test objects")
+      ->capture_default_str();
+  sub->add_option("--backgrounds", a->backgrounds,
+                  "Objaverse: folder of images for a seeded background per view");
+  sub->add_flag("--no-inplane", a->no_inplane, "Objaverse: no random in-plane rotation of queries");
+  sub->add_option("--pairs", a->max_pairs, "Objaverse: draw this many pairs (training lists)")
+      ->check(CLI::NonNegativeNumber);
+  return {sub, [a] { return RunMakePairs(*a); }};
+}
+
+}  // namespace grop::cli
