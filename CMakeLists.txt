@@ -30,6 +30,9 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(Threads REQUIRED)
+# LibTorch (Debian libtorch-dev) for the learned methods; found here so its imported targets are
+# visible to every directory.
+find_package(Torch REQUIRED)
 
 # The git revision is baked in at build time (not configure time) so `grop --version` never lies.
 add_custom_target(grop_version_stamp
@@ -40,6 +43,7 @@ add_custom_target(grop_version_stamp
 
 add_subdirectory(grop)
 add_subdirectory(pairs)
+add_subdirectory(methods)
 
 if(GROP_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,26 @@
+// Conversions between GROP's OpenCV/Eigen types and LibTorch tensors, shared by every learned
+// method (the 3D-aware verifier, RelPose, regression) so that all of them see identical inputs.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "grop/rotation.h"
+
+namespace grop::learn {
+
+// An 8-bit RGB crop (CV_8UC3, size x size) to a float tensor [3, out, out] normalised with mean
+// 0.5 and std 0.5 (PROTOCOL.md, Crop): (x / 255 - 0.5) / 0.5. Resized with area averaging when
+// `out` differs from the crop size (the encoder's internal input size).
+torch::Tensor CropToTensor(const cv::Mat& rgb, int out);
+
+// Rotations to a float tensor [n, 3, 3] and back.
+torch::Tensor RotationsToTensor(const std::vector<Mat3>& rs);
+Mat3 TensorToRotation(const torch::Tensor& r);  // [3, 3]
+
+// Sets LibTorch's intra-op threads (at least 1) and returns the previous count.
+int SetTorchThreads(int n);
+
+}  // namespace grop::learn

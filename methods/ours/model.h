@@ -1,0 +1,106 @@
+// The 3D-aware hypothesis-and-verification network (Zhao, Zhang, Salzmann, ICLR 2024, Sec. 3;
+// architecture details from the authors' code as summarised in PROTOCOL.md).
+//
+//   crop (3 x S x S) --encoder--> C_enc x 8 x 8 --lifting (1x1 conv, 2D residual block,
+//   sine-cosine positional encoding)--> C x 8 x 8 --3D reasoning (L blocks: self-attention per
+//   view, then cross-attention both ways; GEGLU feed-forward over [token, message]; LayerNorm)-->
+//   C x 8 x 8 --reshape--> C3d x D x H x W (C = C3d * D) --3D residual block--> C3d' x 8 x 8 x 8.
+//
+// Verification of a hypothesis dR (query from reference): the reference volume is rotated by dR
+// with trilinear sampling and zero padding while the query volume stays fixed; each volume is
+// flattened along each of its three spatial axes onto 8 x 8 planes (3 * C3d' * 8 channels), a
+// 1x1 conv to C2d, ReLU, 1x1 conv to C2d and per-position L2 normalisation give the embeddings,
+// and the score is their cosine similarity averaged over the 64 positions (paper Eq. 4).
+//
+// Volume axes: voxel (d, h, w) is the camera-frame point (x, y, z) = (w, h, d) in normalised
+// [-1, 1] coordinates (OpenCV camera axes: x along image columns, y along rows, z forward), so a
+// camera-frame rotation acts on the volume directly. The rotated reference volume at query-frame
+// point y samples the reference volume at dR^T y (affine_grid with theta = [dR^T | 0]).
+//
+// The encoder is a component: no pretrained weights can be fetched here, so the default is a
+// CNN trained from scratch; any module mapping [B, 3, S, S] to [B, C_enc, 8, 8] can replace it.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+
+#include "grop/json_fields.h"
+
+namespace grop::ours {
+
+struct OursConfig {
+  int input_size = 128;        // encoder input side, px (crops are resized to it; paper: 256)
+  int feature_size = 8;        // H_f = W_f = D_f of the feature map and volume
+  int enc_channels = 256;      // encoder output channels (paper: 768 from MiDaS DPT)
+  int dim = 256;               // token dimension C = c3d * feature_size
+  int heads = 4;               // attention heads (dim / heads per head; paper: 4 x 64)
+  int blocks = 4;              // 3D reasoning blocks
+  int ffn_mult = 2;            // GEGLU hidden size = ffn_mult * dim
+  int c3d = 32;                // C3d after the reshape
+  int c3d_out = 16;            // channels after the 3D residual block
+  int agg_dim = 32;            // C2d of the aggregation module
+  bool attention = true;       // ablation "without attention layers": false
+  bool aggregation = true;     // ablation "without aggregation": cosine on the raw volumes
+  std::string masking = "3d";  // "3d" (paper), "2d" (mask RGB patches), "none"
+  double mask_ratio = 0.25;    // fraction of voxels (or 2D patches) zeroed
+  double mask_prob = 0.5;      // fraction of training samples that are masked
+
+  void Check() const;  // throws std::invalid_argument with the field
+  Json ToJson() const;
+  static OursConfig FromJson(const Json& j);  // unknown keys are an error
+};
+
+// Encoder: stride-2 stages of (3x3 conv, BN, ReLU, 3x3 conv, BN, ReLU) from 32 channels doubling
+// to enc_channels, as many as bring input_size down to feature_size.
+struct CnnEncoderImpl : torch::nn::Module {
+  explicit CnnEncoderImpl(const OursConfig& c);
+  torch::Tensor forward(torch::Tensor x);
+  torch::nn::Sequential body{nullptr};
+};
+TORCH_MODULE(CnnEncoder);
+
+// LoFTR-style attention layer with a GEGLU feed-forward over [x, message].
+struct AttentionLayerImpl : torch::nn::Module {
+  AttentionLayerImpl(int dim, int heads, int ffn_mult);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& source);
+  int heads;
+  torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, merge{nullptr}, ffn_in{nullptr},
+      ffn_out{nullptr};
+  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
+};
+TORCH_MODULE(AttentionLayer);
+
+struct OursNetImpl : torch::nn::Module {
+  explicit OursNetImpl(const OursConfig& c);
+
+  // Images [B, 3, S, S] (normalised, see learn/tensor.h) of both views to their volumes
+  // [B, c3d_out, D, H, W]. `train` applies the configured masking with `gen`'s randomness.
+  std::pair<torch::Tensor, torch::Tensor> Volumes(torch::Tensor ref, torch::Tensor qry, bool train);
+  // Embedding of volumes [N, C, D, H, W] -> [N, agg_dim, H, W], L2-normalised per position
+  // (or the normalised raw volume flattened to [N, C, D*H*W] without aggregation).
+  torch::Tensor Embed(const torch::Tensor& vol);
+  // Rotates reference volumes by hypotheses: vol [N, C, D, H, W], rots [N, 3, 3] (query from
+  // reference) -> [N, C, D, H, W].
+  torch::Tensor Rotate(const torch::Tensor& vol, const torch::Tensor& rots);
+  // Scores [M] of hypotheses rots [M, 3, 3] for one pair (vol_q, vol_r: [1, C, D, H, W]),
+  // evaluated `chunk` hypotheses at a time.
+  torch::Tensor Score(const torch::Tensor& vol_q, const torch::Tensor& vol_r,
+                      const torch::Tensor& rots, int64_t chunk = 2048);
+
+  OursConfig config;
+  CnnEncoder encoder{nullptr};
+  torch::nn::Conv2d lift{nullptr}, res2d_a{nullptr}, res2d_b{nullptr};
+  torch::nn::BatchNorm2d res2d_bn_a{nullptr}, res2d_bn_b{nullptr};
+  torch::nn::ModuleList self_q, self_r, cross_q, cross_r;
+  torch::nn::Conv3d res3d_a{nullptr}, res3d_b{nullptr}, res3d_skip{nullptr};
+  torch::nn::BatchNorm3d res3d_bn_a{nullptr}, res3d_bn_b{nullptr};
+  torch::nn::Conv2d agg1{nullptr}, agg2{nullptr};
+  torch::Tensor pos_enc;  // [1, dim, H, W] buffer
+};
+TORCH_MODULE(OursNet);
+
+// 2D sine-cosine positional encoding [1, dim, h, w] (Vaswani et al.; x and y halves).
+torch::Tensor SineCosinePositionalEncoding(int dim, int h, int w);
+
+}  // namespace grop::ours

@@ -1,0 +1,100 @@
+#include "methods/ours/model.h"
+
+#include <gtest/gtest.h>
+
+#include "grop/learn/tensor.h"
+#include "grop/random.h"
+
+namespace grop::ours {
+namespace {
+
+OursConfig Small() {
+  OursConfig c;
+  c.input_size = 32;
+  c.feature_size = 8;
+  c.enc_channels = 32;
+  c.c3d = 8;
+  c.dim = 64;
+  c.heads = 2;
+  c.blocks = 1;
+  c.c3d_out = 4;
+  c.agg_dim = 8;
+  return c;
+}
+
+TEST(OursModel, ProducesVolumesAndEmbeddingsOfThePaperShapes) {
+  torch::manual_seed(0);
+  OursConfig c;  // the default sizes: C = 256 = 32 x 8, C3d' = 16, C2d = 32
+  OursNet net(c);
+  net->eval();
+  torch::NoGradGuard ng;
+  auto [vr, vq] =
+      net->Volumes(torch::randn({2, 3, 128, 128}), torch::randn({2, 3, 128, 128}), false);
+  EXPECT_EQ(vr.sizes(), (std::vector<int64_t>{2, 16, 8, 8, 8}));
+  EXPECT_EQ(vq.sizes(), vr.sizes());
+  const torch::Tensor e = net->Embed(vr);
+  EXPECT_EQ(e.sizes(), (std::vector<int64_t>{2, 32, 8, 8}));
+  EXPECT_NEAR(e.norm(2, 1).mean().item<double>(), 1.0, 1e-5);  // unit length per position
+}
+
+TEST(OursModel, IdenticalVolumesScoreOneAtTheIdentityAndNowhereHigher) {
+  torch::manual_seed(1);
+  OursNet net(Small());
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vol = torch::rand({1, 4, 8, 8, 8});
+  Rng rng(3);
+  std::vector<Mat3> hyps = RandomRotations(200, rng);
+  hyps[17] = Mat3::Identity();
+  const torch::Tensor s = net->Score(vol, vol, learn::RotationsToTensor(hyps), 64);
+  ASSERT_EQ(s.size(0), 200);
+  EXPECT_NEAR(s[17].item<double>(), 1.0, 1e-5);
+  EXPECT_EQ(s.argmax().item<int64_t>(), 17);
+}
+
+TEST(OursModel, ARotatedVolumeIsRecognisedByTheQueryFromReferenceHypothesis) {
+  // The query volume is the reference volume turned by +90 degrees about the camera z axis:
+  // Q(p) = R(dR^T p) with dR = RotZ(90). On the 8^3 grid this is an exact index permutation,
+  // Q[d, h, w] = R[d, 7 - w, h], so trilinear sampling reproduces it exactly.
+  torch::manual_seed(2);
+  OursNet net(Small());
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vr = torch::rand({1, 4, 8, 8, 8});
+  const torch::Tensor vq = vr.transpose(3, 4).flip(4).contiguous();
+  const double q = std::acos(-1.0) / 2;
+  const std::vector<Mat3> hyps = {RotZ(q), RotZ(-q), Mat3::Identity(), RotX(q), RotY(q)};
+  const torch::Tensor s = net->Score(vq, vr, learn::RotationsToTensor(hyps));
+  EXPECT_NEAR(s[0].item<double>(), 1.0, 1e-5);
+  for (int i = 1; i < 5; ++i) EXPECT_LT(s[i].item<double>(), s[0].item<double>() - 1e-3) << i;
+}
+
+TEST(OursModel, MaskingActsInTrainingOnly) {
+  torch::manual_seed(4);
+  OursConfig c = Small();
+  c.mask_prob = 1.0;
+  OursNet net(c);
+  torch::NoGradGuard ng;
+  net->eval();
+  const torch::Tensor a = torch::randn({1, 3, 32, 32}), b = torch::randn({1, 3, 32, 32});
+  auto [v1, q1] = net->Volumes(a, b, false);
+  auto [v2, q2] = net->Volumes(a, b, false);
+  EXPECT_TRUE(torch::equal(v1, v2));
+  auto [v3, q3] = net->Volumes(a, b, true);
+  const double zero_voxels = (v3.abs().sum(1) == 0).to(torch::kFloat32).mean().item<double>();
+  EXPECT_NEAR(zero_voxels, 0.25, 0.1);
+}
+
+TEST(OursModel, ConfigRoundTripsAndRejectsInconsistentSizes) {
+  OursConfig c = Small();
+  EXPECT_EQ(OursConfig::FromJson(c.ToJson()).ToJson(), c.ToJson());
+  Json j = c.ToJson();
+  j["dim"] = 60;
+  EXPECT_THROW(OursConfig::FromJson(j), std::invalid_argument);
+  j = c.ToJson();
+  j["bogus"] = 1;
+  EXPECT_THROW(OursConfig::FromJson(j), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace grop::ours
