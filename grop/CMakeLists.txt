@@ -31,9 +31,10 @@ add_library(grop_cli STATIC
   cli/cmd_eval.cc
   cli/cmd_make_pairs.cc
   cli/cmd_pairs.cc
+  cli/cmd_train.cc
   cli/app.cc
 )
-target_link_libraries(grop_cli PUBLIC grop_core grop_pairs CLI11::CLI11)
+target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_ours CLI11::CLI11)
 
 add_executable(grop cli/main.cc)
 target_link_libraries(grop PRIVATE grop_cli)

@@ -1,10 +1,14 @@
 # Learned methods on LibTorch. grop_learn (grop/learn/) is the shared layer for every learned
 # method: tensor conversions and, later, the training stack; grop_ours is the 3D-aware verifier.
 
-add_library(grop_learn ${PROJECT_SOURCE_DIR}/grop/learn/tensor.cc)
+add_library(grop_learn
+  ${PROJECT_SOURCE_DIR}/grop/learn/data.cc
+  ${PROJECT_SOURCE_DIR}/grop/learn/tensor.cc
+  ${PROJECT_SOURCE_DIR}/grop/learn/trainer.cc)
 target_link_libraries(grop_learn PUBLIC grop_core ${TORCH_LIBRARIES})
 # LibTorch's headers trip -Wextra in places we do not control.
 target_compile_options(grop_learn PUBLIC -Wno-unused-parameter)
 
-add_library(grop_ours ours/model.cc)
+add_library(grop_ours ours/model.cc ours/method.cc)
+target_compile_definitions(grop_ours PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(grop_ours PUBLIC grop_learn)

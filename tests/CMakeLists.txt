@@ -31,5 +31,5 @@ target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
-grop_add_test(grop_ours_test methods/ours_model_test.cc)
-target_link_libraries(grop_ours_test PRIVATE grop_ours)
+grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc)
+target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)

@@ -1,0 +1,218 @@
+#include "grop/learn/data.h"
+
+#include <algorithm>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <thread>
+
+#include "grop/crop.h"
+#include "grop/error.h"
+#include "grop/learn/tensor.h"
+#include "grop/random.h"
+#include "grop/view_loader.h"
+
+namespace grop::learn {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RawView {
+  cv::Mat rgb;    // CV_8UC3
+  cv::Mat alpha;  // CV_32F in [0, 1], or empty
+  cv::Mat mask;   // CV_8U, or empty
+};
+
+RawView LoadRaw(const fs::path& root, const PairView& v) {
+  const fs::path file = fs::path(v.image).is_absolute() ? fs::path(v.image) : root / v.image;
+  cv::Mat raw = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+  if (raw.empty()) throw IoError(file.string() + ": missing or not a readable image");
+  if (raw.depth() == CV_16U) raw.convertTo(raw, CV_8U, 1.0 / 257.0);
+  RawView out;
+  if (raw.channels() == 4) {
+    cv::cvtColor(raw, out.rgb, cv::COLOR_BGRA2RGB);
+    cv::extractChannel(raw, out.alpha, 3);
+    out.mask = out.alpha > 0;
+    out.alpha.convertTo(out.alpha, CV_32F, 1.0 / 255.0);
+  } else if (raw.channels() == 3) {
+    cv::cvtColor(raw, out.rgb, cv::COLOR_BGR2RGB);
+  } else {
+    cv::cvtColor(raw, out.rgb, cv::COLOR_GRAY2RGB);
+  }
+  if (v.extra.contains("mask")) {
+    const fs::path m = root / v.extra["mask"].get<std::string>();
+    out.mask = cv::imread(m.string(), cv::IMREAD_GRAYSCALE);
+    if (out.mask.empty()) throw IoError(m.string() + ": missing or unreadable mask");
+  }
+  return out;
+}
+
+cv::Mat Composite(const cv::Mat& fg, const cv::Mat& alpha, const cv::Mat& bg) {
+  cv::Mat a, a3, f, b, out;
+  cv::GaussianBlur(alpha, a, cv::Size(3, 3), 0);
+  cv::merge(std::vector<cv::Mat>{a, a, a}, a3);
+  fg.convertTo(f, CV_32F);
+  bg.convertTo(b, CV_32F);
+  cv::Mat mix = f.mul(a3) + b.mul(cv::Scalar::all(1.0) - a3);
+  mix.convertTo(out, CV_8U);
+  return out;
+}
+
+cv::Mat NoiseBackground(cv::Size size, Rng& rng) {
+  // Smooth colour noise: a coarse random grid upsampled, plus a random base colour.
+  const int cells = 4 + static_cast<int>(rng.Below(12));
+  cv::Mat small(cells, cells, CV_8UC3);
+  for (int y = 0; y < cells; ++y)
+    for (int x = 0; x < cells; ++x)
+      small.at<cv::Vec3b>(y, x) = cv::Vec3b(rng.Below(256), rng.Below(256), rng.Below(256));
+  cv::Mat out;
+  cv::resize(small, out, size, 0, 0, cv::INTER_CUBIC);
+  return out;
+}
+
+cv::Mat ImageBackground(const std::string& file, cv::Size size) {
+  cv::Mat img = cv::imread(file, cv::IMREAD_COLOR);
+  if (img.empty()) throw IoError(file + ": cannot read background image");
+  cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+  cv::Mat out;
+  cv::resize(img, out, size, 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+std::optional<Box> MaskBox(const cv::Mat& mask) {
+  std::vector<cv::Point> nz;
+  cv::findNonZero(mask, nz);
+  if (nz.empty()) return std::nullopt;
+  const cv::Rect r = cv::boundingRect(nz);
+  return Box{double(r.x), double(r.y), double(r.width), double(r.height)};
+}
+
+// The box of a view turned by theta about the principal point: the bounding box of the turned
+// corners (an over-approximation used when there is no mask).
+Box RotatedBox(const Box& b, const Mat3& K, double theta_deg) {
+  const Mat3 rz = RotZ(RadFromDeg(theta_deg));
+  double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
+  for (double u : {b.x, b.x + b.w})
+    for (double v : {b.y, b.y + b.h}) {
+      const double du = u - 0.5 - K(0, 2), dv = v - 0.5 - K(1, 2);
+      const double ru = rz(0, 0) * du + rz(0, 1) * dv + K(0, 2) + 0.5;
+      const double rv = rz(1, 0) * du + rz(1, 1) * dv + K(1, 2) + 0.5;
+      x0 = std::min(x0, ru), x1 = std::max(x1, ru), y0 = std::min(y0, rv), y1 = std::max(y1, rv);
+    }
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+}  // namespace
+
+PairData::PairData(const PairList& list, DataOptions options)
+    : list_(list), o_(std::move(options)), root_(DatasetRoot(list)) {
+  if (!o_.backgrounds.empty()) {
+    for (const auto& e : fs::recursive_directory_iterator(o_.backgrounds)) {
+      const std::string ext = e.path().extension().string();
+      if (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".JPG")
+        backgrounds_.push_back(e.path().string());
+    }
+    std::sort(backgrounds_.begin(), backgrounds_.end());
+    if (backgrounds_.empty()) throw UsageError("no images in backgrounds folder " + o_.backgrounds);
+  }
+}
+
+std::vector<size_t> PairData::Order(int epoch) const {
+  std::vector<size_t> idx(list_.pairs.size());
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  if (!o_.augment) return idx;
+  Rng rng(o_.seed, "order/" + std::to_string(epoch));
+  for (size_t i = idx.size(); i > 1; --i) std::swap(idx[i - 1], idx[rng.Below(i)]);
+  return idx;
+}
+
+void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tensor& qry,
+                       torch::Tensor& rgt) const {
+  const Pair& p = list_.pairs[index];
+  Rng rng(o_.seed, "aug/" + std::to_string(epoch) + "/" + p.id);
+  Mat3 gt = p.R_gt;
+  for (int role = 0; role < 2; ++role) {
+    const PairView& v = role == 0 ? p.reference : p.query;
+    RawView raw = LoadRaw(root_, v);
+    cv::Mat img = raw.rgb;
+    Box box = v.bbox;
+    const bool bg = o_.augment && !raw.alpha.empty() && rng.Uniform() < o_.background_prob;
+    if (!raw.alpha.empty()) {
+      cv::Mat back = cv::Mat(img.size(), CV_8UC3, cv::Scalar::all(0));
+      if (bg) {
+        back = backgrounds_.empty()
+                   ? NoiseBackground(img.size(), rng)
+                   : ImageBackground(backgrounds_[rng.Below(backgrounds_.size())], img.size());
+      }
+      img = Composite(raw.rgb, raw.alpha, back);
+    }
+    if (v.inplane_deg != 0) {  // the list's own in-plane rotation (test-style lists)
+      img = RotateInplane(img, v.K, v.inplane_deg, cv::INTER_LINEAR);
+    }
+    if (role == 1 && o_.augment && rng.Uniform() < o_.inplane_prob) {
+      const double theta = rng.Uniform(-180.0, 180.0);
+      img = RotateInplane(img, v.K, theta, cv::INTER_LINEAR);
+      std::optional<Box> mb;
+      if (!raw.mask.empty()) {
+        cv::Mat m = raw.mask;
+        if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
+        mb = MaskBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
+      }
+      const Box object = mb ? *mb : RotatedBox(box, v.K, theta);
+      box = SquareBox(object, img.cols, img.rows);
+      gt = RotZ(RadFromDeg(theta)) * gt;
+    }
+    const cv::Mat crop = CropImage(img, CropTransform::FromBox(box, o_.crop_size));
+    (role == 0 ? ref : qry) = CropToTensor(crop, o_.input_size);
+  }
+  rgt = RotationsToTensor({gt})[0];
+}
+
+Batch PairData::Make(const std::vector<size_t>& indices, int epoch) const {
+  const size_t n = indices.size();
+  std::vector<torch::Tensor> refs(n), qrys(n), gts(n);
+  std::vector<std::exception_ptr> errors(n);
+  auto work = [&](size_t begin, size_t step) {
+    for (size_t i = begin; i < n; i += step) {
+      try {
+        MakeOne(indices[i], epoch, refs[i], qrys[i], gts[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  const size_t threads = std::max<size_t>(1, std::min<size_t>(o_.threads, n));
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(work, t, threads);
+  work(0, threads);
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  Batch b;
+  b.ref = torch::stack(refs);
+  b.qry = torch::stack(qrys);
+  b.R_gt = torch::stack(gts);
+  for (size_t i : indices) b.pair_ids.push_back(list_.pairs[i].id);
+  return b;
+}
+
+std::pair<PairList, PairList> SplitByObject(const PairList& list, int val_objects) {
+  const auto objects = list.Objects();
+  if (val_objects < 0 || static_cast<size_t>(val_objects) >= objects.size())
+    throw UsageError("cannot hold out " + std::to_string(val_objects) + " of the " +
+                     std::to_string(objects.size()) + " objects of list \"" + list.name +
+                     "\" for validation");
+  const std::set<std::string> val(objects.end() - val_objects, objects.end());
+  PairList train = list, held = list;
+  train.pairs.clear();
+  held.pairs.clear();
+  for (const auto& p : list.pairs) (val.count(p.object) ? held : train).pairs.push_back(p);
+  train.name += "-train";
+  held.name += "-val";
+  train.Reindex();
+  held.Reindex();
+  return {train, held};
+}
+
+}  // namespace grop::learn

@@ -1,0 +1,64 @@
+// Training data for every learned method: crops from a pair list, made by the same crop code as
+// `grop run` (view_loader.h, crop.h), with the augmentations of PROTOCOL.md, in a seeded order.
+//
+// Augmentations (training only), each drawn per (epoch, pair) from Rng(seed, key):
+// - in-plane rotation, with probability `inplane_prob`: the query image (and its mask) turned by
+//   theta ~ U(-180, 180) degrees about the principal point, R_gt becoming RotZ(theta) R_gt; the box
+//   is taken from the rotated mask (or the rotated box when the view has no mask);
+// - background, with probability `background_prob`, for views with an alpha channel: a random
+//   image from `backgrounds` (or, with no folder, seeded procedural noise) blended behind the
+//   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "grop/pair_list.h"
+
+namespace grop::learn {
+
+struct DataOptions {
+  int crop_size = 256;   // protocol crop, px (then resized to the model's input size)
+  int input_size = 128;  // tensor side, px
+  double inplane_prob = 0.5;
+  double background_prob = 0.5;
+  std::string backgrounds;  // folder of images, or "" for procedural noise
+  uint64_t seed = 0;
+  bool augment = true;  // false for validation
+  int threads = 1;      // loader threads making one batch
+};
+
+struct Batch {
+  torch::Tensor ref, qry;  // [B, 3, S, S], normalised (tensor.h)
+  torch::Tensor R_gt;      // [B, 3, 3] float, query from reference (after augmentation)
+  std::vector<std::string> pair_ids;
+};
+
+class PairData {
+ public:
+  PairData(const PairList& list, DataOptions options);
+  size_t size() const { return list_.pairs.size(); }
+  const PairList& list() const { return list_; }
+  // The pair order of an epoch: a seeded permutation (identity without augmentation).
+  std::vector<size_t> Order(int epoch) const;
+  // One batch of the given pairs; deterministic for (epoch, ids) whatever the thread count.
+  Batch Make(const std::vector<size_t>& indices, int epoch) const;
+
+ private:
+  void MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tensor& qry,
+               torch::Tensor& rgt) const;
+  PairList list_;
+  DataOptions o_;
+  std::filesystem::path root_;
+  std::vector<std::string> backgrounds_;
+};
+
+// Splits a training list by object: the last `val_objects` objects (sorted by name) become the
+// validation list, the rest the training list. Checkpoints are chosen on held-out training
+// objects, never on the test objects.
+std::pair<PairList, PairList> SplitByObject(const PairList& list, int val_objects);
+
+}  // namespace grop::learn

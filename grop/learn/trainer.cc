@@ -1,0 +1,209 @@
+#include "grop/learn/trainer.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <future>
+#include <iostream>
+
+#include "grop/error.h"
+#include "grop/files.h"
+#include "grop/learn/tensor.h"
+#include "grop/rotation.h"
+
+namespace grop::learn {
+
+namespace fs = std::filesystem;
+
+Json TrainOptions::ToJson() const {
+  return {{"epochs", epochs},
+          {"batch_size", batch_size},
+          {"steps_per_epoch", steps_per_epoch},
+          {"lr", lr},
+          {"encoder_lr_scale", encoder_lr_scale},
+          {"weight_decay", weight_decay},
+          {"decay_at", decay_at},
+          {"val_pairs", val_pairs},
+          {"threads", threads},
+          {"max_hours", max_hours}};
+}
+
+void SaveWeights(torch::nn::Module& m, const fs::path& path, bool half) {
+  torch::serialize::OutputArchive ar;
+  for (const auto& p : m.named_parameters())
+    ar.write(p.key(), half ? p.value().detach().to(torch::kHalf) : p.value().detach());
+  for (const auto& b : m.named_buffers()) {
+    const bool floating = b.value().is_floating_point();
+    ar.write(b.key(), half && floating ? b.value().to(torch::kHalf) : b.value(), true);
+  }
+  const std::string tmp = path.string() + ".tmp";
+  ar.save_to(tmp);
+  fs::rename(tmp, path);
+}
+
+void LoadWeights(torch::nn::Module& m, const fs::path& path) {
+  if (!fs::exists(path)) throw IoError(path.string() + ": no such weights file");
+  torch::serialize::InputArchive ar;
+  try {
+    ar.load_from(path.string());
+  } catch (const c10::Error& e) {
+    throw FormatError(path.string(), "", "not a GROP weights file");
+  }
+  torch::NoGradGuard ng;
+  auto load = [&](const std::string& name, torch::Tensor& t, bool buffer) {
+    torch::Tensor v;
+    if (!ar.try_read(name, v, buffer))
+      throw FormatError(path.string(), name, "missing (weights of another configuration?)");
+    if (v.sizes() != t.sizes())
+      throw FormatError(path.string(), name,
+                        "has another shape (weights of another configuration?)");
+    t.copy_(v.to(t.dtype()));
+  };
+  for (auto& p : m.named_parameters()) load(p.key(), p.value(), false);
+  for (auto& b : m.named_buffers()) load(b.key(), b.value(), true);
+}
+
+namespace {
+
+double Acc30(LearnedModel& model, PairData& val, int max_pairs, int batch_size) {
+  const size_t n = std::min<size_t>(val.size(), static_cast<size_t>(std::max(0, max_pairs)));
+  if (n == 0) return -1;
+  model.module().eval();
+  torch::NoGradGuard ng;
+  int good = 0;
+  for (size_t i = 0; i < n; i += batch_size) {
+    std::vector<size_t> idx;
+    for (size_t j = i; j < std::min(n, i + batch_size); ++j) idx.push_back(j);
+    const Batch b = val.Make(idx, 0);
+    const auto pred = model.Predict(b);
+    for (size_t k = 0; k < pred.size(); ++k)
+      good += GeodesicAngleDeg(pred[k], TensorToRotation(b.R_gt[k])) < 30.0;
+  }
+  return 100.0 * good / n;
+}
+
+}  // namespace
+
+TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o) {
+  if (train.size() == 0) throw UsageError("the training list has no pairs");
+  fs::create_directories(o.out);
+  if (o.threads > 0) SetTorchThreads(o.threads);
+  torch::nn::Module& net = model.module();
+  torch::optim::AdamW opt(
+      {torch::optim::OptimizerParamGroup(
+           model.EncoderParameters(),
+           std::make_unique<torch::optim::AdamWOptions>(o.lr * o.encoder_lr_scale)),
+       torch::optim::OptimizerParamGroup(model.OtherParameters(),
+                                         std::make_unique<torch::optim::AdamWOptions>(o.lr))},
+      torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  for (auto& g : opt.param_groups())
+    static_cast<torch::optim::AdamWOptions&>(g.options()).weight_decay(o.weight_decay);
+
+  TrainSummary s;
+  int start_epoch = 0;
+  const fs::path ckpt = o.out / "checkpoint.pt";
+  Json state = Json::object();
+  if (o.resume && fs::exists(ckpt)) {
+    torch::serialize::InputArchive ar;
+    ar.load_from(ckpt.string());
+    net.load(ar);
+    torch::serialize::InputArchive oar;
+    ar.read("optimizer", oar);
+    opt.load(oar);
+    c10::IValue meta;
+    ar.read("meta", meta);
+    state = Json::parse(meta.toStringRef());
+    start_epoch = state.value("epoch", 0);
+    s.best_val_acc30 = state.value("best_val_acc30", -1.0);
+    s.best_epoch = state.value("best_epoch", -1);
+  }
+  WriteFileAtomic(o.out / "config.json",
+                  Json({{"model", model.Config()},
+                        {"train", o.ToJson()},
+                        {"train_list", {{"name", train.list().name}, {"pairs", train.size()}}},
+                        {"val_list", {{"name", val.list().name}, {"pairs", val.size()}}}})
+                          .dump(2) +
+                      "\n");
+  std::ofstream log(o.out / "train.log", std::ios::app);
+  const bool tty = ::isatty(2);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto hours = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / 3600;
+  };
+  const int decay_epoch = static_cast<int>(std::ceil(o.decay_at * o.epochs));
+  for (int epoch = start_epoch; epoch < o.epochs; ++epoch) {
+    const double lr_scale = epoch >= decay_epoch ? 0.1 : 1.0;
+    opt.param_groups()[0].options().set_lr(o.lr * o.encoder_lr_scale * lr_scale);
+    opt.param_groups()[1].options().set_lr(o.lr * lr_scale);
+    const auto order = train.Order(epoch);
+    const size_t steps = o.steps_per_epoch > 0 ? static_cast<size_t>(o.steps_per_epoch)
+                                               : (order.size() + o.batch_size - 1) / o.batch_size;
+    auto batch_at = [&](size_t step) {
+      std::vector<size_t> idx;
+      for (int k = 0; k < o.batch_size; ++k)
+        idx.push_back(order[(step * o.batch_size + k) % order.size()]);
+      return idx;
+    };
+    // The next batch is made while the current one trains.
+    std::future<Batch> next =
+        std::async(std::launch::async, [&] { return train.Make(batch_at(0), epoch); });
+    double loss_sum = 0;
+    net.train();
+    for (size_t step = 0; step < steps; ++step) {
+      Batch b = next.get();
+      if (step + 1 < steps)
+        next = std::async(std::launch::async,
+                          [&, step] { return train.Make(batch_at(step + 1), epoch); });
+      opt.zero_grad();
+      torch::Tensor loss = model.Loss(b);
+      loss.backward();
+      opt.step();
+      const double l = loss.item<double>();
+      loss_sum += l;
+      if (tty) {
+        std::fprintf(stderr, "\repoch %d/%d step %zu/%zu loss %.4f (mean %.4f) %.2f h   ",
+                     epoch + 1, o.epochs, step + 1, steps, l, loss_sum / (step + 1), hours());
+      }
+      if ((step + 1) % 20 == 0 || step + 1 == steps) {
+        log << "epoch " << epoch + 1 << " step " << step + 1 << "/" << steps << " loss "
+            << loss_sum / (step + 1) << " lr " << o.lr * lr_scale << " hours " << hours() << "\n";
+        log.flush();
+        if (!tty)
+          std::fprintf(stderr, "epoch %d/%d step %zu/%zu mean loss %.4f %.2f h\n", epoch + 1,
+                       o.epochs, step + 1, steps, loss_sum / (step + 1), hours());
+      }
+      if (o.max_hours > 0 && hours() > o.max_hours) break;
+    }
+    const double acc = Acc30(model, val, o.val_pairs, o.batch_size);
+    const bool best = acc > s.best_val_acc30;
+    if (best) {
+      s.best_val_acc30 = acc;
+      s.best_epoch = epoch + 1;
+      SaveWeights(net, o.out / "weights.pt", true);
+    }
+    s.epochs_done = epoch + 1;
+    log << "epoch " << epoch + 1 << " val_acc30 " << acc << (best ? " (best)" : "") << "\n";
+    log.flush();
+    std::fprintf(stderr, "%sepoch %d/%d: mean loss %.4f, validation Acc@30 %.1f%%%s\n",
+                 tty ? "\n" : "", epoch + 1, o.epochs, loss_sum / steps, acc,
+                 best ? " (best so far)" : "");
+    torch::serialize::OutputArchive ar;
+    net.save(ar);
+    torch::serialize::OutputArchive oar;
+    opt.save(oar);
+    ar.write("optimizer", oar);
+    ar.write("meta", c10::IValue(Json({{"epoch", epoch + 1},
+                                       {"best_val_acc30", s.best_val_acc30},
+                                       {"best_epoch", s.best_epoch}})
+                                     .dump()));
+    ar.save_to(ckpt.string() + ".tmp");
+    fs::rename(ckpt.string() + ".tmp", ckpt);
+    if (o.max_hours > 0 && hours() > o.max_hours) break;
+  }
+  return s;
+}
+
+}  // namespace grop::learn

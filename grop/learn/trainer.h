@@ -1,0 +1,66 @@
+// The training stack shared by every learned method (`grop train --method ours|relpose|regress`):
+// AdamW with a lower learning rate on the encoder, a step decay, validation on held-out training
+// objects with best-checkpoint selection, resume, a progress line, and a log file.
+//
+// Output folder:
+//   config.json      the model configuration, training options and the lists' hashes
+//   checkpoint.pt    the latest state (model, optimiser, epoch), for --resume
+//   weights.pt       the weights of the best validation epoch, stored as float16
+//   train.log        one line per logged step and per validation
+#pragma once
+
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "grop/json_fields.h"
+#include "grop/learn/data.h"
+
+namespace grop::learn {
+
+// What the trainer needs from a method.
+class LearnedModel {
+ public:
+  virtual ~LearnedModel() = default;
+  virtual torch::nn::Module& module() = 0;
+  // Parameters trained at lr * encoder_lr_scale (the paper: 0.1x on the encoder).
+  virtual std::vector<torch::Tensor> EncoderParameters() = 0;
+  virtual std::vector<torch::Tensor> OtherParameters() = 0;
+  // The training loss of a batch (module in train mode).
+  virtual torch::Tensor Loss(const Batch& batch) = 0;
+  // Predicted rotations (query from reference) for a batch (module in eval mode, no grad).
+  virtual std::vector<Mat3> Predict(const Batch& batch) = 0;
+  virtual Json Config() const = 0;  // written to config.json and beside the weights
+};
+
+struct TrainOptions {
+  int epochs = 25;
+  int batch_size = 16;
+  int steps_per_epoch = 0;  // 0: one pass over the training list
+  double lr = 1e-4;
+  double encoder_lr_scale = 0.1;
+  double weight_decay = 0.01;
+  double decay_at = 0.8;  // x0.1 after this fraction of the epochs (paper: 20 of 25)
+  int val_pairs = 256;    // validation pairs evaluated per epoch (first N in list order)
+  int threads = 0;        // LibTorch threads (0: all cores)
+  double max_hours = 0;   // stop after this wall time (0: no limit); the best weights stay
+  bool resume = false;
+  std::filesystem::path out;
+  Json ToJson() const;
+};
+
+struct TrainSummary {
+  int epochs_done = 0;
+  double best_val_acc30 = -1;
+  int best_epoch = -1;
+};
+
+TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);
+
+// Weights as float16 (or float32) tensors by parameter/buffer name, loaded back as float32.
+void SaveWeights(torch::nn::Module& m, const std::filesystem::path& path, bool half);
+void LoadWeights(torch::nn::Module& m, const std::filesystem::path& path);
+
+}  // namespace grop::learn

@@ -1,0 +1,55 @@
+// `--method ours`: the 3D-aware hypothesis-and-verification method as a GROP method, and its
+// training objective for `grop train --method ours`.
+//
+// Inference (paper Sec. 3.3): M uniformly random rotation hypotheses per pair (50,000 by default,
+// drawn from Rng(seed, pair id) so results do not depend on threads or order), each scored by the
+// verifier; the argmax is the prediction and its score the result's score. `search=fibonacci`
+// uses an equivolumetric super-Fibonacci set instead (the same set for every pair).
+//
+// Training (paper Eq. 6-7): per pair, `train_hypotheses` random rotations with the ground truth
+// among them; InfoNCE with temperature 0.1 over the scores, positives = hypotheses within 15
+// degrees of the ground truth; pairs whose ground-truth angle is 90 degrees or more are left out.
+#pragma once
+
+#include <memory>
+
+#include "grop/learn/trainer.h"
+#include "grop/method.h"
+#include "methods/ours/model.h"
+
+namespace grop::ours {
+
+// The weights shipped with GROP (trained by `grop train --method ours` on GROP-Synth).
+std::string DefaultWeightsPath();
+
+MethodInfo OursMethodInfo();
+std::unique_ptr<Method> CreateOursMethod(const Options& options);
+
+struct OursTrainConfig {
+  int train_hypotheses = 1024;  // per pair (paper: 9,000; fewer for CPU training)
+  int val_hypotheses = 4096;    // per pair for validation accuracy
+  double temperature = 0.1;
+  double positive_deg = 15.0;
+  double max_gt_deg = 90.0;
+  uint64_t seed = 0;
+};
+
+class OursLearned : public learn::LearnedModel {
+ public:
+  OursLearned(const OursConfig& model, const OursTrainConfig& train);
+  torch::nn::Module& module() override { return *net_; }
+  std::vector<torch::Tensor> EncoderParameters() override;
+  std::vector<torch::Tensor> OtherParameters() override;
+  torch::Tensor Loss(const learn::Batch& batch) override;
+  std::vector<Mat3> Predict(const learn::Batch& batch) override;
+  Json Config() const override;
+  OursNet& net() { return net_; }
+
+ private:
+  OursConfig config_;
+  OursTrainConfig train_;
+  OursNet net_;
+  uint64_t step_ = 0;
+};
+
+}  // namespace grop::ours
