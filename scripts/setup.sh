@@ -18,8 +18,10 @@ packages=(
   # LibTorch links the reference BLAS unless an optimised one is present: OpenBLAS made the
   # attention layers 8x faster on these machines.
   libopenblas0-pthread libopenblas-dev
-  # Plots for the reports.
+  # Plots for the reports (gnuplot-nox has the svg and pngcairo terminals).
   gnuplot-nox
+  # The report test opens index.html in a real headless browser (skipped when absent).
+  chromium
 )
 
 missing=()

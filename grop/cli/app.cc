@@ -14,11 +14,12 @@ struct Entry {
   Command (*add)(CLI::App&);
 };
 
-// The table of subcommands. Later issues add: make-pairs, run, report, train, render, methods,
+// The table of subcommands. Later issues add: make-pairs, run, train, render, methods,
 // merge, sweep.
 const Entry kCommands[] = {
     {AddEvalCommand},
     {AddPairsCommand},
+    {AddReportCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the
