@@ -29,6 +29,7 @@ add_library(grop_cli STATIC
   cli/cmd_eval.cc
   cli/cmd_pairs.cc
   cli/cmd_report.cc
+  cli/cmd_sweep.cc
   cli/app.cc
 )
 target_link_libraries(grop_cli PUBLIC grop_core grop_reports CLI11::CLI11)

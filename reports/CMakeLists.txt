@@ -7,6 +7,7 @@ add_library(grop_reports
   plots.cc
   report.cc
   stats.cc
+  sweep.cc
   tables.cc
   text.cc
   write.cc

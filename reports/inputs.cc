@@ -140,9 +140,27 @@ Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::pa
                             in.lists[run.list].name + "\", the only given list holding its pairs");
     }
     run.key = run.method + " " + CanonicalJson(run.options);
-    run.label = MethodLabel(run.method, run.options);
     run.eval = Evaluate(in.lists[run.list], file, path.string());
     in.runs.push_back(std::move(run));
+  }
+
+  // Labels name only the options that tell a method's runs apart: a runner records every option,
+  // defaults included, and a table row reading "ours (checkpoint=..., threads=..., ...)" helps
+  // nobody. The full options stay in the key, the CSV and the provenance.
+  std::map<std::string, std::vector<Run*>> by_method;
+  for (Run& r : in.runs) by_method[r.method].push_back(&r);
+  for (auto& [name, runs] : by_method) {
+    std::set<std::string> varying;
+    for (const Run* a : runs)
+      for (const auto& [k, v] : a->options.items())
+        for (const Run* b : runs)
+          if (!b->options.contains(k) || b->options[k] != v) varying.insert(k);
+    for (Run* r : runs) {
+      Json shown = Json::object();
+      for (const std::string& k : varying)
+        shown[k] = r->options.contains(k) ? r->options[k] : Json("(unset)");
+      r->label = MethodLabel(r->method, shown);
+    }
   }
 
   // Sort lists by name and remap the runs' indices.

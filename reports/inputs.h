@@ -27,9 +27,11 @@ struct Run {
   std::string method;                  // method.name, or the results file's stem
   Json options = Json::object();       // method.options
   std::string key;                     // method + canonical options: one leaderboard row per key
-  std::string label;                   // for people: "name" or "name (k=v, k=v)"
-  int list = -1;                       // index into Inputs::lists
-  EvalReport eval;                     // grop eval's scoring of this file
+  // For people: "name", or "name (k=v, k=v)" with the options whose values differ between the
+  // runs of this method in the report (so runner-recorded defaults do not crowd the tables).
+  std::string label;
+  int list = -1;    // index into Inputs::lists
+  EvalReport eval;  // grop eval's scoring of this file
 };
 
 struct Inputs {

@@ -28,6 +28,6 @@ grop_add_test(grop_core_test
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
-grop_add_test(grop_reports_test reports/report_test.cc)
+grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
 target_link_libraries(grop_reports_test PRIVATE grop_reports)
 add_dependencies(grop_reports_test grop)

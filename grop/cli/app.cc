@@ -15,11 +15,12 @@ struct Entry {
 };
 
 // The table of subcommands. Later issues add: make-pairs, run, train, render, methods,
-// merge, sweep.
+// merge.
 const Entry kCommands[] = {
     {AddEvalCommand},
     {AddPairsCommand},
     {AddReportCommand},
+    {AddSweepCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the

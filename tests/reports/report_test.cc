@@ -218,7 +218,7 @@ TEST(Report, HandCheckedLeaderboardEqualsGropEval) {
   const auto& rows = r.sections[0].rows;
   ASSERT_EQ(rows.size(), 2u);
   const reports::Run& ra = r.inputs.runs[rows[0].run];
-  EXPECT_EQ(ra.label, "alpha (k=3)");
+  EXPECT_EQ(ra.label, "alpha");  // the only alpha run: no options to tell apart
   EXPECT_EQ(rows[0].n, 10);
   EXPECT_EQ(rows[0].failures, 1);
   EXPECT_DOUBLE_EQ(rows[0].acc15_pct.value, 40);
@@ -253,6 +253,20 @@ TEST(Report, HandCheckedLeaderboardEqualsGropEval) {
     EXPECT_LE(std::stod(csv[0].at(std::string(k) + "_lo")), v + 1e-9) << k;
     EXPECT_GE(std::stod(csv[0].at(std::string(k) + "_hi")), v - 1e-9) << k;
   }
+}
+
+TEST(Report, LabelsNameTheOptionsThatTellRunsApart) {
+  TempDir dir;
+  const PairList list = Named(MakeSyntheticPairList(4, {"a"}, 40), "labels");
+  const fs::path lp = WriteList(dir.path(), list);
+  const auto a = WriteRun(dir.path(), "a", list, lp, "m", Repeat({5}, 4), {{"d", 1}, {"h", 2}});
+  const auto b = WriteRun(dir.path(), "b", list, lp, "m", Repeat({5}, 4), {{"d", 1}, {"h", 3}});
+  const auto c = WriteRun(dir.path(), "c", list, lp, "other", Repeat({5}, 4), {{"d", 1}});
+  const Inputs in = LoadInputs({a, b, c}, {});
+  ASSERT_EQ(in.runs.size(), 3u);
+  EXPECT_EQ(in.runs[0].label, "m (h=2)");
+  EXPECT_EQ(in.runs[1].label, "m (h=3)");
+  EXPECT_EQ(in.runs[2].label, "other");
 }
 
 TEST(Report, IdenticalResultsShowNoDifference) {
