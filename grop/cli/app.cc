@@ -14,13 +14,15 @@ struct Entry {
   Command (*add)(CLI::App&);
 };
 
-// The table of subcommands. Later issues add: make-pairs, run, report, train, render, methods,
-// merge, sweep.
+// The table of subcommands. Later issues add: make-pairs, run, train, render, methods,
+// merge.
 const Entry kCommands[] = {
     {AddMakePairsCommand},
     {AddEvalCommand},
     {AddPairsCommand},
     {AddTrainCommand},
+    {AddReportCommand},
+    {AddSweepCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the
