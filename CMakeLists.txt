@@ -5,6 +5,7 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 # Module targets (dependencies point one way, core at the bottom, the command line at the top):
 #   grop_core       grop/          geometry, crops, randomness, file formats, evaluation
 #   grop_cli        grop/cli/      the `grop` program and its subcommands
+#   grop_baselines  baselines/     feature-matching baselines (sparse, dense) and two-view geometry
 # Later modules (renderers/, pairs/, baselines/, methods/, reports/) add their own targets.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -39,6 +40,7 @@ add_custom_target(grop_version_stamp
   COMMENT "Stamping git revision")
 
 add_subdirectory(grop)
+add_subdirectory(baselines)
 
 if(GROP_BUILD_TESTS)
   enable_testing()

@@ -27,3 +27,10 @@ grop_add_test(grop_core_test
 )
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
+
+grop_add_test(grop_baselines_test
+  baselines/matching_test.cc
+  baselines/relative_pose_test.cc
+  baselines/synthetic_views.cc
+)
+target_link_libraries(grop_baselines_test PRIVATE grop_baselines)

@@ -1,0 +1,16 @@
+# grop_baselines: the feature-matching baselines (`sparse`, `dense`) and their shared two-view
+# geometry. Depends on grop_core only. Debian's OpenCV 4.6 build ships no xfeatures2d (no DAISY,
+# BEBLID or SURF), so the detectors and descriptors come from features2d, the flow from video.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc features2d flann calib3d video)
+
+add_library(grop_baselines
+  dense.cc
+  image_mask.cc
+  register.cc
+  relative_pose.cc
+  sparse.cc
+)
+target_include_directories(grop_baselines PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(grop_baselines
+  PUBLIC grop_core
+  PRIVATE opencv_features2d opencv_flann opencv_calib3d opencv_video)

@@ -1,0 +1,195 @@
+// The `sparse` and `dense` methods on images: two views of a textured box, blank crops, swapped
+// views, and their declared options.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "baselines/dense.h"
+#include "baselines/image_mask.h"
+#include "baselines/register.h"
+#include "baselines/sparse.h"
+#include "grop/error.h"
+#include "synthetic_views.h"
+
+namespace grop::baselines {
+namespace {
+
+using grop::testing::AxisAngleDeg;
+using grop::testing::RenderView;
+using grop::testing::TexturedBox;
+
+Mat3 CropK(double f, double cx, double cy) {
+  Mat3 K = Mat3::Identity();
+  K(0, 0) = K(1, 1) = f;
+  K(0, 2) = cx;
+  K(1, 2) = cy;
+  return K;
+}
+
+struct Scene {
+  PairInput pair;
+  Mat3 R_gt;
+};
+
+// The box seen at two poses `angle_deg` apart, about a tilted axis (three faces in view, none
+// too oblique: SIFT stops matching a face seen beyond about 60 degrees), with different crop
+// intrinsics for the two views.
+Scene MakeScene(uint64_t seed, double angle_deg) {
+  const TexturedBox box = TexturedBox::Random(seed);
+  Scene s;
+  const Mat3 R_ref = RotX(-0.35) * RotY(0.35);
+  const Mat3 R_query = AxisAngleDeg(Vec3(0.3, 1.0, 0.2), angle_deg) * R_ref;
+  const Vec3 t(0, 0, 2.2);  // the box fills most of the crop, as the benchmark's crops do
+  s.pair.pair_id = "box-" + std::to_string(seed);
+  s.pair.reference.K_crop = CropK(380, 127.5, 127.5);
+  s.pair.query.K_crop = CropK(400, 125.0, 129.0);
+  s.pair.reference.crop = RenderView(box, s.pair.reference.K_crop, R_ref, t, 256);
+  s.pair.query.crop = RenderView(box, s.pair.query.K_crop, R_query, t, 256);
+  s.R_gt = R_query * R_ref.transpose();
+  return s;
+}
+
+std::unique_ptr<Method> Make(const std::string& name,
+                             const std::vector<std::string>& settings = {}) {
+  for (auto& [info, factory] : FeatureMatchingMethods()) {
+    if (info.name != name) continue;
+    Options options(info.name, info.options);
+    for (const auto& kv : settings) options.SetFromString(kv);
+    return factory(options);
+  }
+  ADD_FAILURE() << "no method " << name;
+  return nullptr;
+}
+
+PairInput Swapped(const PairInput& p) {
+  PairInput s = p;
+  std::swap(s.reference, s.query);
+  return s;
+}
+
+class MethodTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MethodTest, TexturedBoxTwentyDegreesApart) {
+  auto method = Make(GetParam());
+  for (uint64_t seed : {1, 2, 3}) {
+    const Scene s = MakeScene(seed, 20.0);
+    const Prediction p = method->Predict(s.pair);
+    ASSERT_EQ(p.status, Status::kOk) << p.message;
+    EXPECT_LT(GeodesicAngleDeg(p.R, s.R_gt), 5.0) << "seed " << seed;
+    EXPECT_GT(p.score, 0);
+    EXPECT_TRUE(IsRotation(p.R, 1e-9));
+  }
+}
+
+TEST_P(MethodTest, SwappingTheViewsTransposesTheRotation) {
+  auto method = Make(GetParam());
+  const Scene s = MakeScene(4, 20.0);
+  const Prediction a = method->Predict(s.pair);
+  const Prediction b = method->Predict(Swapped(s.pair));
+  ASSERT_EQ(a.status, Status::kOk) << a.message;
+  ASSERT_EQ(b.status, Status::kOk) << b.message;
+  EXPECT_LT(GeodesicAngleDeg(a.R, b.R.transpose()), 2.0);
+}
+
+TEST_P(MethodTest, BlankCropsFallBackToTheIdentity) {
+  auto method = Make(GetParam());
+  PairInput pair;
+  pair.pair_id = "blank";
+  pair.reference.K_crop = pair.query.K_crop = CropK(300, 127.5, 127.5);
+  for (int grey : {0, 128}) {
+    pair.reference.crop = cv::Mat(256, 256, CV_8UC3, cv::Scalar::all(grey));
+    pair.query.crop = pair.reference.crop.clone();
+    const Prediction p = method->Predict(pair);
+    EXPECT_EQ(p.status, Status::kFallback) << grey;
+    EXPECT_EQ(p.R, Mat3::Identity());
+    EXPECT_NE(p.message.find("too few"), std::string::npos) << p.message;
+  }
+}
+
+TEST_P(MethodTest, IsDeterministic) {
+  auto a = Make(GetParam()), b = Make(GetParam());
+  const Scene s = MakeScene(5, 30.0), other = MakeScene(6, 10.0);
+  const Prediction first = a->Predict(s.pair);
+  a->Predict(other.pair);
+  EXPECT_EQ(first.R, a->Predict(s.pair).R);
+  EXPECT_EQ(first.R, b->Predict(s.pair).R);
+}
+
+TEST_P(MethodTest, EveryOptionIsDeclaredWithHelpAndADefault) {
+  for (const auto& [info, factory] : FeatureMatchingMethods()) {
+    if (info.name != GetParam()) continue;
+    EXPECT_FALSE(info.description.empty());
+    EXPECT_EQ(info.crop_size_option, "crop_size");
+    EXPECT_FALSE(info.internally_parallel);
+    EXPECT_FALSE(info.wants_full_images);
+    for (const auto& spec : info.options) {
+      EXPECT_FALSE(spec.help.empty()) << spec.name;
+      EXPECT_FALSE(spec.default_value.is_null()) << spec.name;
+    }
+    Options options(info.name, info.options);
+    for (const char* key : {"threshold", "confidence", "min_inliers", "estimator", "crop_size"})
+      EXPECT_NO_THROW(options.Values().at(key)) << key;
+    EXPECT_NE(factory(options), nullptr);
+    return;
+  }
+  FAIL() << "not registered";
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, MethodTest, ::testing::Values("sparse", "dense"));
+
+// The 5-degree bound of the issue is for the defaults (above); the other detectors and the
+// approximate (FLANN/LSH) search must still get within 10 (akaze with LSH: 6.3 degrees here).
+TEST(SparseTest, EveryDetectorAndMatcherRecoversTheRotation) {
+  const Scene s = MakeScene(7, 20.0);
+  for (const std::string det : {"sift", "rootsift", "orb", "akaze", "kaze", "brisk"}) {
+    for (const std::string matcher : {"bf", "flann"}) {
+      auto method = Make("sparse", {"detector=" + det, "matcher=" + matcher});
+      const Prediction p = method->Predict(s.pair);
+      ASSERT_EQ(p.status, Status::kOk) << det << "/" << matcher << ": " << p.message;
+      EXPECT_LT(GeodesicAngleDeg(p.R, s.R_gt), 10.0) << det << "/" << matcher;
+    }
+  }
+}
+
+TEST(SparseTest, KeypointsStayOffThePadding) {
+  const Scene s = MakeScene(8, 0.0);
+  SparseMatcher matcher{SparseOptions()};
+  const auto features = matcher.Extract(s.pair.reference.crop);
+  ASSERT_GT(features.keypoints.size(), 50u);
+  const cv::Mat content = ContentMask(s.pair.reference.crop, 0);
+  for (const auto& kp : features.keypoints)
+    EXPECT_TRUE(content.at<uint8_t>(cvRound(kp.pt.y), cvRound(kp.pt.x)))
+        << kp.pt.x << ", " << kp.pt.y;
+}
+
+TEST(SparseTest, BadOptionsAreRefused) {
+  Options options("sparse", SparseMethodInfo().options);
+  EXPECT_THROW(options.Set("detector", "surf"), UsageError);
+  EXPECT_THROW(options.Set("ratio", 1.5), UsageError);
+  SparseOptions o;
+  o.matcher = "kd";
+  EXPECT_THROW(o.Check(), UsageError);
+}
+
+TEST(DenseTest, EvenWindowIsRefused) {
+  Options options("dense", DenseMethodInfo().options);
+  options.Set("window", 16);
+  EXPECT_THROW(DenseMethod{options}, UsageError);
+}
+
+TEST(ImageMaskTest, PaddingIsMaskedAndDarkSpecksAreKept) {
+  cv::Mat img(64, 64, CV_8UC3, cv::Scalar::all(0));
+  img(cv::Rect(10, 0, 44, 64)).setTo(cv::Scalar(40, 50, 60));
+  img.at<cv::Vec3b>(30, 30) = cv::Vec3b(0, 0, 0);  // a black pixel of the content
+  img.at<cv::Vec3b>(20, 20) = cv::Vec3b(0, 0, 1);  // not zero in every channel
+  const cv::Mat m0 = ContentMask(img, 0), m2 = ContentMask(img, 2);
+  EXPECT_EQ(m0.at<uint8_t>(5, 5), 0);
+  EXPECT_EQ(m0.at<uint8_t>(5, 10), 255);
+  EXPECT_EQ(m0.at<uint8_t>(30, 30), 255);
+  EXPECT_EQ(m2.at<uint8_t>(5, 11), 0);
+  EXPECT_EQ(m2.at<uint8_t>(5, 12), 255);
+  EXPECT_EQ(cv::countNonZero(m0), 44 * 64);
+}
+
+}  // namespace
+}  // namespace grop::baselines
