@@ -19,8 +19,10 @@
 // object's surface by more than a few pyramid levels' worth, and under in-plane rotation; the
 // benchmark's pairs go up to 90 degrees. Descriptor matching on the grid finds the coarse match
 // wherever it is, and the local refinement gives flow's sub-pixel accuracy where it is valid.
-// The measured comparison on the synthetic textured box is in the README ("Feature-matching
-// baselines").
+// (This is reasoning, not a measurement: a DIS/Farneback variant was not built for comparison.)
+// Measured on the synthetic textured box (tests/baselines; 3 textures x poses 10, 20, 30 degrees
+// apart): mean error 1.8 degrees for dense (1.6 for sparse); at 45 degrees both find fewer than
+// 10 matches.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -34,3 +34,11 @@ grop_add_test(grop_baselines_test
   baselines/synthetic_views.cc
 )
 target_link_libraries(grop_baselines_test PRIVATE grop_baselines)
+
+# Google Benchmark targets (not part of ctest): build with GROP_BUILD_BENCHMARKS=ON.
+if(GROP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(grop_matching_bench baselines/matching_bench.cc baselines/synthetic_views.cc)
+  target_include_directories(grop_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(grop_matching_bench PRIVATE grop_baselines benchmark::benchmark)
+endif()
