@@ -6,6 +6,7 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 #   grop_core       grop/          geometry, crops, randomness, file formats, evaluation
 #   grop_cli        grop/cli/      the `grop` program and its subcommands
 #   grop_reports    reports/       leaderboards, paper tables, paired tests, curves, HTML report
+#   grop_baselines  baselines/     feature-matching baselines (sparse, dense) and two-view geometry
 # Later modules (renderers/, pairs/, baselines/, methods/, reports/) add their own targets.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -46,6 +47,7 @@ add_subdirectory(grop)
 add_subdirectory(pairs)
 add_subdirectory(methods)
 add_subdirectory(reports)
+add_subdirectory(baselines)
 
 if(GROP_BUILD_TESTS)
   enable_testing()
