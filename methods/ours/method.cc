@@ -6,6 +6,7 @@
 #include "grop/files.h"
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
+#include "methods/ours/fast_verify.h"
 
 #ifndef GROP_SOURCE_DIR
 #define GROP_SOURCE_DIR "."
@@ -75,7 +76,9 @@ class OursMethod : public Method {
       hyps = RandomRotations(static_cast<int>(hypotheses_), rng);
       rots = learn::RotationsToTensor(hyps);
     }
-    const torch::Tensor s = net_->Score(vq, vr, rots, chunk_);
+    // The fast path (precomputed first aggregation layer) whenever the model has the module.
+    const torch::Tensor s = config_.aggregation ? FastVerifier(net_, vq, vr).Score(rots)
+                                                : net_->Score(vq, vr, rots, chunk_);
     const int64_t best = s.argmax().item<int64_t>();
     Prediction p;
     p.R = learn::TensorToRotation(rots[best]);

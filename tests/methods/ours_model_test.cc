@@ -98,3 +98,28 @@ TEST(OursModel, ConfigRoundTripsAndRejectsInconsistentSizes) {
 
 }  // namespace
 }  // namespace grop::ours
+
+#include "methods/ours/fast_verify.h"
+
+namespace grop::ours {
+namespace {
+
+TEST(OursFastVerifier, EqualsTheNaiveRotateThenAggregatePath) {
+  torch::manual_seed(5);
+  OursNet net(OursConfig{});  // paper sizes: 16 x 8^3 volumes, 384 -> 32 -> 32 aggregation
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
+  Rng rng(8);
+  std::vector<Mat3> hyps = RandomRotations(300, rng);
+  hyps[0] = Mat3::Identity();
+  hyps[1] = RotZ(std::acos(-1.0) / 2);
+  const torch::Tensor rots = learn::RotationsToTensor(hyps);
+  const torch::Tensor naive = net->Score(vq, vr, rots, 128);
+  const torch::Tensor fast = FastVerifier(net, vq, vr).Score(rots);
+  EXPECT_LT((naive - fast).abs().max().item<double>(), 1e-4);
+  EXPECT_EQ(naive.argmax().item<int64_t>(), fast.argmax().item<int64_t>());
+}
+
+}  // namespace
+}  // namespace grop::ours

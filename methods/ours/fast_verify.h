@@ -1,0 +1,40 @@
+// Fast verification of rotation hypotheses for the 3D-aware method, equal to OursNet::Score up to
+// float rounding.
+//
+// The naive path rotates the 16 x 8 x 8 x 8 reference volume per hypothesis (affine grid +
+// trilinear grid sample: ~1 MFLOP) and then applies the aggregation's first 1x1 conv on the
+// 384-channel planes (~0.8 MFLOP). That conv is linear, and the rotation only resamples space, so
+// the two commute: per pair, the conv's weights are applied to every reference voxel once,
+// U[y][axis][slice][k] = sum_c W1[k, axis, c, slice] V_r[c, y] (a [512 x 16] x [16 x 768] product),
+// and per hypothesis each output voxel x = (d, h, w) gathers, at its sample point R^T x, the
+// trilinear blend of three precomputed 32-vectors (slice d of axis D, h of H, w of W) into the
+// plane positions (h, w), (d, w) and (d, h). That is ~0.4 MFLOP of contiguous 32-float blends per
+// hypothesis, then ReLU, the second 1x1 conv, normalisation and the cosine with the query as
+// before. Zero padding is exact: corners outside the volume contribute nothing, as in grid_sample.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "methods/ours/model.h"
+
+namespace grop::ours {
+
+class FastVerifier {
+ public:
+  // Precomputes the per-pair tables. Requires config.aggregation (the ablation without it uses
+  // OursNet::Score). vol_q, vol_r: [1, C, S, S, S].
+  FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r);
+  // Scores [M] of rotations rots [M, 3, 3] (query from reference), parallel over hypotheses with
+  // LibTorch's intra-op threads.
+  torch::Tensor Score(const torch::Tensor& rots) const;
+
+ private:
+  int s_ = 8, k_ = 32;
+  std::vector<float> u_;      // [S^3][3][S][K]
+  std::vector<float> b1_;     // [K]
+  std::vector<float> w2_;     // [K][K]
+  std::vector<float> b2_;     // [K]
+  std::vector<float> query_;  // [S*S][K], L2-normalised query embedding
+};
+
+}  // namespace grop::ours

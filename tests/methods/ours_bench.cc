@@ -1,0 +1,74 @@
+// Speed of the 3D-aware verifier's hot paths with the default (paper-sized) configuration:
+// encoding both views into volumes, and scoring hypotheses (rotate + aggregate + cosine).
+// Random weights: speed does not depend on their values.
+#include <benchmark/benchmark.h>
+
+#include "grop/learn/tensor.h"
+#include "grop/random.h"
+#include "methods/ours/fast_verify.h"
+#include "methods/ours/model.h"
+
+namespace {
+
+using grop::ours::OursConfig;
+using grop::ours::OursNet;
+
+void BM_OursVolumes(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(static_cast<int>(state.range(0)));
+  OursNet net{OursConfig{}};
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor a = torch::randn({1, 3, 128, 128}), b = torch::randn({1, 3, 128, 128});
+  for (auto _ : state) benchmark::DoNotOptimize(net->Volumes(a, b, false));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_OursVolumes)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// Hypotheses scored per second; range(0) hypotheses per call, range(1) threads.
+void BM_OursScore(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(static_cast<int>(state.range(1)));
+  OursNet net{OursConfig{}};
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
+  grop::Rng rng(1);
+  const torch::Tensor rots =
+      grop::learn::RotationsToTensor(grop::RandomRotations(static_cast<int>(state.range(0)), rng));
+  for (auto _ : state) benchmark::DoNotOptimize(net->Score(vq, vr, rots));
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+// The same with the precomputed first aggregation layer (fast_verify.h).
+void BM_OursFastScore(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(static_cast<int>(state.range(1)));
+  OursNet net{OursConfig{}};
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
+  grop::Rng rng(1);
+  const torch::Tensor rots =
+      grop::learn::RotationsToTensor(grop::RandomRotations(static_cast<int>(state.range(0)), rng));
+  for (auto _ : state) {
+    grop::ours::FastVerifier v(net, vq, vr);  // per-pair precomputation included
+    benchmark::DoNotOptimize(v.Score(rots));
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_OursFastScore)
+    ->Args({4096, 1})
+    ->Args({4096, 2})
+    ->Args({50000, 1})
+    ->Args({50000, 2})
+    ->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_OursScore)
+    ->Args({4096, 1})
+    ->Args({4096, 2})
+    ->Args({50000, 2})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
