@@ -21,6 +21,10 @@ namespace grop::ours {
 
 class FastVerifier {
  public:
+  // Whether the configuration has what the fast path needs (aggregation, agg_dim 16, 32 or 64).
+  static bool Supports(const OursConfig& c) {
+    return c.aggregation && (c.agg_dim == 16 || c.agg_dim == 32 || c.agg_dim == 64);
+  }
   // Precomputes the per-pair tables. Requires config.aggregation (the ablation without it uses
   // OursNet::Score). vol_q, vol_r: [1, C, S, S, S].
   FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r);

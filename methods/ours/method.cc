@@ -77,8 +77,8 @@ class OursMethod : public Method {
       rots = learn::RotationsToTensor(hyps);
     }
     // The fast path (precomputed first aggregation layer) whenever the model has the module.
-    const torch::Tensor s = config_.aggregation ? FastVerifier(net_, vq, vr).Score(rots)
-                                                : net_->Score(vq, vr, rots, chunk_);
+    const torch::Tensor s = FastVerifier::Supports(config_) ? FastVerifier(net_, vq, vr).Score(rots)
+                                                            : net_->Score(vq, vr, rots, chunk_);
     const int64_t best = s.argmax().item<int64_t>();
     Prediction p;
     p.R = learn::TensorToRotation(rots[best]);
