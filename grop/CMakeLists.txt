@@ -5,10 +5,14 @@ add_library(grop_core
   files.cc
   json_fields.cc
   method.cc
+  method_registry.cc
   pair_list.cc
+  plugin_loader.cc
+  progress.cc
   random.cc
   results.cc
   rotation.cc
+  runner.cc
   sha256.cc
   version.cc
   view_loader.cc
@@ -18,19 +22,30 @@ target_include_directories(grop_core PUBLIC ${PROJECT_SOURCE_DIR}
 target_link_libraries(grop_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
          Threads::Threads
-  PRIVATE OpenSSL::Crypto)
+  PRIVATE OpenSSL::Crypto ${CMAKE_DL_LIBS})
 set_source_files_properties(version.cc PROPERTIES
   COMPILE_DEFINITIONS "GROP_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 add_dependencies(grop_core grop_version_stamp)
+
+# Every built-in method, registered by name in one place (builtin_methods.cc). Modules that provide
+# methods (baselines/, methods/) are linked here, and each adds one line to builtin_methods.cc.
+add_library(grop_builtin_methods STATIC
+  builtin_methods.cc
+  trivial_methods.cc
+)
+target_link_libraries(grop_builtin_methods PUBLIC grop_core)
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
 # library).
 add_library(grop_cli STATIC
   cli/cmd_eval.cc
+  cli/cmd_methods.cc
   cli/cmd_pairs.cc
+  cli/cmd_run.cc
+  cli/method_setup.cc
   cli/app.cc
 )
-target_link_libraries(grop_cli PUBLIC grop_core CLI11::CLI11)
+target_link_libraries(grop_cli PUBLIC grop_core grop_builtin_methods CLI11::CLI11)
 
 add_executable(grop cli/main.cc)
 target_link_libraries(grop PRIVATE grop_cli)

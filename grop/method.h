@@ -15,10 +15,12 @@
 // (random.h: Rng(options seed, pair_id)), never from time or thread.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -113,9 +115,27 @@ struct MethodInfo {
   std::string crop_size_option;
 };
 
+// What the runner tells an instance about the run, once, before its first pair. Methods that need
+// none of it ignore it (the default Begin does nothing).
+struct RunContext {
+  std::filesystem::path results;  // the results CSV being written ("" outside a run)
+  int worker = 0;                 // this instance's worker index, 0-based
+  int workers = 1;                // number of instances in the run
+  double time_limit_s = 0.0;      // per-pair time limit, seconds (0 = none)
+};
+
+// Thrown by a method when going on is pointless (a plugin that cannot start, a model file that
+// is missing): the runner stops the whole run with this message instead of writing an error row,
+// so the pair is retried by `grop run --resume` once the cause is fixed.
+class MethodFatalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class Method {
  public:
   virtual ~Method() = default;
+  virtual void Begin(const RunContext& /*context*/) {}
   // Must not throw for ordinary failures (return status kError or kFallback with a message);
   // an exception is still caught by the runner and recorded as an error row.
   virtual Prediction Predict(const PairInput& pair) = 0;

@@ -27,3 +27,9 @@ grop_add_test(grop_core_test
 )
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
+
+# The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
+add_library(grop_run_fixture STATIC grop/run_fixture.cc)
+target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
+grop_add_test(grop_runner_test grop/runner_test.cc)
+target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)

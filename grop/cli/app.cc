@@ -14,11 +14,12 @@ struct Entry {
   Command (*add)(CLI::App&);
 };
 
-// The table of subcommands. Later issues add: make-pairs, run, report, train, render, methods,
-// merge, sweep.
+// The table of subcommands. Later issues add: make-pairs, report, train, render, sweep.
 const Entry kCommands[] = {
     {AddEvalCommand},
     {AddPairsCommand},
+    {AddRunCommand},
+    {AddMethodsCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the

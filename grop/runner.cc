@@ -1,0 +1,338 @@
+#include "grop/runner.h"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <mutex>
+#include <optional>
+#include <ostream>
+#include <set>
+#include <thread>
+#include <unordered_map>
+
+#include "grop/error.h"
+#include "grop/files.h"
+#include "grop/progress.h"
+#include "grop/results.h"
+#include "grop/view_loader.h"
+
+namespace grop {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+using Clock = std::chrono::steady_clock;
+
+ResultRow RunOne(Method& method, const PairInput& in, double time_limit_s) {
+  ResultRow row;
+  row.pair_id = in.pair_id;
+  row.status = Status::kError;
+  row.score = std::nan("");
+  const auto t0 = Clock::now();
+  Prediction p;
+  std::string failure;
+  try {
+    p = method.Predict(in);
+  } catch (const MethodFatalError&) {
+    throw;
+  } catch (const std::exception& e) {
+    failure = std::string("exception: ") + e.what();
+  } catch (...) {
+    failure = "exception of unknown type";
+  }
+  row.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (!failure.empty()) {
+    row.message = failure;
+    return row;
+  }
+  if (time_limit_s > 0 && row.time_s > time_limit_s) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "took %.3f s, over the per-pair time limit of %g s", row.time_s,
+                  time_limit_s);
+    row.message = buf;
+    return row;
+  }
+  if (p.status == Status::kError) {
+    row.message = p.message.empty() ? "the method reported an error" : p.message;
+    return row;
+  }
+  std::string why;
+  if (!p.R.allFinite()) {
+    row.message = "the method returned an R with NaN or infinite entries";
+    return row;
+  }
+  if (!IsRotation(p.R, 1e-3, &why)) {
+    row.message = "the method returned an R that is not a rotation: " + why;
+    return row;
+  }
+  row.R = p.R;
+  row.score = p.score;
+  row.status = p.status;
+  row.message = p.message;
+  return row;
+}
+
+Json SessionJson(const RunOptions& o, int threads, const std::string& start) {
+  Json info = BuildAndMachineInfo();
+  return {{"start_time", start},
+          {"end_time", nullptr},
+          {"status", "running"},
+          {"threads", threads},
+          {"limit", o.limit},
+          {"time_limit_s", o.time_limit_s},
+          {"resumed", false},
+          {"grop_version", info["grop_version"]},
+          {"git_revision", info["git_revision"]},
+          {"build_type", info["build_type"]},
+          {"machine", info["machine"]}};
+}
+
+// Why a previous run's provenance does not fit this run, or "".
+std::string Mismatch(const Json& prev, const Json& now) {
+  auto get = [](const Json& j, const char* a, const char* b) -> Json {
+    if (!j.is_object() || !j.contains(a) || !j[a].is_object() || !j[a].contains(b)) return nullptr;
+    return j[a][b];
+  };
+  const Json pm = get(prev, "method", "name"), nm = get(now, "method", "name");
+  if (pm != nm) return "it was made with method " + pm.dump() + ", this run is " + nm.dump();
+  const Json po = get(prev, "method", "options"), no = get(now, "method", "options");
+  if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
+  const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");
+  if (ps != ns)
+    return "it was made on pair list sha256 " + ps.dump() + ", this run's list is " + ns.dump();
+  const Json pa = prev.value("shard", Json()), na = now.value("shard", Json());
+  if (pa != na) return "it is shard " + pa.dump() + ", this run is shard " + na.dump();
+  return "";
+}
+
+}  // namespace
+
+void RequestStop() {
+  g_stop = 1;
+}
+bool StopRequested() {
+  return g_stop != 0;
+}
+void ClearStopRequest() {
+  g_stop = 0;
+}
+
+void RunOptions::Check() const {
+  if (out.empty()) throw UsageError("no results file given (--out)");
+  if (threads < 1) throw UsageError("--threads must be at least 1, got " + std::to_string(threads));
+  if (limit < -1) throw UsageError("--limit must be at least 0");
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count)
+    throw UsageError("--shard I/N needs N >= 1 and 0 <= I < N, got " + std::to_string(shard_index) +
+                     "/" + std::to_string(shard_count));
+  if (!(time_limit_s >= 0)) throw UsageError("--time-limit must be 0 (none) or positive");
+}
+
+void ParseShard(const std::string& text, int* index, int* count) {
+  const auto slash = text.find('/');
+  auto bad = [&] {
+    throw UsageError("--shard expects I/N with 0 <= I < N (e.g. 0/4), got \"" + text + "\"");
+  };
+  if (slash == std::string::npos) bad();
+  try {
+    size_t a = 0, b = 0;
+    const std::string i = text.substr(0, slash), n = text.substr(slash + 1);
+    *index = std::stoi(i, &a);
+    *count = std::stoi(n, &b);
+    if (a != i.size() || b != n.size()) bad();
+  } catch (const std::logic_error&) {
+    bad();
+  }
+  if (*count < 1 || *index < 0 || *index >= *count) bad();
+}
+
+RunMethod RunMethodFromRegistry(const MethodRegistry& registry, const std::string& name,
+                                const Options& options) {
+  const MethodEntry& e = registry.Get(name);
+  RunMethod m;
+  m.info = e.info;
+  m.options = options;
+  m.source = e.source;
+  m.source_sha256 = e.source_sha256;
+  m.create = [&registry, name, options] { return registry.Create(name, options); };
+  return m;
+}
+
+std::vector<size_t> SelectPairs(const PairList& list, int shard_index, int shard_count,
+                                int64_t limit) {
+  std::vector<size_t> out;
+  for (size_t i = static_cast<size_t>(shard_index); i < list.pairs.size();
+       i += static_cast<size_t>(shard_count)) {
+    if (limit >= 0 && static_cast<int64_t>(out.size()) >= limit) break;
+    out.push_back(i);
+  }
+  return out;
+}
+
+RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOptions& o) {
+  o.Check();
+  const auto wall0 = Clock::now();
+  RunSummary summary;
+  const int crop_size = CropSizeFor(method.info, method.options);
+  const int workers = method.info.internally_parallel ? 1 : o.threads;
+  const auto prov_path = ProvenancePath(o.out);
+
+  // What this run is, for provenance and for checking a resumed file.
+  Json prov = {
+      {"format", kProvenanceFormat},
+      {"version", kProvenanceVersion},
+      {"method",
+       {{"name", method.info.name},
+        {"options", method.options.Values()},
+        {"source", method.source}}},
+      {"pairs",
+       {{"name", list.name},
+        {"sha256", list.sha256},
+        {"count", list.pairs.size()},
+        {"path", list.source.empty()
+                     ? std::string()
+                     : std::filesystem::absolute(list.source).lexically_normal().string()}}},
+      {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
+  if (!method.source_sha256.empty()) prov["method"]["source_sha256"] = method.source_sha256;
+
+  // The selection and what is already done.
+  const std::vector<size_t> selected = SelectPairs(list, o.shard_index, o.shard_count, o.limit);
+  summary.selected = selected.size();
+  std::set<std::string> done;
+  Json sessions = Json::array();
+  std::error_code ec;
+  const bool exists = std::filesystem::exists(o.out, ec);
+  const bool nonempty = exists && std::filesystem::file_size(o.out, ec) > 0;
+  if (nonempty && !o.resume)
+    throw UsageError(o.out.string() +
+                     " already exists; pass --resume to continue it, or remove it first");
+  if (nonempty) {
+    const auto prev = ReadProvenance(o.out);
+    if (!prev)
+      throw UsageError("cannot resume " + o.out.string() + ": it has no provenance file (" +
+                       prov_path.string() + "), so it cannot be checked against this run");
+    if (const std::string why = Mismatch(*prev, prov); !why.empty())
+      throw UsageError("refusing to resume " + o.out.string() + ": " + why);
+    if (prev->contains("sessions") && (*prev)["sessions"].is_array())
+      sessions = (*prev)["sessions"];
+    const ResultsFile rf = ReadResults(o.out);
+    if (rf.truncated_tail_bytes) std::filesystem::resize_file(o.out, rf.complete_bytes);
+    std::set<std::string> in_shard;
+    for (size_t i = static_cast<size_t>(o.shard_index); i < list.pairs.size();
+         i += static_cast<size_t>(o.shard_count))
+      in_shard.insert(list.pairs[i].id);
+    for (const ResultRow& r : rf.rows) {
+      if (!in_shard.count(r.pair_id))
+        throw FormatError(o.out.string(), "line " + std::to_string(r.line),
+                          "pair \"" + r.pair_id + "\" is not in this shard of the pair list");
+      if (!done.insert(r.pair_id).second)
+        throw FormatError(o.out.string(), "line " + std::to_string(r.line),
+                          "pair \"" + r.pair_id + "\" appears twice");
+    }
+  }
+  std::vector<size_t> todo;
+  for (size_t i : selected) {
+    if (done.count(list.pairs[i].id))
+      ++summary.already_done;
+    else
+      todo.push_back(i);
+  }
+
+  const std::string start = UtcTimestamp();
+  Json session = SessionJson(o, workers, start);
+  session["resumed"] = nonempty;
+  session["already_done"] = summary.already_done;
+  prov["status"] = "running";
+  prov["start_time"] = sessions.empty() ? start : sessions.front().value("start_time", start);
+  prov["end_time"] = nullptr;
+  const Json build = BuildAndMachineInfo();
+  for (const auto& [k, v] : build.items()) prov[k] = v;
+  prov["threads"] = workers;
+  auto write_prov = [&](const std::string& status) {
+    Json s = session;
+    s["status"] = status;
+    if (status != "running") s["end_time"] = UtcTimestamp();
+    s["rows_written"] = summary.ran;
+    Json all = sessions;
+    all.push_back(s);
+    Json p = prov;
+    p["status"] = status;
+    p["end_time"] = s["end_time"];
+    p["sessions"] = all;
+    p["counts"] = {{"selected", summary.selected},
+                   {"done", summary.already_done + summary.ran},
+                   {"ok_this_session", summary.ok},
+                   {"fallback_this_session", summary.fallback},
+                   {"error_this_session", summary.error}};
+    WriteFileAtomic(prov_path, p.dump(2) + "\n");
+  };
+
+  // Instances before anything is written: a method that cannot start fails the run cleanly.
+  std::vector<std::unique_ptr<Method>> instances;
+  for (int w = 0; w < workers; ++w) {
+    instances.push_back(method.create());
+    RunContext ctx;
+    ctx.results = o.out;
+    ctx.worker = w;
+    ctx.workers = workers;
+    ctx.time_limit_s = o.time_limit_s;
+    instances.back()->Begin(ctx);
+  }
+
+  ResultsAppender appender(o.out);
+  write_prov("running");
+
+  const std::filesystem::path root = DatasetRoot(list);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> halt{false};
+  std::mutex mu;  // guards appender, progress, summary, fatal
+  std::optional<std::string> fatal;
+  Progress progress(o.progress, o.progress_tty, o.progress_interval_s, todo.size(), "grop run");
+
+  auto work = [&](int w) {
+    Method& m = *instances[w];
+    while (!halt.load() && !StopRequested()) {
+      const size_t k = next.fetch_add(1);
+      if (k >= todo.size()) break;
+      const Pair& pair = list.pairs[todo[k]];
+      try {
+        PairInput in;
+        in.pair_id = pair.id;
+        const bool full = method.info.wants_full_images;
+        in.reference = MakeViewInput(root, pair.reference, crop_size, full);
+        in.query = MakeViewInput(root, pair.query, crop_size, full);
+        const ResultRow row = RunOne(m, in, o.time_limit_s);
+        std::lock_guard lock(mu);
+        appender.Append(row);
+        ++summary.ran;
+        summary.ok += row.status == Status::kOk;
+        summary.fallback += row.status == Status::kFallback;
+        summary.error += row.status == Status::kError;
+        progress.Add(row.status == Status::kError);
+      } catch (const std::exception& e) {
+        std::lock_guard lock(mu);
+        if (!fatal) fatal = "pair \"" + pair.id + "\": " + e.what();
+        halt = true;
+      }
+    }
+  };
+  if (workers == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int w = 0; w < workers; ++w) pool.emplace_back(work, w);
+    for (auto& t : pool) t.join();
+  }
+  instances.clear();  // ends plugin processes before the final provenance
+  if (!todo.empty()) progress.Finish();
+  summary.interrupted = !fatal && summary.ran < todo.size();
+  summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  if (fatal) {
+    write_prov("failed");
+    throw std::runtime_error(*fatal);
+  }
+  write_prov(summary.interrupted ? "interrupted" : "complete");
+  return summary;
+}
+
+}  // namespace grop

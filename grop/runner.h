@@ -1,0 +1,98 @@
+// The runner behind `grop run`: one method over a pair list, in parallel, to a results CSV with
+// its provenance JSON beside it (results.h; DESIGN.md, "Contracts").
+//
+// - Workers: `threads` workers, each with its own Method instance, take pairs in list order from a
+//   shared counter. A method whose MethodInfo says internally_parallel gets one instance and one
+//   pair at a time (it uses the threads itself).
+// - Inputs: each view through MakeViewInput (view_loader.h), crop side CropSizeFor(info, options).
+//   An input that cannot be loaded (missing image) stops the run with an error naming the file:
+//   it is the dataset's fault, not the method's, and no row is written, so --resume retries it.
+// - Isolation: an exception from Predict, a status `error`, an R that is not finite or not a
+//   rotation (within 1e-3, as evaluation checks), or a pair that took longer than time_limit_s
+//   becomes an `error` row with a message, and the run goes on. MethodFatalError stops the run.
+//   The time limit is checked when Predict returns (threads cannot be killed safely); methods
+//   that can stop early read it from RunContext, and the `exec` method kills its process.
+// - Output: every finished row is appended and flushed at once (ResultsAppender), in completion
+//   order. Provenance is written atomically when the run starts (status "running") and again at
+//   its end ("complete", "interrupted" or "failed").
+// - Selection: shard I of N takes the pairs whose index in the list is I modulo N (0 <= I < N),
+//   then `limit` keeps the first pairs of that selection. Both depend only on the list, so a shard
+//   is the same set on every machine and on every resumption.
+// - Resume: the pairs already in the results file are skipped; an incomplete last line (a killed
+//   run) is cut off first. Results made with another method, other options, another pair list or
+//   another shard are refused with a message saying which. Without `resume`, an existing non-empty
+//   results file is refused.
+// - Interruption: RequestStop() (async-signal-safe; `grop run` calls it on SIGINT and SIGTERM)
+//   lets in-flight pairs finish and be written, starts no new one, and RunPairs returns with
+//   `interrupted` set.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grop/method_registry.h"
+#include "grop/pair_list.h"
+
+namespace grop {
+
+struct RunOptions {
+  std::filesystem::path out;  // results CSV; provenance at ProvenancePath(out)
+  int threads = 1;            // workers (>= 1)
+  int64_t limit = -1;         // run at most this many pairs of the selection (-1 = all)
+  bool resume = false;
+  int shard_index = 0, shard_count = 1;  // 0 <= shard_index < shard_count
+  double time_limit_s = 0.0;             // per pair, seconds (0 = none)
+  // Progress on `progress` (nullptr = none): a redrawn bar when progress_tty, else one plain line
+  // every progress_interval_s seconds and one at the end.
+  std::ostream* progress = nullptr;
+  bool progress_tty = false;
+  double progress_interval_s = 10.0;
+
+  void Check() const;  // throws UsageError
+};
+
+// "I/N" -> (I, N); throws UsageError naming the problem.
+void ParseShard(const std::string& text, int* index, int* count);
+
+// The method to run: its description, checked options and how to make an instance.
+struct RunMethod {
+  MethodInfo info;
+  Options options;
+  std::function<std::unique_ptr<Method>()> create;
+  std::string source = "builtin", source_sha256;  // for provenance
+};
+RunMethod RunMethodFromRegistry(const MethodRegistry& registry, const std::string& name,
+                                const Options& options);
+
+struct RunSummary {
+  size_t selected = 0;                     // pairs in the shard after the limit
+  size_t already_done = 0;                 // found in the results file on resume
+  size_t ran = 0;                          // rows written by this run
+  size_t ok = 0, fallback = 0, error = 0;  // of the rows written by this run
+  bool interrupted = false;
+  double wall_s = 0.0;
+};
+
+// Indices into list.pairs of shard I of N, in list order, after `limit`.
+std::vector<size_t> SelectPairs(const PairList& list, int shard_index, int shard_count,
+                                int64_t limit);
+
+// Runs; throws on failures that stop the run (bad options, refused resume, an input that cannot
+// be loaded, MethodFatalError, a write error) after writing the provenance with status "failed"
+// when it had started.
+RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOptions& options);
+
+// Stop requests (async-signal-safe).
+void RequestStop();
+bool StopRequested();
+void ClearStopRequest();
+
+// Provenance format written beside results.
+inline constexpr const char* kProvenanceFormat = "grop-results-provenance";
+inline constexpr int kProvenanceVersion = 1;
+
+}  // namespace grop

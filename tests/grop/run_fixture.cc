@@ -1,0 +1,44 @@
+#include "run_fixture.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "grop/random.h"
+#include "test_util.h"
+
+namespace grop::testing {
+
+PairList WriteRunnablePairList(const std::filesystem::path& dir, int n, uint64_t seed) {
+  PairList list = MakeSyntheticPairList(n, {"cat", "duck"}, seed);
+  std::set<std::string> images;
+  for (const Pair& p : list.pairs) {
+    images.insert(p.reference.image);
+    images.insert(p.query.image);
+  }
+  for (const std::string& img : images) {
+    const auto path = dir / img;
+    std::filesystem::create_directories(path.parent_path());
+    Rng rng(seed, img);
+    auto c = [&] { return static_cast<double>(rng.Below(256)); };
+    cv::Mat m(480, 640, CV_8UC3, cv::Scalar(c(), c(), c()));
+    for (int k = 0; k < 6; ++k)
+      cv::circle(m, {static_cast<int>(rng.Below(640)), static_cast<int>(rng.Below(480))},
+                 20 + static_cast<int>(rng.Below(80)), cv::Scalar(c(), c(), c()), -1);
+    cv::imwrite(path.string(), m, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  }
+  WritePairList(dir / "pairs.json", list);
+  return ReadPairList(dir / "pairs.json");
+}
+
+std::map<std::string, std::string> RowsWithoutTime(const std::filesystem::path& results_csv) {
+  std::map<std::string, std::string> out;
+  for (ResultRow row : ReadResults(results_csv).rows) {
+    row.time_s = 0;
+    row.line = 0;
+    out[row.pair_id] = FormatResultRow(row);
+  }
+  return out;
+}
+
+}  // namespace grop::testing

@@ -1,0 +1,22 @@
+// Test data for runs: a synthetic pair list whose images exist (small PNGs written here), and
+// helpers to compare results files regardless of row order and timing.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "grop/pair_list.h"
+#include "grop/results.h"
+
+namespace grop::testing {
+
+// Writes `dir/pairs.json` (dataset.root = "." beside it) with n pairs and the 640x480 PNGs it
+// names under dir/images/. Returns the list as read back from the file.
+PairList WriteRunnablePairList(const std::filesystem::path& dir, int n, uint64_t seed = 7);
+
+// pair_id -> the row's content without time_s (R, score, status, message), for comparisons of
+// results that must agree "order aside".
+std::map<std::string, std::string> RowsWithoutTime(const std::filesystem::path& results_csv);
+
+}  // namespace grop::testing
