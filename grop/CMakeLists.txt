@@ -4,6 +4,7 @@ add_library(grop_core
   eval.cc
   files.cc
   json_fields.cc
+  merge.cc
   method.cc
   method_registry.cc
   pair_list.cc
@@ -39,6 +40,7 @@ target_link_libraries(grop_builtin_methods PUBLIC grop_core)
 # library).
 add_library(grop_cli STATIC
   cli/cmd_eval.cc
+  cli/cmd_merge.cc
   cli/cmd_methods.cc
   cli/cmd_pairs.cc
   cli/cmd_run.cc

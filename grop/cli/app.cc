@@ -20,6 +20,7 @@ const Entry kCommands[] = {
     {AddPairsCommand},
     {AddRunCommand},
     {AddMethodsCommand},
+    {AddMergeCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the

@@ -23,6 +23,7 @@ Command AddEvalCommand(CLI::App& app);
 Command AddPairsCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);
 Command AddMethodsCommand(CLI::App& app);
+Command AddMergeCommand(CLI::App& app);
 
 // Runs the program: parses argv, dispatches, and turns every error into one line on stderr.
 // Exit codes: 0 success, 1 failure (bad file content, I/O), 2 usage error (unknown subcommand or

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "grop/pair_list.h"
 #include "grop/results.h"
@@ -18,5 +19,17 @@ PairList WriteRunnablePairList(const std::filesystem::path& dir, int n, uint64_t
 // pair_id -> the row's content without time_s (R, score, status, message), for comparisons of
 // results that must agree "order aside".
 std::map<std::string, std::string> RowsWithoutTime(const std::filesystem::path& results_csv);
+
+}  // namespace grop::testing
+
+namespace grop::testing {
+
+// Starts the `grop` binary with `args` without waiting (stdout and stderr to the given files).
+int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path& out,
+              const std::filesystem::path& err);
+// Waits for it; the exit code, or 128 + signal.
+int WaitFor(int pid);
+// Number of complete result rows in a results file (0 when it does not exist yet).
+size_t CompleteRows(const std::filesystem::path& results_csv);
 
 }  // namespace grop::testing

@@ -1,0 +1,191 @@
+// End-to-end tests of `grop run`, `grop methods` and `grop merge`: exit codes, SIGKILL and
+// SIGINT with --resume, shards and merge.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
+
+#include "grop/files.h"
+#include "grop/results.h"
+#include "run_fixture.h"
+#include "test_util.h"
+
+namespace grop {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::CompleteRows;
+using testing::RowsWithoutTime;
+using testing::RunGrop;
+using testing::SpawnGrop;
+using testing::TempDir;
+using testing::WaitFor;
+using testing::WriteRunnablePairList;
+using testing::WriteText;
+
+int Lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+class RunCli : public ::testing::Test {
+ protected:
+  void SetUp() override { list = WriteRunnablePairList(tmp.path(), kPairs); }
+  std::string Pairs() const { return (tmp / "pairs.json").string(); }
+  std::vector<std::string> Run(const std::string& out, std::vector<std::string> extra) const {
+    std::vector<std::string> a = {"run",       "--pairs", Pairs(), "--out", (tmp / out).string(),
+                                  "--threads", "2"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+  // Starts a run, waits until it has written `rows` rows, then sends `sig`.
+  int StartAndSignal(const std::vector<std::string>& args, const std::string& out, size_t rows,
+                     int sig) {
+    const int pid = SpawnGrop(args, tmp / "o.txt", tmp / "e.txt");
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (CompleteRows(tmp / out) < rows && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(5ms);
+    ::kill(pid, sig);
+    return WaitFor(pid);
+  }
+  static constexpr int kPairs = 30;
+  TempDir tmp;
+  PairList list;
+};
+
+TEST_F(RunCli, UsageErrorsExitTwoWithOneLine) {
+  struct Case {
+    std::vector<std::string> extra;
+    std::string want;
+  };
+  for (const Case& c :
+       std::vector<Case>{{{"--method", "nope"}, "unknown method 'nope' (known: "},
+                         {{"--method", "random", "--set", "bogus=1"}, "has no option 'bogus'"},
+                         {{"--method", "random", "--set", "seed=x"}, "expected an integer"},
+                         {{"--method", "random", "--shard", "2/2"}, "--shard"},
+                         {{"--method", "random", "--threads", "-1"}, "--threads"}}) {
+    const auto r = RunGrop(Run("r.csv", c.extra));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
+  }
+  WriteText(tmp / "opts.json", R"({"seed": "three"})");
+  auto r = RunGrop(Run("r.csv", {"--method", "random", "--options", (tmp / "opts.json").string()}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("expected an integer"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "r.csv"));  // nothing ran
+  ASSERT_EQ(RunGrop(Run("r.csv", {"--method", "identity", "--limit", "2"})).exit_code, 0);
+  r = RunGrop(Run("r.csv", {"--method", "identity"}));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+}
+
+TEST_F(RunCli, MethodsListsOptionsWithTypesDefaultsAndHelp) {
+  const auto r = RunGrop({"methods", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json j = Json::parse(r.out);
+  bool found = false;
+  for (const auto& m : j) {
+    if (m["name"] != "random") continue;
+    found = true;
+    EXPECT_EQ(m["options"][0]["name"], "seed");
+    EXPECT_EQ(m["options"][0]["type"], "int");
+    EXPECT_EQ(m["options"][0]["default"], 0);
+    EXPECT_FALSE(m["options"][0]["help"].get<std::string>().empty());
+  }
+  EXPECT_TRUE(found) << r.out;
+  const auto t = RunGrop({"methods"});
+  EXPECT_NE(t.out.find("delay_ms (int, default 0)"), std::string::npos) << t.out;
+}
+
+TEST_F(RunCli, RunWritesResultsProvenanceAndEvalAcceptsThem) {
+  const auto r = RunGrop(Run("r.csv", {"--method", "random", "--set", "seed=4"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("30/30 pairs"), std::string::npos) << r.err;  // plain progress line
+  const Json prov = Json::parse(ReadFile(tmp / "r.json"));
+  EXPECT_EQ(prov["method"]["options"]["seed"], 4);
+  EXPECT_EQ(prov["status"], "complete");
+  const auto e =
+      RunGrop({"eval", "--pairs", Pairs(), "--results", (tmp / "r.csv").string(), "--json"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(Json::parse(e.out)["n"], kPairs);
+  EXPECT_EQ(Json::parse(e.out)["failures"], 0);
+}
+
+TEST_F(RunCli, ResumeAfterSigkillEqualsAnUninterruptedRun) {
+  const std::vector<std::string> m = {"--method", "random", "--set", "delay_ms=20"};
+  ASSERT_EQ(RunGrop(Run("full.csv", m)).exit_code, 0);
+  const int code = StartAndSignal(Run("killed.csv", m), "killed.csv", 6, SIGKILL);
+  EXPECT_EQ(code, 128 + SIGKILL);
+  const size_t before = CompleteRows(tmp / "killed.csv");
+  EXPECT_LT(before, static_cast<size_t>(kPairs));
+  auto resume = Run("killed.csv", m);
+  resume.push_back("--resume");
+  const auto r = RunGrop(resume);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(RowsWithoutTime(tmp / "killed.csv"), RowsWithoutTime(tmp / "full.csv"));
+  EXPECT_EQ(ReadResults(tmp / "killed.csv").rows.size(), static_cast<size_t>(kPairs));
+}
+
+TEST_F(RunCli, CtrlCStopsCleanlyAndResumeFinishes) {
+  const std::vector<std::string> m = {"--method", "random", "--set", "delay_ms=20"};
+  const int code = StartAndSignal(Run("r.csv", m), "r.csv", 4, SIGINT);
+  EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
+  EXPECT_NE(ReadFile(tmp / "e.txt").find("--resume"), std::string::npos);
+  const ResultsFile rf = ReadResults(tmp / "r.csv");
+  EXPECT_EQ(rf.truncated_tail_bytes, 0u);
+  EXPECT_LT(rf.rows.size(), static_cast<size_t>(kPairs));
+  EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
+  auto resume = Run("r.csv", m);
+  resume.push_back("--resume");
+  ASSERT_EQ(RunGrop(resume).exit_code, 0);
+  EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), static_cast<size_t>(kPairs));
+}
+
+TEST_F(RunCli, ShardsMergedEqualTheFullRunAndMergeRefusesBadSets) {
+  const std::vector<std::string> m = {"--method", "random", "--set", "seed=1"};
+  ASSERT_EQ(RunGrop(Run("full.csv", m)).exit_code, 0);
+  std::vector<std::string> files;
+  for (const std::string i : {"0", "1", "2"}) {
+    const std::string name = "s" + i + ".csv";
+    auto a = Run(name, m);
+    a.insert(a.end(), {"--shard", i + "/3"});
+    ASSERT_EQ(RunGrop(a).exit_code, 0);
+    files.push_back((tmp / name).string());
+    EXPECT_EQ(ReadResults(files.back()).rows.size(), 10u);
+  }
+  std::vector<std::string> merge = {"merge", "--out", (tmp / "all.csv").string()};
+  merge.insert(merge.end(), files.begin(), files.end());
+  const auto r = RunGrop(merge);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(RowsWithoutTime(tmp / "all.csv"), RowsWithoutTime(tmp / "full.csv"));
+  const Json prov = Json::parse(ReadFile(tmp / "all.json"));
+  EXPECT_EQ(prov["merged_from"].size(), 3u);
+  EXPECT_EQ(prov["shard"]["count"], 1);
+  EXPECT_EQ(
+      RunGrop({"eval", "--pairs", Pairs(), "--results", (tmp / "all.csv").string()}).exit_code, 0);
+
+  // Incomplete: a shard missing.
+  auto e = RunGrop({"merge", "--out", (tmp / "bad.csv").string(), files[0], files[1]});
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("do not cover"), std::string::npos) << e.err;
+  // Overlap: shard 0 twice (a copy with its provenance).
+  std::filesystem::copy_file(files[0], tmp / "copy.csv");
+  std::filesystem::copy_file(tmp / "s0.json", tmp / "copy.json");
+  e = RunGrop({"merge", "--out", (tmp / "bad.csv").string(), files[0], files[1], files[2],
+               (tmp / "copy.csv").string()});
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("overlap"), std::string::npos) << e.err;
+  // Other options.
+  auto other = Run("other.csv", {"--method", "random", "--set", "seed=2", "--shard", "2/3"});
+  ASSERT_EQ(RunGrop(other).exit_code, 0);
+  e = RunGrop({"merge", "--out", (tmp / "bad.csv").string(), files[0], files[1],
+               (tmp / "other.csv").string()});
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("options"), std::string::npos) << e.err;
+  EXPECT_EQ(Lines(e.err), 1) << e.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "bad.csv"));
+}
+
+}  // namespace
+}  // namespace grop
