@@ -32,6 +32,7 @@ add_dependencies(grop_core grop_version_stamp)
 # methods (baselines/, methods/) are linked here, and each adds one line to builtin_methods.cc.
 add_library(grop_builtin_methods STATIC
   builtin_methods.cc
+  exec_method.cc
   trivial_methods.cc
 )
 target_link_libraries(grop_builtin_methods PUBLIC grop_core)

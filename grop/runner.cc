@@ -46,15 +46,15 @@ ResultRow RunOne(Method& method, const PairInput& in, double time_limit_s) {
     row.message = failure;
     return row;
   }
+  if (p.status == Status::kError) {
+    row.message = p.message.empty() ? "the method reported an error" : p.message;
+    return row;
+  }
   if (time_limit_s > 0 && row.time_s > time_limit_s) {
     char buf[128];
     std::snprintf(buf, sizeof buf, "took %.3f s, over the per-pair time limit of %g s", row.time_s,
                   time_limit_s);
     row.message = buf;
-    return row;
-  }
-  if (p.status == Status::kError) {
-    row.message = p.message.empty() ? "the method reported an error" : p.message;
     return row;
   }
   std::string why;

@@ -37,3 +37,6 @@ target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_met
 grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
+grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
+target_link_libraries(grop_exec_method_test PRIVATE grop_run_fixture grop_builtin_methods)
+add_dependencies(grop_exec_method_test grop)

@@ -1,0 +1,37 @@
+// The `exec` method: a method in any language, run as an external process that speaks JSON Lines
+// on stdin/stdout (docs/plugins.md has the protocol and a complete Python example).
+//
+//   grop run --method exec --set cmd="python3 my_method.py --flag" --pairs LIST --out R.csv
+//
+// - The command is split into arguments like a POSIX shell would, without expansions (single
+//   quotes literal; double quotes with \" \\ \$ \` escapes; backslash escapes outside quotes), and
+//   started once per worker, directly (no shell), in its own process group (so Ctrl-C reaches
+//   grop, which finishes cleanly, and not the plugin).
+// - Per pair, the crops are written as PNG files to a temporary folder and one request line is
+//   sent; one answer line is read back. A process that exits (crash) makes that pair an error row
+//   and is restarted; one that does not answer within the time limit is killed (its whole process
+//   group), the pair is an error row, and it is restarted; an answer that is not a JSON object is
+//   an error row naming the problem and the process is restarted (its output can no longer be
+//   trusted to be in step); a JSON answer with a wrong field (R not 9 numbers, a bad status) is an
+//   error row naming the field.
+// - The process's stderr, and grop's notes about starts, crashes and kills, go to
+//   `<results>.exec.log` beside the results file.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "grop/method_registry.h"
+
+namespace grop {
+
+void RegisterExecMethod(MethodRegistry& registry);
+
+// Splits a command line into arguments (see above). Throws UsageError for an empty command or an
+// unterminated quote.
+std::vector<std::string> SplitCommandLine(const std::string& command);
+
+// The exec protocol version, sent in every request as "protocol".
+inline constexpr int kExecProtocolVersion = 1;
+
+}  // namespace grop
