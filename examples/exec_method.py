@@ -6,7 +6,8 @@ Run it with
              --pairs PAIRS.json --out RESULTS.csv
 
 GROP starts this program once per worker and speaks JSON Lines with it (docs/plugins.md):
-one request per line on stdin, one answer per line on stdout, flushed. Anything meant for a human
+first a ready line from us, then one request per line on stdin, one answer per line on stdout,
+flushed. Anything meant for a human
 goes to stderr, which GROP writes to RESULTS.exec.log.
 
 The "method" is a toy, so that the example stays short: it reads both crops, finds the principal
@@ -102,7 +103,9 @@ def answer(request):
 
 
 def main():
+    # Load models here, then say so: GROP does not charge this time to any pair.
     print("exec_method.py ready", file=sys.stderr)
+    print(json.dumps({"ready": True, "name": "principal-axis toy"}), flush=True)
     for line in sys.stdin:  # one request per line; EOF means GROP is done
         if not line.strip():
             continue

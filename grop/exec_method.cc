@@ -9,9 +9,9 @@
 
 #include <cctype>
 #include <cerrno>
-#include <csignal>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -265,6 +265,7 @@ class ExecMethod : public Method {
   explicit ExecMethod(const Options& o)
       : argv_(SplitCommandLine(o.String("cmd"))),
         timeout_s_(o.Double("timeout_s")),
+        startup_timeout_s_(o.Double("startup_timeout_s")),
         keep_crops_(o.Bool("keep_crops")),
         max_crashes_(o.Int("max_consecutive_crashes")) {
     static std::once_flag once;
@@ -352,11 +353,38 @@ class ExecMethod : public Method {
     [[maybe_unused]] const ssize_t n = ::write(log_fd_, line.data(), line.size());
   }
 
+  // Starts the process and waits for its ready line ({"ready": true}), so that loading a model
+  // is never charged to a pair. A process that cannot get ready stops the run.
   void StartChild() {
     child_.Start(argv_, log_fd_, worker_);
     std::string cmd;
     for (const auto& a : argv_) cmd += (cmd.empty() ? "" : " ") + a;
     Note("started pid " + std::to_string(child_.pid()) + ": " + cmd);
+    const std::string see = " (see " + log_path_.string() + ")";
+    std::string line;
+    const auto r = child_.ReadLine(startup_timeout_s_, &line);
+    if (r == Child::Read::kTimeout) {
+      child_.Kill();
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "not ready within %g s (startup_timeout_s)",
+                    startup_timeout_s_);
+      throw MethodFatalError("exec: the plugin was " + std::string(buf) + "; killed" + see);
+    }
+    if (r != Child::Read::kLine) {
+      const std::string how = child_.Reap();
+      throw MethodFatalError("exec: the plugin " + how + " before it was ready" + see);
+    }
+    Json j;
+    try {
+      j = Json::parse(line);
+    } catch (const Json::exception&) {
+    }
+    if (!j.is_object() || j.value("ready", Json()) != true) {
+      child_.Kill();
+      throw MethodFatalError("exec: the plugin's first line must be {\"ready\": true}, got \"" +
+                             Clip(line) + "\"" + see);
+    }
+    Note("pid " + std::to_string(child_.pid()) + " ready: " + Clip(line, 300));
   }
 
   Prediction Error(std::string message) {
@@ -466,7 +494,7 @@ class ExecMethod : public Method {
   }
 
   std::vector<std::string> argv_;
-  double timeout_s_;
+  double timeout_s_, startup_timeout_s_;
   bool keep_crops_;
   int64_t max_crashes_, consecutive_crashes_ = 0;
   int worker_ = 0;
@@ -488,6 +516,10 @@ void RegisterExecMethod(MethodRegistry& registry) {
       OptionSpec::Double("timeout_s", 0.0,
                          "kill the process when a pair takes longer, seconds (0 = the run's "
                          "--time-limit, or none)",
+                         0),
+      OptionSpec::Double("startup_timeout_s", 600.0,
+                         "how long the process may take to print its ready line, seconds (0 = "
+                         "forever)",
                          0),
       OptionSpec::Int("crop_size", 256, "crop side, pixels", 8, 4096),
       OptionSpec::Bool("keep_crops", false, "keep the crop PNGs in the temporary folder"),

@@ -6,7 +6,10 @@
 // - The command is split into arguments like a POSIX shell would, without expansions (single
 //   quotes literal; double quotes with \" \\ \$ \` escapes; backslash escapes outside quotes), and
 //   started once per worker, directly (no shell), in its own process group (so Ctrl-C reaches
-//   grop, which finishes cleanly, and not the plugin).
+//   grop, which finishes cleanly, and not the plugin). Its first line on stdout must be
+//   {"ready": true}: the time it takes to get there (loading a model) is not charged to any pair;
+//   a process that exits, hangs past startup_timeout_s or says something else first stops the
+//   run (MethodFatalError).
 // - Per pair, the crops are written as PNG files to a temporary folder and one request line is
 //   sent; one answer line is read back. A process that exits (crash) makes that pair an error row
 //   and is restarted; one that does not answer within the time limit is killed (its whole process

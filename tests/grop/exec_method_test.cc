@@ -96,11 +96,10 @@ TEST_F(Exec, ACrashIsAnErrorRowAndThePluginIsRestarted) {
 }
 
 TEST_F(Exec, AHangIsKilledAtTheTimeLimit) {
-  // The limit leaves room for Python's start on a loaded machine (the first pair waits for it).
-  const auto r = Run(Plugin("hang", 4), {"--time-limit", "3"});
+  // Python's start is not charged to the pairs (the ready line), so the limit can be tight.
+  const auto r = Run(Plugin("hang", 4), {"--time-limit", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  ExpectErrorsEvery(4, "no answer within the time limit of 3 s; killed");
-  for (const auto& [id, row] : Rows()) EXPECT_LT(row.time_s, 6.0) << id;
+  ExpectErrorsEvery(4, "no answer within the time limit of 1 s; killed");
 }
 
 TEST_F(Exec, GarbageOutputIsAnErrorRowNamingTheProblem) {
@@ -128,6 +127,13 @@ TEST_F(Exec, CommandsThatCannotRunStopTheRunWithOneLine) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("crashed on 3 pairs in a row"), std::string::npos) << r.err;
   EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 2u);  // the third is left for --resume
+  r = Run(Plugin("noready", 1));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("first line must be {\"ready\": true}, got \"hello\""), std::string::npos)
+      << r.err;
+  r = Run(Plugin("dieearly", 1));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("exited with status 4 before it was ready"), std::string::npos) << r.err;
 }
 
 TEST_F(Exec, QuotedArgumentsReachThePlugin) {

@@ -9,6 +9,7 @@ On every pair whose number (the digits of its id) is divisible by EVERY (default
   short     answer an R with 6 entries
   badstatus answer status "maybe"
   debug     print a stray line on stdout before the right answer
+At startup: noready (a wrong first line), dieearly (exit before the ready line).
 Other pairs get the identity rotation with score 1. Startup note on stderr.
 """
 import json
@@ -19,6 +20,11 @@ import time
 mode = sys.argv[1]
 every = int(sys.argv[2]) if len(sys.argv) > 2 else 1
 print(f"misbehaving plugin started in mode {mode}", file=sys.stderr, flush=True)
+if mode == "noready":
+    print("hello", flush=True)
+if mode == "dieearly":
+    sys.exit(4)
+print(json.dumps({"ready": True}), flush=True)
 for line in sys.stdin:
     req = json.loads(line)
     n = int(re.sub(r"\D", "", req["pair_id"]) or 0)
