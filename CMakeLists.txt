@@ -38,7 +38,26 @@ add_custom_target(grop_version_stamp
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/grop/version_info.h
   COMMENT "Stamping git revision")
 
+include(GNUInstallDirs)
 add_subdirectory(grop)
+
+# The installed CMake package, so that plugins build out of tree (examples/plugin/):
+# find_package(grop) -> grop::grop_core, headers under include/grop/. Also exported from the build
+# tree (CMAKE_PREFIX_PATH=<build dir> works without installing).
+include(CMakePackageConfigHelpers)
+install(TARGETS grop_core EXPORT gropTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS grop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY grop/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/grop
+        FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+set(GROP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/grop)
+install(EXPORT gropTargets NAMESPACE grop:: DESTINATION ${GROP_CMAKE_DIR})
+configure_package_config_file(cmake/gropConfig.cmake.in ${CMAKE_BINARY_DIR}/gropConfig.cmake
+                              INSTALL_DESTINATION ${GROP_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/gropConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/gropConfig.cmake ${CMAKE_BINARY_DIR}/gropConfigVersion.cmake
+        DESTINATION ${GROP_CMAKE_DIR})
+export(EXPORT gropTargets NAMESPACE grop:: FILE ${CMAKE_BINARY_DIR}/gropTargets.cmake)
 
 if(GROP_BUILD_TESTS)
   enable_testing()

@@ -18,8 +18,11 @@ add_library(grop_core
   version.cc
   view_loader.cc
 )
-target_include_directories(grop_core PUBLIC ${PROJECT_SOURCE_DIR}
-                                     PRIVATE ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(grop_core
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_BINARY_DIR}/generated)
+# Position-independent: plugins (shared libraries) link the installed static library.
+set_target_properties(grop_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(grop_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
          Threads::Threads

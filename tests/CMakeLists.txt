@@ -40,3 +40,10 @@ add_dependencies(grop_run_cli_test grop)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
 target_link_libraries(grop_exec_method_test PRIVATE grop_run_fixture grop_builtin_methods)
 add_dependencies(grop_exec_method_test grop)
+# Builds examples/plugin out of tree against `cmake --install` of this build (about 15 s).
+grop_add_test(grop_plugin_test grop/plugin_test.cc)
+target_link_libraries(grop_plugin_test PRIVATE grop_run_fixture)
+target_compile_definitions(grop_plugin_test PRIVATE
+  GROP_CMAKE_COMMAND="${CMAKE_COMMAND}" GROP_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
+add_dependencies(grop_plugin_test grop grop_core)

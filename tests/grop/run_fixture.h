@@ -33,3 +33,11 @@ int WaitFor(int pid);
 size_t CompleteRows(const std::filesystem::path& results_csv);
 
 }  // namespace grop::testing
+
+namespace grop::testing {
+
+// Runs a program (found on PATH when `argv[0]` has no slash), stdout and stderr appended to `log`;
+// returns its exit code.
+int RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& log);
+
+}  // namespace grop::testing
