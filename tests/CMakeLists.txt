@@ -47,3 +47,11 @@ target_compile_definitions(grop_plugin_test PRIVATE
   GROP_CMAKE_COMMAND="${CMAKE_COMMAND}" GROP_BUILD_DIR="${CMAKE_BINARY_DIR}"
   GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
 add_dependencies(grop_plugin_test grop grop_core)
+
+if(GROP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  # Runner overhead per pair with `identity` (README, "Speed of the runner").
+  add_executable(grop_runner_bench grop/runner_bench.cc)
+  target_link_libraries(grop_runner_bench PRIVATE grop_run_fixture grop_builtin_methods
+                                                  benchmark::benchmark)
+endif()
