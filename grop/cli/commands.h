@@ -11,7 +11,7 @@
 
 namespace grop::cli {
 
-// Returns the process exit code: 0 success, 1 failure.
+// Returns the process exit code: 0 success, 1 failure (130: `grop run` was interrupted).
 using Action = std::function<int()>;
 
 struct Command {

@@ -263,6 +263,40 @@ TEST(Runner, AStopRequestFinishesInFlightPairsAndReportsInterruption) {
   EXPECT_EQ(Json::parse(ReadFile(ProvenancePath(o.out)))["status"], "interrupted");
 }
 
+TEST(Runner, AnInternallyParallelMethodGetsOneInstanceAndOnePairAtATime) {
+  TempDir tmp;
+  const PairList list = WriteRunnablePairList(tmp.path(), 6);
+  std::atomic<int> instances{0}, in_flight{0}, max_in_flight{0};
+  struct Counting : Method {
+    std::atomic<int>*in_flight, *max_in_flight;
+    Prediction Predict(const PairInput&) override {
+      const int n = ++*in_flight;
+      int m = max_in_flight->load();
+      while (n > m && !max_in_flight->compare_exchange_weak(m, n)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      --*in_flight;
+      return {};
+    }
+  };
+  RunMethod m = MisbehavingMethod();
+  m.info.internally_parallel = true;
+  m.create = [&] {
+    ++instances;
+    auto c = std::make_unique<Counting>();
+    c->in_flight = &in_flight;
+    c->max_in_flight = &max_in_flight;
+    return c;
+  };
+  RunOptions o;
+  o.out = tmp / "r.csv";
+  o.threads = 4;
+  EXPECT_EQ(RunPairs(list, m, o).ran, 6u);
+  EXPECT_EQ(instances, 1);
+  EXPECT_EQ(max_in_flight, 1);
+  EXPECT_EQ(Json::parse(ReadFile(ProvenancePath(o.out)))["threads"], 1);
+}
+
 TEST(Runner, AMissingImageStopsTheRunNamingTheFile) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 3);
