@@ -15,6 +15,8 @@ struct Entry {
 };
 
 // The table of subcommands. Later issues add: make-pairs, report, train, render, sweep.
+// One line per command (keeps additions from different branches apart).
+// clang-format off
 const Entry kCommands[] = {
     {AddEvalCommand},
     {AddPairsCommand},
@@ -22,6 +24,7 @@ const Entry kCommands[] = {
     {AddMethodsCommand},
     {AddMergeCommand},
 };
+// clang-format on
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the
 // leading words of argv down the subcommand tree and returns an error for the first word that is
