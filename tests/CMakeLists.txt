@@ -43,6 +43,26 @@ grop_add_test(grop_baselines_test
 )
 target_link_libraries(grop_baselines_test PRIVATE grop_baselines)
 
+# The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
+add_library(grop_run_fixture STATIC grop/run_fixture.cc)
+target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
+target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
+grop_add_test(grop_runner_test grop/runner_test.cc)
+target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
+grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc)
+target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
+add_dependencies(grop_run_cli_test grop)
+grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
+target_link_libraries(grop_exec_method_test PRIVATE grop_run_fixture grop_builtin_methods)
+add_dependencies(grop_exec_method_test grop)
+# Builds examples/plugin out of tree against `cmake --install` of this build (about 15 s).
+grop_add_test(grop_plugin_test grop/plugin_test.cc)
+target_link_libraries(grop_plugin_test PRIVATE grop_run_fixture)
+target_compile_definitions(grop_plugin_test PRIVATE
+  GROP_CMAKE_COMMAND="${CMAKE_COMMAND}" GROP_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
+add_dependencies(grop_plugin_test grop grop_core)
+
 # Google Benchmark targets (not part of ctest): build with GROP_BUILD_BENCHMARKS=ON.
 if(GROP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -51,4 +71,8 @@ if(GROP_BUILD_BENCHMARKS)
   target_link_libraries(grop_matching_bench PRIVATE grop_baselines benchmark::benchmark)
   add_executable(grop_ours_bench methods/ours_bench.cc)
   target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
+  # Runner overhead per pair with `identity` (README, "Speed of the runner").
+  add_executable(grop_runner_bench grop/runner_bench.cc)
+  target_link_libraries(grop_runner_bench PRIVATE grop_run_fixture grop_builtin_methods
+                                                  benchmark::benchmark)
 endif()

@@ -14,8 +14,8 @@ struct Entry {
   Command (*add)(CLI::App&);
 };
 
-// The table of subcommands. Later issues add: make-pairs, run, train, render, methods,
-// merge.
+// The table of subcommands, one line per command.
+// clang-format off
 const Entry kCommands[] = {
     {AddMakePairsCommand},
     {AddEvalCommand},
@@ -23,7 +23,11 @@ const Entry kCommands[] = {
     {AddTrainCommand},
     {AddReportCommand},
     {AddSweepCommand},
+    {AddRunCommand},
+    {AddMethodsCommand},
+    {AddMergeCommand},
 };
+// clang-format on
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the
 // leading words of argv down the subcommand tree and returns an error for the first word that is

@@ -11,7 +11,7 @@
 
 namespace grop::cli {
 
-// Returns the process exit code: 0 success, 1 failure.
+// Returns the process exit code: 0 success, 1 failure (130: `grop run` was interrupted).
 using Action = std::function<int()>;
 
 struct Command {
@@ -25,6 +25,9 @@ Command AddMakePairsCommand(CLI::App& app);
 Command AddTrainCommand(CLI::App& app);
 Command AddReportCommand(CLI::App& app);
 Command AddSweepCommand(CLI::App& app);
+Command AddRunCommand(CLI::App& app);
+Command AddMethodsCommand(CLI::App& app);
+Command AddMergeCommand(CLI::App& app);
 
 // Runs the program: parses argv, dispatches, and turns every error into one line on stderr.
 // Exit codes: 0 success, 1 failure (bad file content, I/O), 2 usage error (unknown subcommand or
