@@ -4,6 +4,7 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 # GROP: benchmark and evaluation harness for generalizable relative object pose estimation.
 # Module targets (dependencies point one way, core at the bottom, the command line at the top):
 #   grop_core       grop/          geometry, crops, randomness, file formats, evaluation
+#   grop_renderers  renderers/     renderer interface, OSMesa backend, Assimp mesh I/O, procedural objects
 #   grop_cli        grop/cli/      the `grop` program and its subcommands
 # Later modules (renderers/, pairs/, baselines/, methods/, reports/) add their own targets.
 
@@ -39,6 +40,7 @@ add_custom_target(grop_version_stamp
   COMMENT "Stamping git revision")
 
 add_subdirectory(grop)
+add_subdirectory(renderers)
 
 if(GROP_BUILD_TESTS)
   enable_testing()

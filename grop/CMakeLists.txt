@@ -1,5 +1,6 @@
 # grop_core: the bottom layer every other module builds on.
 add_library(grop_core
+  allocator.cc
   crop.cc
   eval.cc
   files.cc

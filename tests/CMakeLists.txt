@@ -27,3 +27,9 @@ grop_add_test(grop_core_test
 )
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
+
+grop_add_test(grop_renderers_test
+  renderers/render_test_util.cc
+  renderers/renderer_test.cc
+)
+target_link_libraries(grop_renderers_test PRIVATE grop_renderers)

@@ -2,6 +2,7 @@
 #include <string>
 #include <vector>
 
+#include "grop/allocator.h"
 #include "grop/cli/commands.h"
 #include "grop/error.h"
 #include "grop/version.h"
@@ -49,6 +50,8 @@ std::string UnknownSubcommand(CLI::App& app, int argc, const char* const* argv) 
 }  // namespace
 
 int Main(int argc, const char* const* argv) {
+  // Before anything allocates much: rendering is 4x slower with glibc returning memory per frame.
+  TuneAllocatorForThroughput();
   CLI::App app{
       "GROP: benchmark and evaluation harness for generalizable relative object pose "
       "estimation.\nRelative rotation of an unseen object between a reference and a query image.",

@@ -1,0 +1,26 @@
+#include "grop/allocator.h"
+
+#include <malloc.h>
+
+#include <atomic>
+
+namespace grop {
+
+namespace {
+std::atomic<bool> g_tuned{false};
+}  // namespace
+
+bool TuneAllocatorForThroughput() {
+  bool ok = true;
+  ok &= mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+  ok &= mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1;
+  ok &= mallopt(M_TOP_PAD, 64 << 20) == 1;
+  g_tuned = true;
+  return ok;
+}
+
+bool AllocatorTuned() {
+  return g_tuned;
+}
+
+}  // namespace grop

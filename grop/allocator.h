@@ -1,0 +1,27 @@
+// Process-wide tuning of glibc's allocator for rendering throughput.
+//
+// Why: Mesa's llvmpipe allocates and frees several megabytes per frame (scene bins, tile
+// buffers, vertex data). With glibc's defaults, freed memory above the trim threshold is returned
+// to the kernel (trim or munmap) and the next frame page-faults it back in: on 2-core machines
+// this made a 640x480 render of a 16k-face mesh about 4x slower (33 ms vs 8.4 ms for the BOP
+// toolkit's renderer). Keeping freed memory in the process removes those faults.
+#pragma once
+
+#include <cstddef>
+
+namespace grop {
+
+// Sets, with mallopt:
+//  - M_TRIM_THRESHOLD to 1 GiB: free memory at the top of a heap is kept, not returned;
+//  - M_MMAP_THRESHOLD to 32 MiB (glibc's maximum on 64-bit): blocks below it come from the heap,
+//    so freeing them does not munmap;
+//  - M_TOP_PAD to 64 MiB: each heap extension grabs room for the next frames too.
+// Idempotent and thread-safe in the sense of mallopt; call it once, early (grop::cli::Main does,
+// and so do the renderer benchmarks). The price is a higher resident size: memory freed after a
+// peak stays with the process until it exits. Returns false when glibc refused a setting.
+bool TuneAllocatorForThroughput();
+
+// Whether TuneAllocatorForThroughput() ran in this process.
+bool AllocatorTuned();
+
+}  // namespace grop
