@@ -29,9 +29,10 @@ add_dependencies(grop_core grop_version_stamp)
 add_library(grop_cli STATIC
   cli/cmd_eval.cc
   cli/cmd_pairs.cc
+  cli/cmd_render.cc
   cli/app.cc
 )
-target_link_libraries(grop_cli PUBLIC grop_core CLI11::CLI11)
+target_link_libraries(grop_cli PUBLIC grop_core grop_renderers CLI11::CLI11)
 
 add_executable(grop cli/main.cc)
 target_link_libraries(grop PRIVATE grop_cli)

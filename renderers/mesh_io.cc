@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -171,6 +172,26 @@ Material ConvertMaterial(const aiMaterial* am, TextureLoader* textures) {
   return m;
 }
 
+// Assimp 5.2's PLY reader loops forever on some malformed headers: check the header first.
+void CheckPlyHeader(const fs::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(f, line) || line.rfind("ply", 0) != 0)
+    throw FormatError(path.string(), "", "corrupt PLY: the file does not start with 'ply'");
+  for (int n = 0; n < 100000 && std::getline(f, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "end_header") return;
+    if (key != "format" && key != "comment" && key != "obj_info" && key != "element" &&
+        key != "property" && !key.empty())
+      throw FormatError(path.string(), "",
+                        "corrupt PLY header: unexpected line '" + line.substr(0, 40) + "'");
+  }
+  throw FormatError(path.string(), "", "corrupt PLY header: no end_header");
+}
+
 }  // namespace
 
 bool IsMeshFile(const fs::path& path) {
@@ -186,6 +207,7 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
     throw FormatError(file, "", "not a mesh file this renderer reads (OBJ, PLY, GLB, glTF, DAE)");
   const std::string ext = Lower(path.extension().string());
   if (ext == ".glb" || ext == ".gltf") CheckGltfExtensions(path, ext);
+  if (ext == ".ply") CheckPlyHeader(path);
 
   LoadedMesh out;
   auto warn = [&](const std::string& w) {
@@ -204,6 +226,8 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
   if (!scene) {
     std::string why = importer.GetErrorString();
     std::replace(why.begin(), why.end(), '\n', ' ');
+    if (why.find("contains no faces") != std::string::npos)
+      throw FormatError(file, "", "no triangles (only points or lines, or empty)");
     throw FormatError(file, "", "cannot read mesh: " + (why.empty() ? "unknown error" : why));
   }
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)

@@ -276,7 +276,7 @@ Mesh MakeProceduralObject(uint64_t seed, const ProceduralOptions& options) {
     Vec3 offset = Vec3::Zero();
     if (k > 0) {
       Vec3 d(rng.Normal(), rng.Normal(), rng.Normal());
-      offset = rng.Uniform(0.35, 0.6) * d.normalized();
+      offset = rng.Uniform(0.25, 0.45) * d.normalized();
     }
     Place(&p, scale, rot, offset);
     Material m;

@@ -30,6 +30,10 @@ add_dependencies(grop_cli_test grop)
 
 grop_add_test(grop_renderers_test
   renderers/render_test_util.cc
+  renderers/mesh_io_test.cc
+  renderers/render_cli_test.cc
   renderers/renderer_test.cc
+  renderers/view_folders_test.cc
 )
 target_link_libraries(grop_renderers_test PRIVATE grop_renderers)
+add_dependencies(grop_renderers_test grop)

@@ -20,6 +20,7 @@ struct Entry {
 const Entry kCommands[] = {
     {AddEvalCommand},
     {AddPairsCommand},
+    {AddRenderCommand},
 };
 
 // CLI11 reports a mistyped subcommand as "A subcommand is required"; name it instead. Walks the

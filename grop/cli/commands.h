@@ -21,6 +21,7 @@ struct Command {
 
 Command AddEvalCommand(CLI::App& app);
 Command AddPairsCommand(CLI::App& app);
+Command AddRenderCommand(CLI::App& app);
 
 // Runs the program: parses argv, dispatches, and turns every error into one line on stderr.
 // Exit codes: 0 success, 1 failure (bad file content, I/O), 2 usage error (unknown subcommand or
