@@ -37,3 +37,9 @@ grop_add_test(grop_renderers_test
 )
 target_link_libraries(grop_renderers_test PRIVATE grop_renderers)
 add_dependencies(grop_renderers_test grop)
+
+if(GROP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(grop_render_bench renderers/render_bench.cc)
+  target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
+endif()
