@@ -4,6 +4,7 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 # GROP: benchmark and evaluation harness for generalizable relative object pose estimation.
 # Module targets (dependencies point one way, core at the bottom, the command line at the top):
 #   grop_core       grop/          geometry, crops, randomness, file formats, evaluation
+#   grop_renderers  renderers/     renderer interface, OSMesa backend, Assimp mesh I/O, procedural objects
 #   grop_cli        grop/cli/      the `grop` program and its subcommands
 #   grop_reports    reports/       leaderboards, paper tables, paired tests, curves, HTML report
 #   grop_baselines  baselines/     feature-matching baselines (sparse, dense) and two-view geometry
@@ -49,6 +50,8 @@ add_subdirectory(pairs)
 add_subdirectory(methods)
 add_subdirectory(reports)
 add_subdirectory(baselines)
+
+add_subdirectory(renderers)
 
 # The installed CMake package, so that plugins build out of tree (examples/plugin/):
 # find_package(grop) -> grop::grop_core, headers under include/grop/. Also exported from the build

@@ -1,5 +1,6 @@
 # grop_core: the bottom layer every other module builds on.
 add_library(grop_core
+  allocator.cc
   crop.cc
   datasets.cc
   npy.cc
@@ -55,9 +56,11 @@ add_library(grop_cli STATIC
   cli/cmd_sweep.cc
   cli/cmd_train.cc
   cli/method_setup.cc
+  cli/cmd_render.cc
   cli/app.cc
 )
 target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_ours grop_builtin_methods
+                                      grop_renderers
                                       CLI11::CLI11)
 
 add_executable(grop cli/main.cc)

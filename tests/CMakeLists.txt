@@ -63,6 +63,16 @@ target_compile_definitions(grop_plugin_test PRIVATE
   GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
 add_dependencies(grop_plugin_test grop grop_core)
 
+grop_add_test(grop_renderers_test
+  renderers/render_test_util.cc
+  renderers/mesh_io_test.cc
+  renderers/render_cli_test.cc
+  renderers/renderer_test.cc
+  renderers/view_folders_test.cc
+)
+target_link_libraries(grop_renderers_test PRIVATE grop_renderers)
+add_dependencies(grop_renderers_test grop)
+
 # Google Benchmark targets (not part of ctest): build with GROP_BUILD_BENCHMARKS=ON.
 if(GROP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
@@ -75,4 +85,6 @@ if(GROP_BUILD_BENCHMARKS)
   add_executable(grop_runner_bench grop/runner_bench.cc)
   target_link_libraries(grop_runner_bench PRIVATE grop_run_fixture grop_builtin_methods
                                                   benchmark::benchmark)
+  add_executable(grop_render_bench renderers/render_bench.cc)
+  target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
 endif()
