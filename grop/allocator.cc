@@ -3,6 +3,7 @@
 #include <malloc.h>
 
 #include <atomic>
+#include <cstdlib>
 
 namespace grop {
 
@@ -11,6 +12,8 @@ std::atomic<bool> g_tuned{false};
 }  // namespace
 
 bool TuneAllocatorForThroughput() {
+  // A user's own MALLOC_*_ environment settings win.
+  if (std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) return false;
   bool ok = true;
   ok &= mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   ok &= mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1;

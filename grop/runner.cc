@@ -1,5 +1,7 @@
 #include "grop/runner.h"
 
+#include "grop/allocator.h"
+
 #include <malloc.h>
 
 #include <atomic>
@@ -25,19 +27,12 @@ namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
 
-// Every pair allocates several fresh image buffers of about 1 MB. glibc serves those with mmap and
-// returns them with munmap, so each one costs a page fault per 4 KiB page: measured here, that
-// tripled the time to load and crop a 640x480 view (9 ms -> 2.8 ms without). Keeping such buffers
-// in the heap makes the runner's overhead small against any method. Process-wide, once; a user's
-// own MALLOC_*_ environment settings win.
+// Every pair allocates several fresh image buffers of about 1 MB; glibc serving them with mmap
+// tripled the time to load and crop a 640x480 view (9 ms -> 2.8 ms without), so the runner keeps
+// them in the heap (allocator.h), once per process.
 void TuneAllocatorForImages() {
   static std::once_flag once;
-  std::call_once(once, [] {
-    if (std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) return;
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);
-    mallopt(M_TRIM_THRESHOLD, 256 << 20);
-    mallopt(M_TOP_PAD, 64 << 20);
-  });
+  std::call_once(once, [] { TuneAllocatorForThroughput(); });
 }
 
 using Clock = std::chrono::steady_clock;

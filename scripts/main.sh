@@ -1,21 +1,32 @@
 #!/usr/bin/env bash
 # The README's main command: installs what is needed, builds, and runs the main job on the
-# built-in default data.
-#
-# Until the renderer and `grop make-pairs` land, the main job is the evaluation path end to end:
-# a pair list and results written by another tool (examples/foreign_list.py, Python standard
-# library only) are sealed, inspected and scored. Outputs go to out/example/.
+# built-in default data, GROP-Synth (no download):
+#   1. `grop make-pairs` renders the 128 unseen procedural test objects (12 views each, cached in
+#      data/grop-synth/) and writes the published lists into pairs/lists/ (their hashes must equal
+#      the ones in pairs/README.md);
+#   2. every built-in method that needs no training runs on the mini list (512 pairs, 4 per
+#      object), and `ours` too when its weights are present;
+#   3. `grop eval` prints each method's figures and `grop report` writes the leaderboard, curves
+#      and HTML page into out/main/report/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
 grop=build/bin/grop
-out=out/example
+out=out/main
+list=pairs/lists/grop-synth-mini.json
 mkdir -p "$out"
-python3 examples/foreign_list.py "$out"
-"$grop" pairs seal "$out/foreign-pairs.json" "$out/pairs.json"
-"$grop" pairs info "$out/pairs.json"
-"$grop" eval --pairs "$out/pairs.json" --results "$out/foreign-results.csv"
-"$grop" eval --pairs "$out/pairs.json" --results "$out/foreign-results.csv" --json > "$out/eval.json"
-echo "wrote $out/eval.json"
-"$grop" report --results "$out/foreign-results.csv" --pairs "$out/pairs.json" --out "$out/report"
+"$grop" make-pairs
+"$grop" pairs info "$list" | head -8
+methods=(identity random sparse dense)
+[[ -f methods/weights/ours-grop-synth/weights.pt ]] && methods+=(ours)
+results=()
+for m in "${methods[@]}"; do
+  # --resume: a rerun continues where an interrupted one stopped, and skips finished methods.
+  "$grop" run --method "$m" --pairs "$list" --out "$out/$m.csv" --resume
+  echo "== $m"
+  "$grop" eval --pairs "$list" --results "$out/$m.csv" | tail -3
+  results+=("$out/$m.csv")
+done
+"$grop" report --results "${results[@]}" --out "$out/report"
+echo "report: $out/report/index.html"

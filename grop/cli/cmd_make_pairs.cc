@@ -8,6 +8,7 @@
 #include "grop/error.h"
 #include "grop/pair_list.h"
 #include "pairs/protocols.h"
+#include "pairs/synth.h"
 
 namespace grop::cli {
 
@@ -25,7 +26,15 @@ struct MakePairsArgs {
   std::vector<std::string> objects;
   std::vector<int> scenes;
   bool no_inplane = false;
+  // GROP-Synth
+  std::string cache = "data/grop-synth";
+  int synth_objects = 0;  // 0: 128 test objects, 512 training objects
+  int views = 12, size = 256, threads = 0;
 };
+
+constexpr const char* kDefaultLists = "pairs/lists";
+constexpr double kDefaultLevels[] = {0.05, 0.1, 0.15, 0.2, 0.25, 0.3};
+constexpr int kMiniPerObject = 4;
 
 std::vector<double> ParseLevels(const std::string& s) {
   std::vector<double> out;
@@ -64,7 +73,62 @@ void Write(PairList list, const fs::path& out) {
             << list.Objects().size() << " objects, sha256 " << list.sha256 << "\n";
 }
 
+// GROP-Synth: renders (or reuses) the split, then the Objaverse rules. With no --out (the
+// default benchmark), writes the test list, its jitter variants, the mini list and its variants
+// into pairs/lists/.
+int RunSynth(const MakePairsArgs& a) {
+  pairs::SynthOptions so;
+  so.cache = a.cache;
+  so.split = a.split;
+  so.objects = a.synth_objects > 0 ? a.synth_objects : (a.split == "test" ? 128 : 512);
+  so.views = a.views;
+  so.size = a.size;
+  so.seed = a.seed;
+  so.threads = a.threads;
+  const fs::path root = pairs::EnsureSynthRenders(so);
+  pairs::ObjaverseOptions o;
+  o.protocol = "synth";
+  o.split = a.split;
+  o.test_objects = -1;  // the folder holds one family
+  o.seed = a.seed;
+  o.max_angle_deg = a.max_angle;
+  o.inplane = !a.no_inplane;
+  o.backgrounds = a.backgrounds;
+  o.max_pairs = a.max_pairs;
+  o.name = a.name.empty() ? "grop-synth-" + a.split : a.name;
+  PairList list = pairs::MakeObjaversePairs(LoadRenderFolders(root), o);
+  list.protocol["renders"] = {
+      {"family", a.split}, {"objects", so.objects},
+      {"views", so.views}, {"size", so.size},
+      {"seed", so.seed},   {"command", "grop make-pairs (GROP-Synth, pairs/README.md)"}};
+  if (!a.out.empty()) {
+    if (!a.jitter_levels.empty()) {
+      for (double level : ParseLevels(a.jitter_levels))
+        Write(level == 0 ? list : pairs::JitterVariant(list, level), LevelPath(a.out, level));
+    } else {
+      Write(a.jitter > 0 ? pairs::JitterVariant(list, a.jitter) : list, a.out);
+    }
+    return 0;
+  }
+  if (a.split == "train") {
+    Write(list, fs::path(a.cache) / "grop-synth-train.json");
+    return 0;
+  }
+  const fs::path dir = kDefaultLists;
+  const fs::path full = dir / "grop-synth-test.json", mini = dir / "grop-synth-mini.json";
+  const PairList mini_list =
+      pairs::SubsetPerObject(list, kMiniPerObject, a.seed, "grop-synth-mini");
+  for (const auto& [base, path] : {std::pair<const PairList*, fs::path>{&list, full},
+                                   std::pair<const PairList*, fs::path>{&mini_list, mini}}) {
+    Write(*base, path);
+    for (double level : kDefaultLevels)
+      Write(pairs::JitterVariant(*base, level), LevelPath(path, level));
+  }
+  return 0;
+}
+
 int RunMakePairs(const MakePairsArgs& a) {
+  if (a.protocol == "synth") return RunSynth(a);
   if (a.out.empty()) throw UsageError("--out is required (where to write the pair list)");
   if (a.root.empty()) throw UsageError("--root is required for protocol " + a.protocol);
   PairList list;
@@ -107,7 +171,8 @@ int RunMakePairs(const MakePairsArgs& a) {
     o.name = a.name;
     list = pairs::MakeObjaversePairs(d, o);
   } else {
-    throw UsageError("unknown protocol \"" + a.protocol + "\" (known: linemod, lmo, objaverse)");
+    throw UsageError("unknown protocol \"" + a.protocol +
+                     "\" (known: synth, linemod, lmo, objaverse)");
   }
   if (!a.jitter_levels.empty()) {
     for (double level : ParseLevels(a.jitter_levels))
@@ -126,7 +191,8 @@ Command AddMakePairsCommand(CLI::App& app) {
       "make-pairs",
       "Draw a benchmark's reference/query pair list from a dataset by a published protocol, "
       "from a fixed seed (byte-identical for the same data, protocol and seed)");
-  sub->add_option("--protocol", a->protocol, "linemod | lmo | objaverse")
+  sub->add_option("--protocol", a->protocol,
+                  "synth (default: the built-in GROP-Synth benchmark) | linemod | lmo | objaverse")
       ->check(CLI::IsMember({"linemod", "lmo", "objaverse", "synth"}));
   sub->add_option("--root", a->root,
                   "Dataset folder (BOP dataset, Zero123 views, grop render output)");
@@ -159,8 +225,17 @@ Command AddMakePairsCommand(CLI::App& app) {
   sub->add_option("--backgrounds", a->backgrounds,
                   "Objaverse: folder of images for a seeded background per view");
   sub->add_flag("--no-inplane", a->no_inplane, "Objaverse: no random in-plane rotation of queries");
-  sub->add_option("--pairs", a->max_pairs, "Objaverse: draw this many pairs (training lists)")
+  sub->add_option("--pairs", a->max_pairs,
+                  "Objaverse, synth: draw this many pairs (training lists)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--cache", a->cache, "Synth: folder of the cached renders (SPLIT/ under it)")
+      ->capture_default_str();
+  sub->add_option("--synth-objects", a->synth_objects,
+                  "Synth: objects of the family (default 128 test, 512 train)");
+  sub->add_option("--views", a->views, "Synth: views per object")->capture_default_str();
+  sub->add_option("--size", a->size, "Synth: image side, px")->capture_default_str();
+  sub->add_option("--threads", a->threads, "Synth: renderer threads (0: all cores)")
+      ->capture_default_str();
   return {sub, [a] { return RunMakePairs(*a); }};
 }
 

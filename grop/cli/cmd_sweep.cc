@@ -3,7 +3,12 @@
 #include <iostream>
 #include <memory>
 
+#include <thread>
 #include "grop/cli/commands.h"
+#include "grop/cli/method_setup.h"
+#include "grop/error.h"
+#include "grop/pair_list.h"
+#include "grop/runner.h"
 #include "reports/sweep.h"
 
 namespace grop::cli {
@@ -14,11 +19,29 @@ struct SweepArgs {
   bool plan = false;
 };
 
-// The seam: runs one (method, options, list) into job.results, resuming a partial file. Empty
-// until `grop run` (issue 5) lands; it then calls the runner with job.method.name,
-// job.method.options, job.pairs, job.results and `run` (threads, seed, ...).
+// Runs one (method, options, list) into job.results with the same runner as `grop run`,
+// resuming a partial file. The spec's `run` object may set `threads` (default: all cores) and
+// `time_limit_s`.
 reports::RunOneFn RunOne() {
-  return {};
+  auto registry = std::make_shared<MethodRegistry>();
+  FillRegistry(*registry, {});
+  return [registry](const reports::SweepJob& job, const Json& run) {
+    const PairList list = ReadPairList(job.pairs);
+    const Json options = job.method.options;
+    const Options o = registry->MakeOptions(job.method.name, {}, &options);
+    RunOptions ro;
+    ro.out = job.results;
+    ro.resume = true;
+    ro.threads =
+        run.value("threads", static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    ro.time_limit_s = run.value("time_limit_s", 0.0);
+    ro.progress = &std::cerr;
+    std::cerr << "sweep: " << job.method.name
+              << (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") << " on "
+              << job.pairs_name << "\n";
+    RunPairs(list, RunMethodFromRegistry(*registry, job.method.name, o), ro);
+    if (StopRequested()) throw UsageError("sweep interrupted; run it again to continue");
+  };
 }
 
 int RunSweepCommand(const SweepArgs& a) {

@@ -22,8 +22,8 @@ TEST(SweepSpec, ShippedSpecsParse) {
   const SweepSpec jitter = Shipped("jitter");
   EXPECT_EQ(jitter.methods.size(), 5u);
   ASSERT_EQ(jitter.pairs.size(), 7u);
-  EXPECT_EQ(jitter.pairs[0], "pairs/lists/grop-synth-test-jitter0.00.json");
-  EXPECT_EQ(jitter.pairs[6], "pairs/lists/grop-synth-test-jitter0.30.json");
+  EXPECT_EQ(jitter.pairs[0], "pairs/lists/grop-synth-test.json");
+  EXPECT_EQ(jitter.pairs[6], "pairs/lists/grop-synth-test.jitter-0.30.json");
   const SweepSpec ablation = Shipped("ablation");
   ASSERT_EQ(ablation.methods.size(), 6u);
   EXPECT_EQ(ablation.methods[1].variant, "w/o attention");

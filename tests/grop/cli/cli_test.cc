@@ -236,3 +236,70 @@ TEST(CliMakePairs, JitterLevelsWriteOneByteStableListPerLevel) {
 
 }  // namespace
 }  // namespace grop
+
+namespace grop {
+namespace {
+
+TEST(CliMakePairs, SynthRendersOnceReusesTheCacheAndIsByteStable) {
+  TempDir tmp;
+  const std::vector<std::string> base = {
+      "make-pairs", "--protocol", "synth",   "--synth-objects",        "3",    "--views", "4",
+      "--size",     "64",         "--cache", (tmp / "cache").string(), "--out"};
+  auto a = base, b = base;
+  a.push_back((tmp / "a.json").string());
+  b.push_back((tmp / "b.json").string());
+  b.insert(b.end(), {"--threads", "1"});
+  auto r = RunGrop(a);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("rendering GROP-Synth"), std::string::npos) << r.err;
+  r = RunGrop(b);  // same parameters: the renders are reused, the list is the same bytes
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("rendering GROP-Synth"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadFile(tmp / "a.json"), ReadFile(tmp / "b.json"));
+  const PairList l = ReadPairList(tmp / "a.json");
+  EXPECT_EQ(l.Objects().size(), 3u);
+  EXPECT_EQ(l.averaging, Averaging::kPooled);
+  EXPECT_EQ(l.protocol["name"], "synth");
+  // Changed parameters render again.
+  auto c = base;
+  c[8] = "48";
+  c.push_back((tmp / "c.json").string());
+  r = RunGrop(c);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("parameters changed"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace grop
+
+namespace grop {
+namespace {
+
+TEST(CliSweep, RunsMissingJobsThroughTheRunnerThenSkipsThem) {
+  TempDir tmp;
+  ASSERT_EQ(RunGrop({"make-pairs", "--protocol", "synth", "--synth-objects", "2", "--views", "3",
+                     "--size", "48", "--cache", (tmp / "cache").string(), "--out",
+                     (tmp / "list.json").string()})
+                .exit_code,
+            0);
+  const Json spec = {
+      {"format", "grop-sweep"},
+      {"version", 1},
+      {"name", "tiny"},
+      {"out", (tmp / "sweep").string()},
+      {"methods", {{{"name", "identity"}}, {{"name", "random"}, {"options", {{"seed", 3}}}}}},
+      {"pairs", {(tmp / "list.json").string()}},
+      {"run", {{"threads", 1}}},
+      {"report", {{"seed", 1}, {"bootstrap", 50}}}};
+  WriteText(tmp / "spec.json", spec.dump());
+  auto r = RunGrop({"sweep", (tmp / "spec.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("0 jobs already done, 2 run"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "sweep" / "report" / "leaderboard.csv"));
+  r = RunGrop({"sweep", (tmp / "spec.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 jobs already done, 0 run"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace grop
