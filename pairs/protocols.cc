@@ -324,8 +324,10 @@ PairList SubsetPerObject(const PairList& base, int per_object, uint64_t seed,
   out.name = name;
   out.pairs.clear();
   for (size_t i : keep) out.pairs.push_back(base.pairs[i]);
-  out.protocol["subset"] = {
-      {"of", base.name}, {"of_sha256", base.sha256}, {"per_object", per_object}, {"seed", seed}};
+  out.protocol["subset"] = {{"of", base.name},
+                            {"of_sha256", CanonicalPairsSha256(PairsToJson(base.pairs))},
+                            {"per_object", per_object},
+                            {"seed", seed}};
   out.Reindex();
   return out;
 }

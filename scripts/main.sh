@@ -17,7 +17,7 @@ out=out/main
 list=pairs/lists/grop-synth-mini.json
 mkdir -p "$out"
 "$grop" make-pairs
-"$grop" pairs info "$list" | head -8
+"$grop" pairs info "$list" > "$out/pairs-info.txt"
 methods=(identity random sparse dense)
 [[ -f methods/weights/ours-grop-synth/weights.pt ]] && methods+=(ours)
 results=()
