@@ -23,6 +23,14 @@ Box SquareBox(const Box& b, int width, int height) {
   return ClipBox({b.cx() - 0.5 * side, b.cy() - 0.5 * side, side, side}, width, height);
 }
 
+std::optional<Box> MaskBoundingBox(const cv::Mat& mask) {
+  std::vector<cv::Point> nz;
+  cv::findNonZero(mask, nz);
+  if (nz.empty()) return std::nullopt;
+  const cv::Rect r = cv::boundingRect(nz);
+  return Box{double(r.x), double(r.y), double(r.width), double(r.height)};
+}
+
 Box JitterBox(const Box& b, double n, int width, int height, Rng& rng) {
   if (n < 0) throw std::invalid_argument("box jitter level must be >= 0");
   if (n == 0) return ClipBox(b, width, height);

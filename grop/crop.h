@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "grop/rotation.h"
 
@@ -30,6 +31,10 @@ struct Box {
 Box ClipBox(const Box& b, int width, int height);
 // Square of side max(w, h) about the box centre, then clipped to the image (PROTOCOL.md, Crop).
 Box SquareBox(const Box& b, int width, int height);
+
+// Bounding box (edge coordinates) of the non-zero pixels of an 8-bit mask, or nullopt when it has
+// none: the object box of a rendered or annotated view.
+std::optional<Box> MaskBoundingBox(const cv::Mat& mask);
 
 // Box jitter of noise level n (PROTOCOL.md, Box jitter), applied to a (square) box:
 //   s ~ U(1/(1+n), 1+n); tx, ty ~ U(-n/2, n/2); centre += (tx w, ty h); half-size = (w, h)/2 * s;

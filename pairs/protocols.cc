@@ -85,15 +85,6 @@ cv::Mat LoadMask(const fs::path& root, const DatasetView& v) {
   return a;
 }
 
-// Bounding box (edge coordinates) of the non-zero pixels, or nullopt when there are none.
-std::optional<Box> MaskBox(const cv::Mat& mask) {
-  std::vector<cv::Point> nz;
-  cv::findNonZero(mask, nz);
-  if (nz.empty()) return std::nullopt;
-  const cv::Rect r = cv::boundingRect(nz);
-  return Box{double(r.x), double(r.y), double(r.width), double(r.height)};
-}
-
 std::vector<std::string> ImagesUnder(const fs::path& dir) {
   std::vector<std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
@@ -245,10 +236,10 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
           Rng rng(o.seed, "inplane/" + id);
           theta = rng.Uniform(-180.0, 180.0);
         }
-        const auto rbox = MaskBox(masks[i]);
+        const auto rbox = MaskBoundingBox(masks[i]);
         const cv::Mat qmask =
             theta == 0 ? masks[j] : RotateInplane(masks[j], q.K, theta, cv::INTER_NEAREST);
-        const auto qbox = MaskBox(qmask);
+        const auto qbox = MaskBoundingBox(qmask);
         if (!rbox || !qbox) {
           ++skipped_empty;
           continue;

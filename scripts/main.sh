@@ -29,4 +29,9 @@ for m in "${methods[@]}"; do
   results+=("$out/$m.csv")
 done
 "$grop" report --results "${results[@]}" --out "$out/report"
-echo "report: $out/report/index.html"
+# The published leaderboard (reports/leaderboard/): what this command measured, byte for byte.
+mkdir -p reports/leaderboard
+for f in leaderboard.csv leaderboard.md significance.csv; do
+  cp "$out/report/$f" "reports/leaderboard/grop-synth-mini.$f"
+done
+echo "report: $out/report/index.html; leaderboard: reports/leaderboard/"

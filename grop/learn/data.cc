@@ -80,14 +80,6 @@ cv::Mat ImageBackground(const std::string& file, cv::Size size) {
   return out;
 }
 
-std::optional<Box> MaskBox(const cv::Mat& mask) {
-  std::vector<cv::Point> nz;
-  cv::findNonZero(mask, nz);
-  if (nz.empty()) return std::nullopt;
-  const cv::Rect r = cv::boundingRect(nz);
-  return Box{double(r.x), double(r.y), double(r.width), double(r.height)};
-}
-
 // The box of a view turned by theta about the principal point: the bounding box of the turned
 // corners (an over-approximation used when there is no mask).
 Box RotatedBox(const Box& b, const Mat3& K, double theta_deg) {
@@ -157,7 +149,7 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
       if (!raw.mask.empty()) {
         cv::Mat m = raw.mask;
         if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
-        mb = MaskBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
+        mb = MaskBoundingBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
       }
       const Box object = mb ? *mb : RotatedBox(box, v.K, theta);
       box = SquareBox(object, img.cols, img.rows);
