@@ -15,6 +15,8 @@
 #include <thread>
 #include <unordered_map>
 
+#include <opencv2/core.hpp>
+
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/progress.h"
@@ -189,6 +191,9 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   RunSummary summary;
   const int crop_size = CropSizeFor(method.info, method.options);
   const int workers = method.info.internally_parallel ? 1 : o.threads;
+  // One pair per worker already fills the cores: OpenCV's own thread pool inside each pair
+  // (SIFT, warps) would oversubscribe them. Internally parallel methods keep it.
+  if (workers > 1) cv::setNumThreads(1);
   const auto prov_path = ProvenancePath(o.out);
 
   // What this run is, for provenance and for checking a resumed file.
