@@ -57,18 +57,24 @@ cv::Mat LoadViewImage(const std::filesystem::path& root, const PairView& view) {
   } else if (raw.channels() == 3) {
     cv::cvtColor(raw, rgb, cv::COLOR_BGR2RGB);
   } else if (raw.channels() == 4) {
-    cv::Mat fg, alpha;
+    cv::Mat fg, alpha, a3;
     cv::cvtColor(raw, fg, cv::COLOR_BGRA2RGB);
     cv::extractChannel(raw, alpha, 3);
-    alpha.convertTo(alpha, CV_32F, 1.0 / 255.0);
     cv::GaussianBlur(alpha, alpha, cv::Size(3, 3), 0);  // PROTOCOL.md: 3x3 Gaussian on alpha
-    const cv::Mat bg = Background(root, view, fg.size());
-    cv::Mat a3, fgf, bgf;
     cv::merge(std::vector<cv::Mat>{alpha, alpha, alpha}, a3);
-    fg.convertTo(fgf, CV_32F);
-    bg.convertTo(bgf, CV_32F);
-    cv::Mat out = fgf.mul(a3) + bgf.mul(cv::Scalar::all(1.0) - a3);
-    out.convertTo(rgb, CV_8U);
+    const auto bg_it = view.extra.find("background");
+    if (bg_it == view.extra.end() || bg_it->is_null()) {
+      // Black background: fg * alpha in 8-bit arithmetic (the hot path of GROP-Synth lists).
+      cv::multiply(fg, a3, rgb, 1.0 / 255.0);
+    } else {
+      const cv::Mat bg = Background(root, view, fg.size());
+      cv::Mat af, fgf, bgf;
+      a3.convertTo(af, CV_32F, 1.0 / 255.0);
+      fg.convertTo(fgf, CV_32F);
+      bg.convertTo(bgf, CV_32F);
+      cv::Mat out = fgf.mul(af) + bgf.mul(cv::Scalar::all(1.0) - af);
+      out.convertTo(rgb, CV_8U);
+    }
   } else {
     throw IoError(file.string() + ": unsupported channel count " + std::to_string(raw.channels()));
   }
