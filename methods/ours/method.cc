@@ -123,6 +123,14 @@ std::unique_ptr<Method> CreateOursMethod(const Options& options) {
   return std::make_unique<OursMethod>(options);
 }
 
+torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
+                      double temperature, const torch::Tensor& weights) {
+  const torch::Tensor s = scores / temperature;
+  const torch::Tensor log_pos = torch::logsumexp(s.masked_fill(~positive, -1e9), 1);
+  const torch::Tensor loss = -(log_pos - torch::logsumexp(s, 1));
+  return (loss * weights).sum() / weights.sum().clamp_min(1.0);
+}
+
 OursLearned::OursLearned(const OursConfig& model, const OursTrainConfig& train)
     : config_(model), train_(train), net_(model) {}
 
@@ -158,11 +166,7 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   const torch::Tensor tr = (rots.transpose(2, 3).matmul(gt)).diagonal(0, 2, 3).sum(-1);
   const torch::Tensor ang = torch::acos(((tr - 1) / 2).clamp(-1, 1)) * (180.0 / M_PI);
   const torch::Tensor pos = ang < train_.positive_deg;
-  const torch::Tensor s = BatchScores(net_, vr, vq, rots) / train_.temperature;
-  const torch::Tensor log_pos = torch::logsumexp(s.masked_fill(~pos, -1e9), 1);
-  const torch::Tensor loss = -(log_pos - torch::logsumexp(s, 1));
-  const torch::Tensor w = torch::tensor(keep);
-  return (loss * w).sum() / w.sum().clamp_min(1.0);
+  return InfoNce(BatchScores(net_, vr, vq, rots), pos, train_.temperature, torch::tensor(keep));
 }
 
 std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {

@@ -25,6 +25,12 @@ std::string DefaultWeightsPath();
 MethodInfo OursMethodInfo();
 std::unique_ptr<Method> CreateOursMethod(const Options& options);
 
+// InfoNCE (paper Eq. 6; Chen et al., 2020) per sample: -log(sum_pos exp(s / tau) /
+// sum_all exp(s / tau)) for scores [B, M] and a boolean mask of positives [B, M] (every row needs
+// at least one), averaged with weights [B] (0 leaves a sample out).
+torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
+                      double temperature, const torch::Tensor& weights);
+
 struct OursTrainConfig {
   int train_hypotheses = 1024;  // per pair (paper: 9,000; fewer for CPU training)
   int val_hypotheses = 4096;    // per pair for validation accuracy

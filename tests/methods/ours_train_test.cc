@@ -208,3 +208,57 @@ TEST(OursMethod, MissingWeightsIsAClearError) {
 
 }  // namespace
 }  // namespace grop::ours
+
+namespace grop::ours {
+namespace {
+
+TEST(OursObjective, InfoNceEqualsAHandComputation) {
+  // One positive: -log(e^(1/0.1) / (e^(1/0.1) + e^(0.5/0.1) + e^(-0.2/0.1))).
+  // Two positives: -log((e^5 + e^3) / (e^5 + e^3 + e^-1)). The third sample is left out.
+  const torch::Tensor s =
+      torch::tensor({1.0, 0.5, -0.2, 0.5, 0.3, -0.1, 9.0, 9.0, 9.0}).view({3, 3});
+  const torch::Tensor pos =
+      torch::tensor({true, false, false, true, true, false, false, true, false}).view({3, 3});
+  const torch::Tensor w = torch::tensor({1.0f, 1.0f, 0.0f});
+  const double a = -std::log(std::exp(10.0) / (std::exp(10.0) + std::exp(5.0) + std::exp(-2.0)));
+  const double b =
+      -std::log((std::exp(5.0) + std::exp(3.0)) / (std::exp(5.0) + std::exp(3.0) + std::exp(-1.0)));
+  EXPECT_NEAR(InfoNce(s, pos, 0.1, w).item<double>(), (a + b) / 2, 1e-5);
+}
+
+TEST(OursObjective, GradientsReachEveryParameter) {
+  testing::TempDir tmp;
+  const PairList list = BoxPairs(tmp.path(), 1);
+  learn::DataOptions d = Data(32);
+  d.augment = false;
+  const learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
+  torch::manual_seed(1);
+  OursConfig c = Tiny();
+  c.masking = "none";
+  OursTrainConfig tc;
+  tc.train_hypotheses = 32;
+  OursLearned model(c, tc);
+  model.module().train();
+  model.Loss(b).backward();
+  for (const auto& p : model.module().named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+  }
+}
+
+TEST(OursWeights, ATruncatedFileIsAClearError) {
+  testing::TempDir tmp;
+  OursNet a(Tiny());
+  learn::SaveWeights(*a, tmp / "w.pt", true);
+  const std::string bytes = ReadFile(tmp / "w.pt");
+  testing::WriteText(tmp / "cut.pt", bytes.substr(0, bytes.size() / 2));
+  try {
+    learn::LoadWeights(*a, tmp / "cut.pt");
+    ADD_FAILURE() << "truncated weights accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.pt"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace grop::ours
