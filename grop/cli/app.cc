@@ -18,16 +18,17 @@ struct Entry {
 // The table of subcommands, one line per command.
 // clang-format off
 const Entry kCommands[] = {
+    // In the order of the data flow: views -> pair lists -> runs -> scores -> reports.
+    {AddRenderCommand},
     {AddMakePairsCommand},
-    {AddEvalCommand},
     {AddPairsCommand},
-    {AddTrainCommand},
-    {AddReportCommand},
-    {AddSweepCommand},
     {AddRunCommand},
     {AddMethodsCommand},
     {AddMergeCommand},
-    {AddRenderCommand},
+    {AddEvalCommand},
+    {AddReportCommand},
+    {AddSweepCommand},
+    {AddTrainCommand},
 };
 // clang-format on
 
