@@ -114,4 +114,27 @@ RelativePoseOptions RelativePoseOptionsFrom(const Options& options);
 // count as score, or the identity with status fallback and the reason.
 Prediction PredictionFrom(const RelativePoseResult& result);
 
+// The whole prediction of a correspondence method (`sparse`, `dense`): the matcher's
+// correspondences, the relative pose from them, the fallback reason completed with the feature
+// counts (`what`: "keypoints", "grid points"), and any exception as an error row naming `method`.
+template <typename Matcher>
+Prediction PredictFromCorrespondences(Matcher& matcher, const RelativePoseOptions& pose,
+                                      const PairInput& pair, const char* method, const char* what) {
+  try {
+    const auto c = matcher.Correspond(pair.reference.crop, pair.query.crop);
+    const RelativePoseResult r = EstimateRelativePose(c.ref, c.query, pair.reference.K_crop,
+                                                      pair.query.K_crop, pose, pair.pair_id);
+    Prediction p = PredictionFrom(r);
+    if (!r.ok)
+      p.message += std::string("; ") + what + " " + std::to_string(c.features_ref) +
+                   " (reference), " + std::to_string(c.features_query) + " (query)";
+    return p;
+  } catch (const std::exception& e) {
+    Prediction p;
+    p.status = Status::kError;
+    p.message = std::string(method) + ": " + e.what();
+    return p;
+  }
+}
+
 }  // namespace grop::baselines

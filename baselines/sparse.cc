@@ -157,21 +157,7 @@ SparseMethod::SparseMethod(const Options& options)
     : matcher_(SparseOptionsFrom(options)), pose_(RelativePoseOptionsFrom(options)) {}
 
 Prediction SparseMethod::Predict(const PairInput& pair) {
-  try {
-    const Correspondences c = matcher_.Correspond(pair.reference.crop, pair.query.crop);
-    const RelativePoseResult r = EstimateRelativePose(c.ref, c.query, pair.reference.K_crop,
-                                                      pair.query.K_crop, pose_, pair.pair_id);
-    Prediction p = PredictionFrom(r);
-    if (!r.ok)
-      p.message += "; keypoints " + std::to_string(c.features_ref) + " (reference), " +
-                   std::to_string(c.features_query) + " (query)";
-    return p;
-  } catch (const std::exception& e) {
-    Prediction p;
-    p.status = Status::kError;
-    p.message = std::string("sparse: ") + e.what();
-    return p;
-  }
+  return PredictFromCorrespondences(matcher_, pose_, pair, "sparse", "keypoints");
 }
 
 MethodInfo SparseMethodInfo() {

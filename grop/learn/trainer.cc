@@ -8,6 +8,7 @@
 #include <fstream>
 #include <future>
 #include <iostream>
+#include <thread>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -90,7 +91,10 @@ double Acc30(LearnedModel& model, PairData& val, int max_pairs, int batch_size) 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o) {
   if (train.size() == 0) throw UsageError("the training list has no pairs");
   fs::create_directories(o.out);
-  if (o.threads > 0) SetTorchThreads(o.threads);
+  // Debian's LibTorch starts with one intra-op thread: use every core unless told otherwise.
+  SetTorchThreads(o.threads > 0
+                      ? o.threads
+                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   torch::nn::Module& net = model.module();
   torch::optim::AdamW opt(
       {torch::optim::OptimizerParamGroup(

@@ -1,6 +1,7 @@
 #include "methods/ours/method.h"
 
 #include <filesystem>
+#include <thread>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -58,7 +59,11 @@ class OursMethod : public Method {
     net_ = OursNet(config_);
     learn::LoadWeights(*net_, weights);
     net_->eval();
-    if (o.Int("threads") > 0) learn::SetTorchThreads(static_cast<int>(o.Int("threads")));
+    // Debian's LibTorch starts with one intra-op thread; the method is internally parallel, so it
+    // takes every core unless told otherwise.
+    learn::SetTorchThreads(
+        o.Int("threads") > 0 ? static_cast<int>(o.Int("threads"))
+                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
     if (search_ == "fibonacci")
       fixed_ = learn::RotationsToTensor(SuperFibonacciRotations(hypotheses_));
   }
@@ -114,7 +119,7 @@ MethodInfo OursMethodInfo() {
                          {"random", "fibonacci"}),
       OptionSpec::Int("seed", 0, "seed of the hypotheses", 0, 1e15),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
-      OptionSpec::Int("threads", 0, "LibTorch threads (0: leave as is)", 0, 1024)};
+      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
   info.internally_parallel = true;
   return info;
 }

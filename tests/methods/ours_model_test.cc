@@ -1,4 +1,5 @@
 #include "methods/ours/model.h"
+#include "methods/ours_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -9,17 +10,7 @@ namespace grop::ours {
 namespace {
 
 OursConfig Small() {
-  OursConfig c;
-  c.input_size = 32;
-  c.feature_size = 8;
-  c.enc_channels = 32;
-  c.c3d = 8;
-  c.dim = 64;
-  c.heads = 2;
-  c.blocks = 1;
-  c.c3d_out = 4;
-  c.agg_dim = 8;
-  return c;
+  return grop::testing::TinyOursConfig();
 }
 
 TEST(OursModel, ProducesVolumesAndEmbeddingsOfThePaperShapes) {

@@ -12,6 +12,7 @@
 #include "grop/random.h"
 #include "grop/view_loader.h"
 #include "methods/ours/method.h"
+#include "methods/ours_test_util.h"
 #include "pairs/protocols.h"
 #include "test_util.h"
 
@@ -77,16 +78,7 @@ PairList BoxPairs(const fs::path& root, int objects) {
 }
 
 OursConfig Tiny() {
-  OursConfig c;
-  c.input_size = 32;
-  c.enc_channels = 32;
-  c.c3d = 8;
-  c.dim = 64;
-  c.heads = 2;
-  c.blocks = 1;
-  c.c3d_out = 4;
-  c.agg_dim = 8;
-  return c;
+  return grop::testing::TinyOursConfig();
 }
 
 learn::DataOptions Data(int input) {
