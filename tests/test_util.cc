@@ -27,29 +27,37 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
-ProcessResult RunGrop(const std::vector<std::string>& args) {
-  TempDir tmp;
-  const std::string out_path = (tmp / "out").string(), err_path = (tmp / "err").string();
+int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path& out,
+              const std::filesystem::path& err) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   std::vector<std::string> all = {GROP_BINARY};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
-  pid_t pid;
-  ProcessResult r;
-  if (posix_spawn(&pid, GROP_BINARY, &fa, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " GROP_BINARY);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, GROP_BINARY, &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error("cannot start " GROP_BINARY);
+  return pid;
+}
+
+int WaitFor(int pid) {
   int status = 0;
-  waitpid(pid, &status, 0);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = ReadFile(out_path);
-  r.err = ReadFile(err_path);
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+ProcessResult RunGrop(const std::vector<std::string>& args) {
+  TempDir tmp;
+  ProcessResult r;
+  r.exit_code = WaitFor(SpawnGrop(args, tmp / "out", tmp / "err"));
+  r.out = ReadFile(tmp / "out");
+  r.err = ReadFile(tmp / "err");
   return r;
 }
 

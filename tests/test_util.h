@@ -27,6 +27,12 @@ struct ProcessResult {
 };
 // Runs the built `grop` binary with `args` (no shell), capturing stdout and stderr.
 ProcessResult RunGrop(const std::vector<std::string>& args);
+// Starts the `grop` binary with `args` without waiting (stdin /dev/null, stdout and stderr to
+// the given files); returns its pid.
+int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path& out,
+              const std::filesystem::path& err);
+// Waits for a spawned process; its exit code, or 128 + signal.
+int WaitFor(int pid);
 
 // ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path SharedDataDir();

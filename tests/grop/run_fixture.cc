@@ -51,31 +51,6 @@ extern char** environ;
 
 namespace grop::testing {
 
-int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path& out,
-              const std::filesystem::path& err) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  std::vector<std::string> all = {GROP_BINARY};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, GROP_BINARY, &fa, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot start " GROP_BINARY);
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-int WaitFor(int pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
 size_t CompleteRows(const std::filesystem::path& results_csv) {
   std::error_code ec;
   if (!std::filesystem::exists(results_csv, ec)) return 0;

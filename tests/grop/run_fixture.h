@@ -9,6 +9,7 @@
 
 #include "grop/pair_list.h"
 #include "grop/results.h"
+#include "test_util.h"
 
 namespace grop::testing {
 
@@ -24,11 +25,7 @@ std::map<std::string, std::string> RowsWithoutTime(const std::filesystem::path& 
 
 namespace grop::testing {
 
-// Starts the `grop` binary with `args` without waiting (stdout and stderr to the given files).
-int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path& out,
-              const std::filesystem::path& err);
-// Waits for it; the exit code, or 128 + signal.
-int WaitFor(int pid);
+// SpawnGrop and WaitFor: test_util.h.
 // Number of complete result rows in a results file (0 when it does not exist yet).
 size_t CompleteRows(const std::filesystem::path& results_csv);
 
