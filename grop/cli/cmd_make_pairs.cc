@@ -73,6 +73,17 @@ void Write(PairList list, const fs::path& out) {
             << list.Objects().size() << " objects, sha256 " << list.sha256 << "\n";
 }
 
+// Writes the list to --out as asked: one file per --jitter-levels level (OUT.jitter-L.json), or
+// the list jittered at --jitter, or as it is.
+void WriteRequested(const PairList& list, const MakePairsArgs& a) {
+  if (!a.jitter_levels.empty()) {
+    for (double level : ParseLevels(a.jitter_levels))
+      Write(level == 0 ? list : pairs::JitterVariant(list, level), LevelPath(a.out, level));
+    return;
+  }
+  Write(a.jitter > 0 ? pairs::JitterVariant(list, a.jitter) : list, a.out);
+}
+
 // GROP-Synth: renders (or reuses) the split, then the Objaverse rules. With no --out (the
 // default benchmark), writes the test list, its jitter variants, the mini list and its variants
 // into pairs/lists/.
@@ -102,12 +113,7 @@ int RunSynth(const MakePairsArgs& a) {
       {"views", so.views}, {"size", so.size},
       {"seed", so.seed},   {"command", "grop make-pairs (GROP-Synth, pairs/README.md)"}};
   if (!a.out.empty()) {
-    if (!a.jitter_levels.empty()) {
-      for (double level : ParseLevels(a.jitter_levels))
-        Write(level == 0 ? list : pairs::JitterVariant(list, level), LevelPath(a.out, level));
-    } else {
-      Write(a.jitter > 0 ? pairs::JitterVariant(list, a.jitter) : list, a.out);
-    }
+    WriteRequested(list, a);
     return 0;
   }
   if (a.split == "train") {
@@ -174,12 +180,7 @@ int RunMakePairs(const MakePairsArgs& a) {
     throw UsageError("unknown protocol \"" + a.protocol +
                      "\" (known: synth, linemod, lmo, objaverse)");
   }
-  if (!a.jitter_levels.empty()) {
-    for (double level : ParseLevels(a.jitter_levels))
-      Write(level == 0 ? list : pairs::JitterVariant(list, level), LevelPath(a.out, level));
-    return 0;
-  }
-  Write(a.jitter > 0 ? pairs::JitterVariant(list, a.jitter) : list, a.out);
+  WriteRequested(list, a);
   return 0;
 }
 

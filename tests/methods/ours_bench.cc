@@ -25,22 +25,9 @@ void BM_OursVolumes(benchmark::State& state) {
 }
 BENCHMARK(BM_OursVolumes)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
-// Hypotheses scored per second; range(0) hypotheses per call, range(1) threads.
-void BM_OursScore(benchmark::State& state) {
-  torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(1)));
-  OursNet net{OursConfig{}};
-  net->eval();
-  torch::NoGradGuard ng;
-  const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
-  grop::Rng rng(1);
-  const torch::Tensor rots =
-      grop::learn::RotationsToTensor(grop::RandomRotations(static_cast<int>(state.range(0)), rng));
-  for (auto _ : state) benchmark::DoNotOptimize(net->Score(vq, vr, rots));
-  state.SetItemsProcessed(state.iterations() * state.range(0));
-}
-// The same with the precomputed first aggregation layer (fast_verify.h).
-void BM_OursFastScore(benchmark::State& state) {
+// Hypotheses scored per second; range(0) hypotheses per call, range(1) threads. `fast`: with the
+// precomputed first aggregation layer (fast_verify.h), its per-pair precomputation included.
+void ScoreBenchmark(benchmark::State& state, bool fast) {
   torch::manual_seed(0);
   torch::set_num_threads(static_cast<int>(state.range(1)));
   OursNet net{OursConfig{}};
@@ -51,11 +38,21 @@ void BM_OursFastScore(benchmark::State& state) {
   const torch::Tensor rots =
       grop::learn::RotationsToTensor(grop::RandomRotations(static_cast<int>(state.range(0)), rng));
   for (auto _ : state) {
-    grop::ours::FastVerifier v(net, vq, vr);  // per-pair precomputation included
-    benchmark::DoNotOptimize(v.Score(rots));
+    if (fast) {
+      benchmark::DoNotOptimize(grop::ours::FastVerifier(net, vq, vr).Score(rots));
+    } else {
+      benchmark::DoNotOptimize(net->Score(vq, vr, rots));
+    }
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
+void BM_OursScore(benchmark::State& state) {
+  ScoreBenchmark(state, false);
+}
+void BM_OursFastScore(benchmark::State& state) {
+  ScoreBenchmark(state, true);
+}
+
 BENCHMARK(BM_OursFastScore)
     ->Args({4096, 1})
     ->Args({4096, 2})

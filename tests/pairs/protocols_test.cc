@@ -78,7 +78,7 @@ TEST(LinemodProtocol, SameSeedSameBytesAndAnotherSeedAnotherDraw) {
   EXPECT_EQ(SerializePairList(a), SerializePairList(b));
   o.seed = 1;
   PairList c = MakeLinemodPairs(d, o);
-  EXPECT_NE(c.sha256.empty() ? SerializePairList(c) : "", SerializePairList(a));
+  EXPECT_NE(SerializePairList(c), SerializePairList(a));
   int shared = 0;
   for (const auto& p : c.pairs) shared += a.IndexOf(p.id) >= 0;
   EXPECT_LT(shared, 120);
