@@ -1,9 +1,11 @@
 #include "grop/learn/trainer.h"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <future>
@@ -95,6 +97,11 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
   SetTorchThreads(o.threads > 0
                       ? o.threads
                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  // Training tensors (hypothesis volumes, their planes and gradients) are hundreds of MB, above
+  // glibc's largest mmap threshold (32 MiB), so every step mapped and faulted them in afresh:
+  // with mmap off they come from the heap and stay (default `ours`, batch 8, 256 hypotheses,
+  // 2 cores: 4.4 s per step before, 2.7 s after). A user's MALLOC_MMAP_MAX_ wins.
+  if (!std::getenv("MALLOC_MMAP_MAX_")) mallopt(M_MMAP_MAX, 0);
   torch::nn::Module& net = model.module();
   torch::optim::AdamW opt(
       {torch::optim::OptimizerParamGroup(

@@ -18,8 +18,8 @@ void OursConfig::Check() const {
   if (heads < 1 || dim % heads) bad("dim must be divisible by heads");
   if (enc_channels < 1 || c3d_out < 1 || agg_dim < 1 || blocks < 0 || ffn_mult < 1)
     bad("sizes must be positive");
-  if (masking != "3d" && masking != "2d" && masking != "none")
-    bad("masking must be 3d, 2d or none");
+  if (mask != "3d" && mask != "2d" && mask != "none")
+    bad("mask must be 3d, 2d or none");
   if (mask_ratio < 0 || mask_ratio >= 1 || mask_prob < 0 || mask_prob > 1)
     bad("mask_ratio in [0, 1) and mask_prob in [0, 1]");
 }
@@ -37,7 +37,7 @@ Json OursConfig::ToJson() const {
           {"agg_dim", agg_dim},
           {"attention", attention},
           {"aggregation", aggregation},
-          {"masking", masking},
+          {"mask", mask},
           {"mask_ratio", mask_ratio},
           {"mask_prob", mask_prob}};
 }
@@ -71,8 +71,8 @@ OursConfig OursConfig::FromJson(const Json& j) {
       c.attention = v.get<bool>();
     else if (k == "aggregation")
       c.aggregation = v.get<bool>();
-    else if (k == "masking")
-      c.masking = v.get<std::string>();
+    else if (k == "mask")
+      c.mask = v.get<std::string>();
     else if (k == "mask_ratio")
       c.mask_ratio = v.get<double>();
     else if (k == "mask_prob")
@@ -198,7 +198,7 @@ std::pair<torch::Tensor, torch::Tensor> OursNetImpl::Volumes(torch::Tensor ref, 
                                                              bool train) {
   const OursConfig& c = config;
   const int64_t b = ref.size(0), s = c.feature_size;
-  if (train && c.masking == "2d") {
+  if (train && c.mask == "2d") {
     // Ablation: mask RGB patches (one per feature cell) instead of voxels.
     for (torch::Tensor* img : {&ref, &qry}) {
       torch::Tensor m = RandomMask({b, 1, s, s}, c.mask_ratio, c.mask_prob);
@@ -227,7 +227,7 @@ std::pair<torch::Tensor, torch::Tensor> OursNetImpl::Volumes(torch::Tensor ref, 
     return torch::relu(res3d_skip(v) + res3d_bn_b(res3d_b(torch::relu(res3d_bn_a(res3d_a(v))))));
   };
   torch::Tensor vr = to_volume(fr), vq = to_volume(fq);
-  if (train && c.masking == "3d") {
+  if (train && c.mask == "3d") {
     vr = vr * RandomMask({b, 1, s, s, s}, c.mask_ratio, c.mask_prob);
     vq = vq * RandomMask({b, 1, s, s, s}, c.mask_ratio, c.mask_prob);
   }

@@ -42,7 +42,7 @@ struct OursConfig {
   int agg_dim = 32;            // C2d of the aggregation module
   bool attention = true;       // ablation "without attention layers": false
   bool aggregation = true;     // ablation "without aggregation": cosine on the raw volumes
-  std::string masking = "3d";  // "3d" (paper), "2d" (mask RGB patches), "none"
+  std::string mask = "3d";       // "3d" (paper), "2d" (mask RGB patches), "none"
   double mask_ratio = 0.25;    // fraction of voxels (or 2D patches) zeroed
   double mask_prob = 0.5;      // fraction of training samples that are masked
 

@@ -99,7 +99,7 @@ TEST(OursTraining, InfoNceLossFallsWhenFittingOneBatch) {
   OursTrainConfig tc;
   tc.train_hypotheses = 128;
   OursConfig c = Tiny();
-  c.masking = "none";
+  c.mask = "none";
   OursLearned model(c, tc);
   model.module().train();
   torch::optim::Adam opt(model.module().parameters(), torch::optim::AdamOptions(1e-3));
@@ -226,7 +226,7 @@ TEST(OursObjective, GradientsReachEveryParameter) {
   const learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
   torch::manual_seed(1);
   OursConfig c = Tiny();
-  c.masking = "none";
+  c.mask = "none";
   OursTrainConfig tc;
   tc.train_hypotheses = 32;
   OursLearned model(c, tc);
