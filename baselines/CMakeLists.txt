@@ -14,3 +14,14 @@ target_include_directories(grop_baselines PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(grop_baselines
   PUBLIC grop_core
   PRIVATE opencv_features2d opencv_flann opencv_calib3d opencv_video)
+
+# grop_learned_baselines: RelPose (energy-based) and direct regression on LibTorch, sharing the
+# training stack (grop_learn) and the 3D-aware method's encoder (grop_ours), so that "same
+# encoder, same data, same budget" holds by construction.
+add_library(grop_learned_baselines
+  learned/pair_encoder.cc
+  learned/regress.cc
+  learned/relpose.cc
+)
+target_compile_definitions(grop_learned_baselines PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(grop_learned_baselines PUBLIC grop_ours grop_learn)

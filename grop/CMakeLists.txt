@@ -41,7 +41,8 @@ add_library(grop_builtin_methods STATIC
   exec_method.cc
   trivial_methods.cc
 )
-target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines grop_ours)
+target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines grop_ours
+  grop_learned_baselines)
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
 # library).

@@ -1,5 +1,7 @@
 #include "grop/builtin_methods.h"
 
+#include "baselines/learned/regress.h"
+#include "baselines/learned/relpose.h"
 #include "baselines/register.h"
 #include "grop/exec_method.h"
 #include "grop/trivial_methods.h"
@@ -12,7 +14,18 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   RegisterExecMethod(registry);      // exec: external-process plugins
   for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense
     registry.Register(std::move(info), std::move(factory));
-  registry.Register(ours::OursMethodInfo(), ours::CreateOursMethod);  // ours
+  // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
+  // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
+  registry.Register(ours::OursMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
+    if (o.String("head") != "energy") return ours::CreateOursMethod(o);
+    Options r("relpose", baselines::RelPoseMethodInfo().options);
+    r.Set("weights", o.String("weights").empty() ? baselines::RelPoseStarDefaultWeightsPath()
+                                                 : o.String("weights"));
+    r.Set("threads", o.Int("threads"));
+    return baselines::CreateRelPoseMethod(r);
+  });
+  registry.Register(baselines::RelPoseMethodInfo(), baselines::CreateRelPoseMethod);
+  registry.Register(baselines::RegressMethodInfo(), baselines::CreateRegressMethod);
 }
 
 }  // namespace grop

@@ -137,6 +137,18 @@ std::vector<Mat3> RandomRotations(int n, Rng& rng) {
   return out;
 }
 
+std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& rng) {
+  std::vector<Mat3> out;
+  out.reserve(std::max(n, 0));
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d axis(rng.Normal(), rng.Normal(), rng.Normal());
+    if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
+    const double theta = RadFromDeg(rng.Uniform(0.0, max_deg));
+    out.push_back(center * Eigen::AngleAxisd(theta, axis.normalized()).toRotationMatrix());
+  }
+  return out;
+}
+
 std::vector<Mat3> SuperFibonacciRotations(int n) {
   if (n < 1) throw std::invalid_argument("SuperFibonacciRotations: n must be at least 1");
   // Alexa (CVPR 2022), Algorithm 1: phi = sqrt(2), psi is the real root of psi^4 = psi + 4.

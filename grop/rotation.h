@@ -59,6 +59,10 @@ Mat3 RotZ(double rad);
 Mat3 RandomRotation(Rng& rng);
 std::vector<Mat3> RandomRotations(int n, Rng& rng);
 
+// n rotations center * Exp(theta * axis): axis uniform on the sphere, theta uniform in
+// [0, max_deg] degrees (a local refinement set around a candidate; not uniform in volume).
+std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& rng);
+
 // An equivolumetric deterministic set of n rotations: super-Fibonacci spirals, Alexa, "Super-
 // Fibonacci Spirals: Fast, Low-Discrepancy Sampling of SO(3)", CVPR 2022, Algorithm 1.
 // Works for any n >= 1; the covering radius shrinks like n^(-1/3).

@@ -33,6 +33,8 @@ add_dependencies(grop_cli_test grop)
 
 grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc)
 target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)
+grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
+target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines grop_pairs)
 grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
 target_link_libraries(grop_reports_test PRIVATE grop_reports)
 add_dependencies(grop_reports_test grop)

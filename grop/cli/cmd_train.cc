@@ -1,7 +1,11 @@
-// grop train --method ours --pairs TRAIN.json --out DIR [...]
+// grop train --method ours|relpose|regress --pairs TRAIN.json --out DIR [...]
+#include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 
+#include "baselines/learned/regress.h"
+#include "baselines/learned/relpose.h"
 #include "grop/cli/commands.h"
 #include "grop/error.h"
 #include "grop/learn/trainer.h"
@@ -21,62 +25,134 @@ struct TrainArgs {
   uint64_t seed = 0;
 };
 
-// --set key=value for the model (OursConfig) and objective (OursTrainConfig) of `ours`.
-void ApplySets(const std::vector<std::string>& sets, ours::OursConfig& net,
-               ours::OursTrainConfig& obj) {
-  Json j = net.ToJson();
+// The leaves of a nested configuration by key ("net.backbone.input_size" is found as
+// "input_size"), for --set.
+void CollectLeaves(Json& j, const std::string& path, std::map<std::string, std::vector<Json*>>& out,
+                   std::map<std::string, std::string>& where) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string full = path.empty() ? it.key() : path + "." + it.key();
+    if (it->is_object()) {
+      CollectLeaves(*it, full, out, where);
+    } else if (full != "method") {
+      out[it.key()].push_back(&*it);
+      where[it.key()] = full;
+    }
+  }
+}
+
+// --set key=value on a method's training configuration (model and objective), parsed by the
+// type of the default value.
+void ApplySets(const std::vector<std::string>& sets, const std::string& method, Json& config) {
+  std::map<std::string, std::vector<Json*>> leaves;
+  std::map<std::string, std::string> where;
+  CollectLeaves(config, "", leaves, where);
   for (const auto& kv : sets) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw UsageError("--set expects key=value, got \"" + kv + "\"");
     const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
+    const auto it = leaves.find(k);
+    if (it == leaves.end()) {
+      std::string known;
+      for (const auto& [name, full] : where) known += (known.empty() ? "" : " ") + name;
+      throw UsageError("train --method " + method + ": no option \"" + k + "\" (options: " + known +
+                       ")");
+    }
+    if (it->second.size() > 1)
+      throw UsageError("train --method " + method + ": option \"" + k + "\" is ambiguous");
+    Json& target = *it->second.front();
     try {
-      if (k == "train_hypotheses")
-        obj.train_hypotheses = std::stoi(v);
-      else if (k == "val_hypotheses")
-        obj.val_hypotheses = std::stoi(v);
-      else if (k == "temperature")
-        obj.temperature = std::stod(v);
-      else if (k == "positive_deg")
-        obj.positive_deg = std::stod(v);
-      else if (!j.contains(k))
-        throw UsageError("train --method ours: no option \"" + k + "\" (model: " + [&] {
-          std::string s;
-          for (auto it = j.begin(); it != j.end(); ++it) s += it.key() + " ";
-          return s;
-        }() + "; objective: train_hypotheses val_hypotheses temperature positive_deg)");
-      else if (j[k].is_boolean())
-        j[k] = (v == "true" || v == "1");
-      else if (j[k].is_number_integer())
-        j[k] = std::stoi(v);
-      else if (j[k].is_number())
-        j[k] = std::stod(v);
-      else
-        j[k] = v;
+      size_t used = 0;
+      if (target.is_boolean()) {
+        if (v != "true" && v != "false") throw std::invalid_argument("bool");
+        target = v == "true";
+        used = v.size();
+      } else if (target.is_number_integer()) {
+        target = std::stoll(v, &used);
+      } else if (target.is_number()) {
+        target = std::stod(v, &used);
+      } else {
+        target = v;
+        used = v.size();
+      }
+      if (used != v.size()) throw std::invalid_argument("trailing characters");
     } catch (const std::logic_error&) {
-      throw UsageError("--set " + kv + ": bad value");
+      throw UsageError("--set " + kv + ": bad value for " + where[k]);
     }
   }
-  try {
-    net = ours::OursConfig::FromJson(j);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(e.what());
-  }
-  if (obj.train_hypotheses < 2) throw UsageError("train_hypotheses must be at least 2");
+}
+
+// A trainable method: its default configuration (as config.json's "model" writes it), and how
+// to build it from an edited one.
+struct Trainable {
+  Json defaults;
+  std::function<std::unique_ptr<learn::LearnedModel>(const Json&)> make;
+  std::function<int(const Json&)> input_size;
+};
+
+ours::OursTrainConfig OursObjective(const Json& j) {
+  ours::OursTrainConfig o;
+  o.train_hypotheses = j.at("train_hypotheses").get<int>();
+  o.val_hypotheses = j.at("val_hypotheses").get<int>();
+  o.temperature = j.at("temperature").get<double>();
+  o.positive_deg = j.at("positive_deg").get<double>();
+  o.max_gt_deg = j.at("max_gt_deg").get<double>();
+  o.seed = j.at("seed").get<uint64_t>();
+  if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
+  if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
+  return o;
+}
+
+Trainable TrainableMethod(const std::string& method) {
+  if (method == "ours")
+    return {ours::OursLearned(ours::OursConfig{}, ours::OursTrainConfig{}).Config(),
+            [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
+              return std::make_unique<ours::OursLearned>(ours::OursConfig::FromJson(j.at("net")),
+                                                         OursObjective(j.at("objective")));
+            },
+            [](const Json& j) { return j.at("net").at("input_size").get<int>(); }};
+  if (method == "relpose")
+    return {
+        baselines::RelPoseConfig{}.ToJson(),
+        [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
+          return std::make_unique<baselines::RelPoseLearned>(baselines::RelPoseConfig::FromJson(j));
+        },
+        [](const Json& j) {
+          return baselines::RelPoseConfig::FromJson(j).pair.backbone.input_size;
+        }};
+  if (method == "regress")
+    return {
+        baselines::RegressConfig{}.ToJson(),
+        [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
+          return std::make_unique<baselines::RegressLearned>(baselines::RegressConfig::FromJson(j));
+        },
+        [](const Json& j) {
+          return baselines::RegressConfig::FromJson(j).pair.backbone.input_size;
+        }};
+  throw UsageError("grop train: method \"" + method +
+                   "\" cannot be trained (trainable: ours, relpose, regress)");
 }
 
 int RunTrain(TrainArgs a) {
-  if (a.method != "ours")
-    throw UsageError("grop train: method \"" + a.method + "\" cannot be trained (trainable: ours)");
+  Trainable t = TrainableMethod(a.method);
+  Json config = t.defaults;
+  if (config.contains("objective") && config["objective"].contains("seed"))
+    config["objective"]["seed"] = a.seed;
+  ApplySets(a.sets, a.method, config);
+  std::unique_ptr<learn::LearnedModel> model;
+  int input_size = 0;
+  torch::manual_seed(a.seed);  // initial weights and training-time masks
+  try {
+    model = t.make(config);
+    input_size = t.input_size(config);
+  } catch (const std::exception& e) {  // invalid_argument from Check, json errors
+    throw UsageError("train --method " + a.method + ": " + e.what());
+  }
   const PairList list = ReadPairList(a.pairs);
   const int objects = static_cast<int>(list.Objects().size());
   const int val_objects = a.val_objects >= 0 ? a.val_objects : std::max(1, objects / 10);
   auto [train_list, val_list] = learn::SplitByObject(list, val_objects);
-  ours::OursConfig net;
-  ours::OursTrainConfig obj;
-  obj.seed = a.seed;
-  ApplySets(a.sets, net, obj);
   learn::DataOptions d;
-  d.input_size = net.input_size;
+  d.input_size = input_size;
   d.backgrounds = a.backgrounds;
   d.seed = a.seed;
   d.threads = a.loader_threads;
@@ -84,12 +160,10 @@ int RunTrain(TrainArgs a) {
   d.augment = false;
   learn::PairData val(val_list, d);
   a.train.out = a.out;
-  torch::manual_seed(a.seed);
-  ours::OursLearned model(net, obj);
-  std::cerr << "training ours on " << train.size() << " pairs (" << objects - val_objects
-            << " objects), validating on " << val.size() << " pairs of " << val_objects
-            << " held-out training objects\n";
-  const auto s = learn::Train(model, train, val, a.train);
+  std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
+            << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
+            << val_objects << " held-out training objects\n";
+  const auto s = learn::Train(*model, train, val, a.train);
   std::cout << "trained " << s.epochs_done << " epochs; best validation Acc@30 " << s.best_val_acc30
             << "% at epoch " << s.best_epoch << "; weights in "
             << (a.train.out / "weights.pt").string() << "\n";
@@ -104,7 +178,8 @@ Command AddTrainCommand(CLI::App& app) {
       "train",
       "Train a learned method on a training pair list (grop make-pairs --split train); the "
       "checkpoint is chosen on held-out training objects");
-  sub->add_option("--method", a->method, "Method to train")->check(CLI::IsMember({"ours"}));
+  sub->add_option("--method", a->method, "Method to train")
+      ->check(CLI::IsMember({"ours", "relpose", "regress"}));
   sub->add_option("--pairs", a->pairs, "Training pair list")->required()->check(CLI::ExistingFile);
   sub->add_option("--out", a->out,
                   "Output folder (weights.pt, config.json, checkpoint.pt, train.log)")

@@ -5,8 +5,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <future>
 #include <iostream>
@@ -67,6 +67,34 @@ void LoadWeights(torch::nn::Module& m, const fs::path& path) {
   };
   for (auto& p : m.named_parameters()) load(p.key(), p.value(), false);
   for (auto& b : m.named_buffers()) load(b.key(), b.value(), true);
+}
+
+TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
+                             const std::string& default_path) {
+  TrainedWeights t;
+  t.weights = weights.empty() ? fs::path(default_path) : fs::path(weights);
+  if (!fs::exists(t.weights))
+    throw UsageError(method + ": no weights at " + t.weights.string() +
+                     "; train them with `grop train --method " + method +
+                     "` (README) or pass --set weights=PATH");
+  const fs::path config = t.weights.parent_path() / "config.json";
+  if (!fs::exists(config))
+    throw UsageError(method + ": no config.json beside " + t.weights.string());
+  JsonIn in(config.string());
+  const Json cfg = in.Parse(ReadFile(config));
+  t.model = in.Object(in.Get(cfg, "model", ""), "model");
+  const std::string trained = in.String(in.Get(t.model, "method", "model"), "model.method");
+  if (trained != method)
+    in.Fail("model.method", "weights of \"" + trained + "\", not of \"" + method + "\"");
+  return t;
+}
+
+int SetMethodThreads(int64_t threads_option) {
+  const int n = threads_option > 0
+                    ? static_cast<int>(threads_option)
+                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  SetTorchThreads(n);
+  return n;
 }
 
 namespace {

@@ -59,6 +59,20 @@ struct TrainSummary {
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);
 
+// The weights a learned method runs with and the model configuration stored beside them
+// (config.json's "model", written by Train). `weights` empty means `default_path` (the shipped
+// weights); errors name the method and say how to get weights.
+struct TrainedWeights {
+  std::filesystem::path weights;
+  Json model;
+};
+TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
+                             const std::string& default_path);
+
+// The LibTorch thread count of a learned method's `threads` option (0: every core), set and
+// returned. Debian's LibTorch starts with one intra-op thread.
+int SetMethodThreads(int64_t threads_option);
+
 // Weights as float16 (or float32) tensors by parameter/buffer name, loaded back as float32.
 void SaveWeights(torch::nn::Module& m, const std::filesystem::path& path, bool half);
 void LoadWeights(torch::nn::Module& m, const std::filesystem::path& path);

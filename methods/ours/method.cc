@@ -1,6 +1,8 @@
 #include "methods/ours/method.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <optional>
 #include <thread>
 
 #include "grop/error.h"
@@ -19,6 +21,14 @@ namespace fs = std::filesystem;
 
 std::string DefaultWeightsPath() {
   return std::string(GROP_SOURCE_DIR) + "/methods/weights/ours-grop-synth/weights.pt";
+}
+
+std::string VariantWeightsPath(const Options& o) {
+  std::string dir = "ours-grop-synth";
+  if (!o.Bool("attention")) dir += "-attention-false";
+  if (o.String("mask") != "3d") dir += "-mask-" + o.String("mask");
+  if (!o.Bool("aggregation")) dir += "-aggregation-false";
+  return std::string(GROP_SOURCE_DIR) + "/methods/weights/" + dir + "/weights.pt";
 }
 
 namespace {
@@ -44,28 +54,38 @@ class OursMethod : public Method {
       : hypotheses_(o.Int("hypotheses")),
         seed_(static_cast<uint64_t>(o.Int("seed"))),
         chunk_(o.Int("chunk")),
-        search_(o.String("search")) {
-    const fs::path weights =
-        o.String("weights").empty() ? DefaultWeightsPath() : o.String("weights");
-    const fs::path config = weights.parent_path() / "config.json";
-    if (!fs::exists(weights))
-      throw UsageError("ours: no weights at " + weights.string() +
-                       "; train them with `grop train --method ours` (README) or pass "
-                       "--set weights=PATH");
-    if (!fs::exists(config)) throw UsageError("ours: no config.json beside " + weights.string());
-    JsonIn in(config.string());
-    const Json cfg = in.Parse(ReadFile(config));
-    config_ = OursConfig::FromJson(in.Get(cfg, "model", "").at("net"));
+        search_(o.String("search")),
+        c2f_{static_cast<int>(o.Int("candidates")), static_cast<int>(o.Int("levels")),
+             static_cast<int>(o.Int("refine_samples")), o.Double("refine_deg")} {
+    if (o.String("head") != "cosine")
+      throw UsageError("ours: head=" + o.String("head") +
+                       " is RelPose* (grop's builtin registry runs it through relpose)");
+    const learn::TrainedWeights w =
+        learn::LocateWeights("ours", o.String("weights"), VariantWeightsPath(o));
+    try {
+      config_ = OursConfig::FromJson(w.model.at("net"));
+    } catch (const std::exception& e) {
+      throw FormatError((w.weights.parent_path() / "config.json").string(), "model.net", e.what());
+    }
+    // The ablation options name the variant the weights must be: a mismatch is an error, never a
+    // silent run of another model.
+    auto mismatch = [&](const std::string& key, const std::string& want, const std::string& got) {
+      if (want != got)
+        throw UsageError("ours: the weights at " + w.weights.string() + " were trained with " +
+                         key + "=" + got + ", not " + key + "=" + want);
+    };
+    auto str = [](bool b) { return std::string(b ? "true" : "false"); };
+    mismatch("attention", str(o.Bool("attention")), str(config_.attention));
+    mismatch("aggregation", str(o.Bool("aggregation")), str(config_.aggregation));
+    mismatch("mask", o.String("mask"), config_.mask);
     net_ = OursNet(config_);
-    learn::LoadWeights(*net_, weights);
+    learn::LoadWeights(*net_, w.weights);
     net_->eval();
-    // Debian's LibTorch starts with one intra-op thread; the method is internally parallel, so it
-    // takes every core unless told otherwise.
-    learn::SetTorchThreads(
-        o.Int("threads") > 0 ? static_cast<int>(o.Int("threads"))
-                             : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    learn::SetMethodThreads(o.Int("threads"));
     if (search_ == "fibonacci")
       fixed_ = learn::RotationsToTensor(SuperFibonacciRotations(hypotheses_));
+    if (search_ == "coarse-to-fine")
+      fixed_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("coarse"))));
   }
 
   Prediction Predict(const PairInput& pair) override {
@@ -74,18 +94,24 @@ class OursMethod : public Method {
         learn::CropToTensor(pair.reference.crop, config_.input_size).unsqueeze(0);
     const torch::Tensor qry = learn::CropToTensor(pair.query.crop, config_.input_size).unsqueeze(0);
     auto [vr, vq] = net_->Volumes(ref, qry, false);
-    std::vector<Mat3> hyps;
+    // The fast path (precomputed first aggregation layer) whenever the model has the module.
+    std::optional<FastVerifier> fast;
+    if (FastVerifier::Supports(config_)) fast.emplace(net_, vq, vr);
+    auto score = [&](const torch::Tensor& rots) {
+      return fast ? fast->Score(rots) : net_->Score(vq, vr, rots, chunk_);
+    };
+    Prediction p;
+    if (search_ == "coarse-to-fine") {
+      Rng rng(seed_, "ours/coarse-to-fine/" + pair.pair_id);
+      return SearchCoarseToFine(score, fixed_, c2f_, rng);
+    }
     torch::Tensor rots = fixed_;
     if (search_ == "random") {
       Rng rng(seed_, "ours/hypotheses/" + pair.pair_id);
-      hyps = RandomRotations(static_cast<int>(hypotheses_), rng);
-      rots = learn::RotationsToTensor(hyps);
+      rots = learn::RotationsToTensor(RandomRotations(static_cast<int>(hypotheses_), rng));
     }
-    // The fast path (precomputed first aggregation layer) whenever the model has the module.
-    const torch::Tensor s = FastVerifier::Supports(config_) ? FastVerifier(net_, vq, vr).Score(rots)
-                                                            : net_->Score(vq, vr, rots, chunk_);
+    const torch::Tensor s = score(rots);
     const int64_t best = s.argmax().item<int64_t>();
-    Prediction p;
     p.R = learn::TensorToRotation(rots[best]);
     p.score = s[best].item<double>();
     return p;
@@ -96,12 +122,48 @@ class OursMethod : public Method {
   uint64_t seed_;
   int64_t chunk_;
   std::string search_;
+  CoarseToFine c2f_;
   OursConfig config_;
   OursNet net_{nullptr};
   torch::Tensor fixed_;
 };
 
 }  // namespace
+
+Prediction SearchCoarseToFine(const ScoreFn& score, const torch::Tensor& grid,
+                              const CoarseToFine& o, Rng& rng) {
+  const torch::Tensor s = score(grid);
+  const int64_t k = std::min<int64_t>(o.candidates, s.size(0));
+  const torch::Tensor top = std::get<1>(s.topk(k));
+  std::vector<Mat3> best;
+  std::vector<double> best_s;
+  for (int64_t i = 0; i < k; ++i) {
+    const int64_t j = top[i].item<int64_t>();
+    best.push_back(learn::TensorToRotation(grid[j]));
+    best_s.push_back(s[j].item<double>());
+  }
+  const int64_t n = o.refine_samples;
+  double radius = o.refine_deg;
+  for (int level = 0; level < o.levels; ++level, radius /= 2) {
+    std::vector<Mat3> samples;
+    for (const Mat3& c : best)
+      for (const Mat3& r : RotationsNear(c, static_cast<int>(n), radius, rng)) samples.push_back(r);
+    const torch::Tensor ss = score(learn::RotationsToTensor(samples));
+    for (int64_t c = 0; c < k; ++c) {
+      const torch::Tensor part = ss.slice(0, c * n, (c + 1) * n);
+      const int64_t j = part.argmax().item<int64_t>();
+      if (part[j].item<double>() > best_s[c]) {
+        best_s[c] = part[j].item<double>();
+        best[c] = samples[c * n + j];
+      }
+    }
+  }
+  const size_t b = std::max_element(best_s.begin(), best_s.end()) - best_s.begin();
+  Prediction p;
+  p.R = best[b];
+  p.score = best_s[b];
+  return p;
+}
 
 MethodInfo OursMethodInfo() {
   MethodInfo info;
@@ -115,11 +177,34 @@ MethodInfo OursMethodInfo() {
                       10000000),
       OptionSpec::String("search", "random",
                          "random: uniform hypotheses seeded by the pair id; fibonacci: one "
-                         "equivolumetric set",
-                         {"random", "fibonacci"}),
+                         "equivolumetric set; coarse-to-fine: a coarse equivolumetric grid, then "
+                         "local refinement of its best candidates",
+                         {"random", "fibonacci", "coarse-to-fine"}),
+      OptionSpec::Int("coarse", 2048, "coarse-to-fine: size of the equivolumetric grid", 1,
+                      10000000),
+      OptionSpec::Int("candidates", 8, "coarse-to-fine: grid rotations refined", 1, 100000),
+      OptionSpec::Int("levels", 3, "coarse-to-fine: refinement rounds (radius halves each)", 0,
+                      100),
+      OptionSpec::Int("refine_samples", 64, "coarse-to-fine: rotations per candidate per round", 1,
+                      1000000),
+      OptionSpec::Double("refine_deg", 20.0,
+                         "coarse-to-fine: first refinement radius, degrees (about the grid's "
+                         "covering radius)",
+                         0, 180),
       OptionSpec::Int("seed", 0, "seed of the hypotheses", 0, 1e15),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
-      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
+      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024),
+      // Ablation variants (paper Table 4). Each is a model trained with that setting; the
+      // option picks its shipped folder (VariantWeightsPath) and is checked against the weights.
+      OptionSpec::Bool("attention", true, "ablation: false = without the attention layers"),
+      OptionSpec::String("mask", "3d", "ablation: training-time masking (3d: paper, 2d: RGB, none)",
+                         {"3d", "2d", "none"}),
+      OptionSpec::Bool("aggregation", true,
+                       "ablation: false = cosine on the raw volumes, no aggregation module"),
+      OptionSpec::String("head", "cosine",
+                         "ablation: energy = RelPose* (RelPose's energy head on this backbone, "
+                         "`relpose` with encoder=ours)",
+                         {"cosine", "energy"})};
   info.internally_parallel = true;
   return info;
 }
@@ -181,7 +266,10 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
     Rng rng(train_.seed, "ours/val/" + batch.pair_ids[i]);
     const torch::Tensor rots =
         learn::RotationsToTensor(RandomRotations(train_.val_hypotheses, rng));
-    const torch::Tensor s = net_->Score(vq.slice(0, i, i + 1), vr.slice(0, i, i + 1), rots);
+    const torch::Tensor qi = vq.slice(0, i, i + 1), ri = vr.slice(0, i, i + 1);
+    // The inference path: validation costs seconds per epoch instead of minutes.
+    const torch::Tensor s = FastVerifier::Supports(config_) ? FastVerifier(net_, qi, ri).Score(rots)
+                                                            : net_->Score(qi, ri, rots);
     out.push_back(learn::TensorToRotation(rots[s.argmax().item<int64_t>()]));
   }
   return out;

@@ -4,23 +4,47 @@
 // Inference (paper Sec. 3.3): M uniformly random rotation hypotheses per pair (50,000 by default,
 // drawn from Rng(seed, pair id) so results do not depend on threads or order), each scored by the
 // verifier; the argmax is the prediction and its score the result's score. `search=fibonacci`
-// uses an equivolumetric super-Fibonacci set instead (the same set for every pair).
+// uses an equivolumetric super-Fibonacci set instead (the same set for every pair);
+// `search=coarse-to-fine` scores a coarse super-Fibonacci grid and refines its best candidates
+// locally (about 14x fewer score evaluations; see OursMethod::SearchCoarseToFine).
 //
 // Training (paper Eq. 6-7): per pair, `train_hypotheses` random rotations with the ground truth
 // among them; InfoNCE with temperature 0.1 over the scores, positives = hypotheses within 15
 // degrees of the ground truth; pairs whose ground-truth angle is 90 degrees or more are left out.
 #pragma once
 
+#include <functional>
 #include <memory>
 
 #include "grop/learn/trainer.h"
 #include "grop/method.h"
+#include "grop/random.h"
 #include "methods/ours/model.h"
 
 namespace grop::ours {
 
 // The weights shipped with GROP (trained by `grop train --method ours` on GROP-Synth).
 std::string DefaultWeightsPath();
+// The weights of the ablation variant the options name: methods/weights/ours-grop-synth plus
+// "-attention-false", "-mask-none" / "-mask-2d", "-aggregation-false" for each non-default
+// setting (trained by `grop train --method ours --set attention=false --out THAT_FOLDER`, ...).
+std::string VariantWeightsPath(const Options& options);
+
+// Coarse-to-fine search (`search=coarse-to-fine`): score an equivolumetric grid, keep its
+// `candidates` best, then `levels` rounds in which each candidate is replaced by the best of
+// itself and `refine_samples` rotations within a radius around it (grop::RotationsNear); the
+// radius starts at `refine_deg` (about the grid's covering radius) and halves every round.
+// Score evaluations: grid + candidates * levels * refine_samples (2,048 + 8 * 3 * 64 = 3,584 by
+// default, 14x fewer than brute force's 50,000). Deterministic for a given rng.
+struct CoarseToFine {
+  int candidates = 8;
+  int levels = 3;
+  int refine_samples = 64;
+  double refine_deg = 20.0;
+};
+using ScoreFn = std::function<torch::Tensor(const torch::Tensor&)>;  // rots [M, 3, 3] -> [M]
+Prediction SearchCoarseToFine(const ScoreFn& score, const torch::Tensor& grid,
+                              const CoarseToFine& options, Rng& rng);
 
 MethodInfo OursMethodInfo();
 std::unique_ptr<Method> CreateOursMethod(const Options& options);

@@ -60,6 +60,37 @@ TEST(OursModel, ARotatedVolumeIsRecognisedByTheQueryFromReferenceHypothesis) {
   for (int i = 1; i < 5; ++i) EXPECT_LT(s[i].item<double>(), s[0].item<double>() - 1e-3) << i;
 }
 
+TEST(OursModel, QuarterTurnsAboutEachAxisPermuteTheVoxelsExactly) {
+  // Voxel (d, h, w) is the point (x, y, z) = (u(w), u(h), u(d)), u(i) = (2i + 1) / 8 - 1, so
+  // u(7 - i) = -u(i) and a quarter turn maps the grid onto itself. The rotated volume at p
+  // samples the reference at dR^T p:
+  //   RotX(90): dR^T p = (x, z, -y)  ->  Q[d, h, w] = R[7 - h, d, w]
+  //   RotY(90): dR^T p = (-z, y, x)  ->  Q[d, h, w] = R[w, h, 7 - d]
+  //   RotZ(90): dR^T p = (y, -x, z)  ->  Q[d, h, w] = R[d, 7 - w, h]
+  torch::manual_seed(4);
+  OursNet net(Small());
+  torch::NoGradGuard ng;
+  const torch::Tensor vr = torch::rand({1, 3, 8, 8, 8});
+  const double q = std::acos(-1.0) / 2;
+  const Mat3 rots[3] = {RotX(q), RotY(q), RotZ(q)};
+  auto a = vr.accessor<float, 5>();
+  for (int axis = 0; axis < 3; ++axis) {
+    torch::Tensor expect = torch::empty_like(vr);
+    auto e = expect.accessor<float, 5>();
+    for (int c = 0; c < 3; ++c)
+      for (int d = 0; d < 8; ++d)
+        for (int h = 0; h < 8; ++h)
+          for (int w = 0; w < 8; ++w)
+            e[0][c][d][h][w] = axis == 0   ? a[0][c][7 - h][d][w]
+                               : axis == 1 ? a[0][c][w][h][7 - d]
+                                           : a[0][c][d][7 - w][h];
+    const torch::Tensor got = net->Rotate(vr, learn::RotationsToTensor({rots[axis]}));
+    EXPECT_LT((got - expect).abs().max().item<double>(), 1e-5) << "axis " << axis;
+  }
+  const torch::Tensor same = net->Rotate(vr, learn::RotationsToTensor({Mat3::Identity()}));
+  EXPECT_LT((same - vr).abs().max().item<double>(), 1e-6);
+}
+
 TEST(OursModel, MaskingActsInTrainingOnly) {
   torch::manual_seed(4);
   OursConfig c = Small();

@@ -1,7 +1,24 @@
-// A tiny 3D-aware verifier configuration for fast tests (32 px input, one reasoning block).
+// Shared by the tests of the learned methods: a tiny 3D-aware configuration (32 px input, one
+// reasoning block) and a training set of coloured boxes drawn by the test itself.
 #pragma once
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "grop/datasets.h"
+#include "grop/json_fields.h"
+#include "grop/pair_list.h"
+#include "grop/random.h"
 #include "methods/ours/model.h"
+#include "pairs/protocols.h"
+#include "test_util.h"
 
 namespace grop::testing {
 
@@ -17,6 +34,62 @@ inline ours::OursConfig TinyOursConfig() {
   c.c3d_out = 4;
   c.agg_dim = 8;
   return c;
+}
+
+// A box with a different colour on each face, drawn with the painter's algorithm (RGBA).
+inline void WriteBoxObject(const std::filesystem::path& dir, int views, uint64_t seed) {
+  std::filesystem::create_directories(dir);
+  Rng rng(seed);
+  const Vec3 half(rng.Uniform(0.2, 0.4), rng.Uniform(0.15, 0.3), rng.Uniform(0.1, 0.25));
+  Mat3 K;
+  K << 80, 0, 31.5, 0, 80, 31.5, 0, 0, 1;
+  const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+  const cv::Scalar colours[6] = {{255, 0, 0, 255},   {0, 255, 0, 255},   {0, 0, 255, 255},
+                                 {255, 255, 0, 255}, {0, 255, 255, 255}, {255, 0, 255, 255}};
+  Json vs = Json::array();
+  for (int v = 0; v < views; ++v) {
+    const Mat3 R = RandomRotation(rng);
+    const Vec3 t(0, 0, 2.0);
+    std::vector<Vec3> cam;
+    for (int k = 0; k < 8; ++k)
+      cam.push_back(R * Vec3((k & 1) ? half.x() : -half.x(), (k & 2) ? half.y() : -half.y(),
+                             (k & 4) ? half.z() : -half.z()) +
+                    t);
+    std::vector<std::pair<double, int>> order;
+    for (int f = 0; f < 6; ++f) {
+      double z = 0;
+      for (int c : faces[f]) z += cam[c].z();
+      order.emplace_back(-z, f);
+    }
+    std::sort(order.begin(), order.end());
+    cv::Mat img(64, 64, CV_8UC4, cv::Scalar(0, 0, 0, 0));
+    for (auto [z, f] : order) {
+      std::vector<cv::Point> poly;
+      for (int c : faces[f]) {
+        const Vec3 p = K * cam[c];
+        poly.emplace_back(cvRound(p.x() / p.z()), cvRound(p.y() / p.z()));
+      }
+      cv::fillConvexPoly(img, poly, colours[f]);
+    }
+    char name[16];
+    std::snprintf(name, sizeof name, "%03d.png", v);
+    cv::imwrite((dir / name).string(), img);
+    vs.push_back(
+        {{"image", name}, {"K", JsonFromMat3(K)}, {"R", JsonFromMat3(R)}, {"t", {0, 0, 2}}});
+  }
+  WriteText(dir / "views.json", Json({{"views", vs}}).dump());
+}
+
+inline PairList BoxPairs(const std::filesystem::path& root, int objects) {
+  for (int o = 0; o < objects; ++o) WriteBoxObject(root / ("box" + std::to_string(o)), 6, 100 + o);
+  pairs::ObjaverseOptions po;
+  po.split = "train";
+  po.test_objects = 0;
+  PairList list = pairs::MakeObjaversePairs(LoadRenderFolders(root), po);
+  list.source = root / "list.json";  // the dataset root is relative to the list's folder
+  list.dataset["root"] = ".";
+  return list;
 }
 
 }  // namespace grop::testing

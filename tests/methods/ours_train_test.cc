@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/data.h"
 #include "grop/learn/tensor.h"
@@ -21,61 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A box with a different colour on each face, drawn with the painter's algorithm (RGBA).
-void WriteBoxObject(const fs::path& dir, int views, uint64_t seed) {
-  fs::create_directories(dir);
-  Rng rng(seed);
-  const Vec3 half(rng.Uniform(0.2, 0.4), rng.Uniform(0.15, 0.3), rng.Uniform(0.1, 0.25));
-  Mat3 K;
-  K << 80, 0, 31.5, 0, 80, 31.5, 0, 0, 1;
-  const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
-  const cv::Scalar colours[6] = {{255, 0, 0, 255},   {0, 255, 0, 255},   {0, 0, 255, 255},
-                                 {255, 255, 0, 255}, {0, 255, 255, 255}, {255, 0, 255, 255}};
-  Json vs = Json::array();
-  for (int v = 0; v < views; ++v) {
-    const Mat3 R = RandomRotation(rng);
-    const Vec3 t(0, 0, 2.0);
-    std::vector<Vec3> cam;
-    for (int k = 0; k < 8; ++k)
-      cam.push_back(R * Vec3((k & 1) ? half.x() : -half.x(), (k & 2) ? half.y() : -half.y(),
-                             (k & 4) ? half.z() : -half.z()) +
-                    t);
-    std::vector<std::pair<double, int>> order;
-    for (int f = 0; f < 6; ++f) {
-      double z = 0;
-      for (int c : faces[f]) z += cam[c].z();
-      order.emplace_back(-z, f);
-    }
-    std::sort(order.begin(), order.end());
-    cv::Mat img(64, 64, CV_8UC4, cv::Scalar(0, 0, 0, 0));
-    for (auto [z, f] : order) {
-      std::vector<cv::Point> poly;
-      for (int c : faces[f]) {
-        const Vec3 p = K * cam[c];
-        poly.emplace_back(cvRound(p.x() / p.z()), cvRound(p.y() / p.z()));
-      }
-      cv::fillConvexPoly(img, poly, colours[f]);
-    }
-    char name[16];
-    std::snprintf(name, sizeof name, "%03d.png", v);
-    cv::imwrite((dir / name).string(), img);
-    vs.push_back(
-        {{"image", name}, {"K", JsonFromMat3(K)}, {"R", JsonFromMat3(R)}, {"t", {0, 0, 2}}});
-  }
-  testing::WriteText(dir / "views.json", Json({{"views", vs}}).dump());
-}
-
-PairList BoxPairs(const fs::path& root, int objects) {
-  for (int o = 0; o < objects; ++o) WriteBoxObject(root / ("box" + std::to_string(o)), 6, 100 + o);
-  pairs::ObjaverseOptions po;
-  po.split = "train";
-  po.test_objects = 0;
-  PairList list = pairs::MakeObjaversePairs(LoadRenderFolders(root), po);
-  list.source = root / "list.json";  // the dataset root is relative to the list's folder
-  list.dataset["root"] = ".";
-  return list;
-}
+using testing::BoxPairs;
 
 OursConfig Tiny() {
   return grop::testing::TinyOursConfig();
@@ -113,6 +60,90 @@ TEST(OursTraining, InfoNceLossFallsWhenFittingOneBatch) {
     if (step >= 37) last += loss.item<double>() / 3;
   }
   EXPECT_LT(last, 0.7 * first) << "first " << first << " last " << last;
+}
+
+TEST(OursTraining, SameSeedSameWeights) {
+  testing::TempDir tmp;
+  const PairList list = BoxPairs(tmp.path(), 2);
+  learn::PairData data(list, Data(32));  // with augmentation and 3D masking
+  const learn::Batch b = data.Make({0, 3, 5, 8}, 1);
+  OursTrainConfig tc;
+  tc.train_hypotheses = 64;
+  auto train = [&] {
+    torch::manual_seed(11);
+    OursLearned model(Tiny(), tc);
+    model.module().train();
+    torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
+    for (int step = 0; step < 3; ++step) {
+      opt.zero_grad();
+      model.Loss(b).backward();
+      opt.step();
+    }
+    std::vector<torch::Tensor> w;
+    for (const auto& p : model.module().parameters()) w.push_back(p.detach().clone());
+    return w;
+  };
+  const auto w1 = train(), w2 = train();
+  ASSERT_EQ(w1.size(), w2.size());
+  for (size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(torch::equal(w1[i], w2[i])) << i;
+}
+
+TEST(OursSearch, CoarseToFineFindsTheBestOfASmoothScoreWithFewEvaluations) {
+  // A score peaked at a hidden rotation: minus the angle to it. The search must land within 2
+  // degrees of it with 3,584 evaluations (50,000 random rotations are 4 degrees apart on
+  // average at their nearest to a point).
+  Rng truth_rng(5);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Mat3 truth = RandomRotation(truth_rng);
+    const torch::Tensor t = learn::RotationsToTensor({truth});
+    int64_t evaluations = 0;
+    ScoreFn score = [&](const torch::Tensor& rots) {
+      evaluations += rots.size(0);
+      const torch::Tensor tr = rots.transpose(1, 2).matmul(t).diagonal(0, 1, 2).sum(-1);
+      return -torch::acos(((tr - 1) / 2).clamp(-1, 1));
+    };
+    Rng rng(trial);
+    const Prediction p = SearchCoarseToFine(
+        score, learn::RotationsToTensor(SuperFibonacciRotations(2048)), CoarseToFine{}, rng);
+    EXPECT_EQ(evaluations, 2048 + 8 * 3 * 64);
+    EXPECT_LT(GeodesicAngleDeg(p.R, truth), 2.0) << trial;
+  }
+}
+
+TEST(OursMethod, AblationOptionsMustMatchTheWeights) {
+  testing::TempDir tmp;
+  const PairList list = BoxPairs(tmp / "data", 3);
+  auto [train_list, val_list] = learn::SplitByObject(list, 1);
+  learn::PairData train(train_list, Data(32)), val(val_list, Data(32));
+  learn::TrainOptions o;
+  o.epochs = 1;
+  o.batch_size = 2;
+  o.steps_per_epoch = 1;
+  o.val_pairs = 2;
+  o.out = tmp / "run";
+  OursTrainConfig tc;
+  tc.train_hypotheses = 16;
+  tc.val_hypotheses = 16;
+  OursConfig c = Tiny();
+  c.mask = "none";
+  OursLearned model(c, tc);
+  learn::Train(model, train, val, o);
+  Options opts("ours", OursMethodInfo().options);
+  opts.Set("weights", (o.out / "weights.pt").string());
+  try {
+    CreateOursMethod(opts);  // mask=3d by default
+    FAIL() << "no error";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("mask=none, not mask=3d"), std::string::npos) << e.what();
+  }
+  opts.Set("mask", "none");
+  EXPECT_NO_THROW(CreateOursMethod(opts));
+  // Without weights, the variant names its own folder.
+  Options v("ours", OursMethodInfo().options);
+  v.Set("attention", false);
+  v.Set("mask", "2d");
+  EXPECT_NE(VariantWeightsPath(v).find("ours-grop-synth-attention-false-mask-2d/weights.pt"),
+            std::string::npos);
 }
 
 TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {

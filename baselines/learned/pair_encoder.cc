@@ -1,0 +1,64 @@
+#include "baselines/learned/pair_encoder.h"
+
+#include <stdexcept>
+
+namespace grop::baselines {
+
+int PairEncoderConfig::FeatureDim() const {
+  const int s = backbone.feature_size;
+  return encoder == "cnn" ? 2 * backbone.enc_channels : 2 * backbone.c3d_out * s * s * s;
+}
+
+void PairEncoderConfig::Check() const {
+  if (encoder != "cnn" && encoder != "ours")
+    throw std::invalid_argument("encoder must be cnn or ours");
+  backbone.Check();
+}
+
+Json PairEncoderConfig::ToJson() const {
+  return {{"encoder", encoder}, {"backbone", backbone.ToJson()}};
+}
+
+PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
+  PairEncoderConfig c;
+  if (j.contains("encoder")) c.encoder = j.at("encoder").get<std::string>();
+  if (j.contains("backbone")) c.backbone = ours::OursConfig::FromJson(j.at("backbone"));
+  c.Check();
+  return c;
+}
+
+PairEncoderImpl::PairEncoderImpl(const PairEncoderConfig& c) : config(c) {
+  c.Check();
+  if (c.encoder == "cnn") {
+    cnn = register_module("cnn", ours::CnnEncoder(c.backbone));
+  } else {
+    ours::OursConfig b = c.backbone;
+    backbone = register_module("backbone", ours::OursNet(b));
+  }
+}
+
+torch::Tensor PairEncoderImpl::forward(const torch::Tensor& ref, const torch::Tensor& qry) {
+  const int64_t b = ref.size(0);
+  if (cnn) {
+    // Both views in one batch through the shared encoder, then global average pooling.
+    const torch::Tensor f = cnn(torch::cat({ref, qry}, 0)).mean({2, 3});  // [2B, C]
+    return torch::cat({f.slice(0, 0, b), f.slice(0, b, 2 * b)}, 1);
+  }
+  auto [vr, vq] = backbone->Volumes(ref, qry, is_training());
+  return torch::cat({vr.flatten(1), vq.flatten(1)}, 1);
+}
+
+std::vector<torch::Tensor> PairEncoderImpl::EncoderParameters() {
+  return cnn ? cnn->parameters() : backbone->encoder->parameters();
+}
+
+std::vector<torch::Tensor> PairEncoderImpl::OtherParameters() {
+  std::vector<torch::Tensor> out;
+  if (!backbone) return out;
+  for (const auto& p : backbone->named_parameters())
+    // The aggregation module of the backbone takes no part here (no gradient, left out).
+    if (p.key().rfind("encoder.", 0) != 0 && p.key().rfind("agg", 0) != 0) out.push_back(p.value());
+  return out;
+}
+
+}  // namespace grop::baselines

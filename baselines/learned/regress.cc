@@ -1,0 +1,154 @@
+#include "baselines/learned/regress.h"
+
+#include <stdexcept>
+
+#include "grop/error.h"
+#include "grop/learn/tensor.h"
+
+#ifndef GROP_SOURCE_DIR
+#define GROP_SOURCE_DIR "."
+#endif
+
+namespace grop::baselines {
+
+namespace nn = torch::nn;
+namespace F = torch::nn::functional;
+
+torch::Tensor Rotation6D(const torch::Tensor& x) {
+  const auto opts = F::NormalizeFuncOptions().dim(1).eps(1e-8);
+  const torch::Tensor a1 = x.slice(1, 0, 3), a2 = x.slice(1, 3, 6);
+  const torch::Tensor b1 = F::normalize(a1, opts);
+  const torch::Tensor b2 = F::normalize(a2 - (b1 * a2).sum(1, true) * b1, opts);
+  const torch::Tensor b3 = torch::cross(b1, b2, 1);
+  return torch::stack({b1, b2, b3}, 2);  // columns b1, b2, b3
+}
+
+torch::Tensor GeodesicLoss(const torch::Tensor& pred, const torch::Tensor& gt) {
+  const torch::Tensor tr = pred.transpose(1, 2).matmul(gt).diagonal(0, 1, 2).sum(-1);
+  return torch::acos(((tr - 1) / 2).clamp(-1 + 1e-6, 1 - 1e-6)).mean();
+}
+
+void RegressConfig::Check() const {
+  pair.Check();
+  if (hidden < 1) throw std::invalid_argument("hidden must be positive");
+}
+
+Json RegressConfig::ToJson() const {
+  Json net = pair.ToJson();
+  net["hidden"] = hidden;
+  return {{"method", "regress"}, {"net", net}};
+}
+
+RegressConfig RegressConfig::FromJson(const Json& j) {
+  RegressConfig c;
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (it.key() != "method" && it.key() != "net")
+      throw std::invalid_argument("unknown key \"" + it.key() + "\"");
+  if (j.contains("net")) {
+    const Json& n = j.at("net");
+    c.pair = PairEncoderConfig::FromJson(n);
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      if (it.key() == "hidden")
+        c.hidden = it->get<int>();
+      else if (it.key() != "encoder" && it.key() != "backbone")
+        throw std::invalid_argument("unknown key \"net." + it.key() + "\"");
+    }
+  }
+  c.Check();
+  return c;
+}
+
+RegressNetImpl::RegressNetImpl(const RegressConfig& c) : config(c) {
+  c.Check();
+  encoder = register_module("encoder", PairEncoder(c.pair));
+  head = register_module("head", nn::Sequential(nn::Linear(c.pair.FeatureDim(), c.hidden),
+                                                nn::LeakyReLU(), nn::Linear(c.hidden, c.hidden),
+                                                nn::LeakyReLU(), nn::Linear(c.hidden, 6)));
+}
+
+torch::Tensor RegressNetImpl::forward(const torch::Tensor& ref, const torch::Tensor& qry) {
+  return Rotation6D(head->forward(encoder(ref, qry)));
+}
+
+RegressLearned::RegressLearned(const RegressConfig& c) : config_(c), net_(c) {}
+
+std::vector<torch::Tensor> RegressLearned::EncoderParameters() {
+  return net_->encoder->EncoderParameters();
+}
+
+std::vector<torch::Tensor> RegressLearned::OtherParameters() {
+  std::vector<torch::Tensor> p = net_->encoder->OtherParameters();
+  for (const auto& q : net_->named_parameters())
+    if (q.key().rfind("encoder.", 0) != 0) p.push_back(q.value());
+  return p;
+}
+
+torch::Tensor RegressLearned::Loss(const learn::Batch& batch) {
+  return GeodesicLoss(net_->forward(batch.ref, batch.qry), batch.R_gt);
+}
+
+std::vector<Mat3> RegressLearned::Predict(const learn::Batch& batch) {
+  const torch::Tensor r = net_->forward(batch.ref, batch.qry);
+  std::vector<Mat3> out;
+  for (int64_t i = 0; i < r.size(0); ++i) out.push_back(learn::TensorToRotation(r[i]));
+  return out;
+}
+
+std::string RegressDefaultWeightsPath() {
+  return std::string(GROP_SOURCE_DIR) + "/methods/weights/regress-grop-synth/weights.pt";
+}
+
+namespace {
+
+class RegressMethod : public Method {
+ public:
+  explicit RegressMethod(const Options& o) {
+    const learn::TrainedWeights w =
+        learn::LocateWeights("regress", o.String("weights"), RegressDefaultWeightsPath());
+    try {
+      config_ = RegressConfig::FromJson(w.model);
+    } catch (const std::exception& e) {
+      throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
+    }
+    net_ = RegressNet(config_);
+    learn::LoadWeights(*net_, w.weights);
+    net_->eval();
+    learn::SetMethodThreads(o.Int("threads"));
+  }
+
+  Prediction Predict(const PairInput& pair) override {
+    torch::NoGradGuard ng;
+    const int s = config_.pair.backbone.input_size;
+    const torch::Tensor r = net_->forward(learn::CropToTensor(pair.reference.crop, s).unsqueeze(0),
+                                          learn::CropToTensor(pair.query.crop, s).unsqueeze(0));
+    Prediction p;
+    // Gram-Schmidt in float32: re-orthonormalised in double so the result passes IsRotation.
+    p.R = NearestRotation(learn::TensorToRotation(r[0]));
+    return p;
+  }
+
+ private:
+  RegressConfig config_;
+  RegressNet net_{nullptr};
+};
+
+}  // namespace
+
+MethodInfo RegressMethodInfo() {
+  MethodInfo info;
+  info.name = "regress";
+  info.description =
+      "Direct regression of the 6D rotation representation from the pair's features (the "
+      "paper's Regress baseline)";
+  info.options = {
+      OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped"),
+      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
+  info.internally_parallel = true;
+  return info;
+}
+
+std::unique_ptr<Method> CreateRegressMethod(const Options& options) {
+  return std::make_unique<RegressMethod>(options);
+}
+
+}  // namespace grop::baselines

@@ -1,0 +1,66 @@
+// `--method regress`: direct regression of the relative rotation (the paper's "Regress"
+// baseline) on GROP's shared training stack and pair encoder: pair feature (pair_encoder.h) ->
+// MLP (Linear F->H, LeakyReLU, Linear H->H, LeakyReLU, Linear H->6) -> the continuous 6D
+// representation of Zhou et al. (CVPR 2019) -> a rotation by Gram-Schmidt; trained with the
+// geodesic loss (the angle of R_pred^T R_gt).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+
+#include "baselines/learned/pair_encoder.h"
+#include "grop/learn/trainer.h"
+#include "grop/method.h"
+
+namespace grop::baselines {
+
+// 6D [B, 6] = two 3-vectors (a1, a2) to rotations [B, 3, 3] whose columns are
+// b1 = a1 / |a1|, b2 = normalise(a2 - (b1 . a2) b1), b3 = b1 x b2 (Zhou et al., 2019, Sec. 4.2):
+// always a proper rotation.
+torch::Tensor Rotation6D(const torch::Tensor& x);
+
+// Mean geodesic angle (radians) between rotations [B, 3, 3]; the cosine is clamped inside
+// (-1, 1) so that the gradient stays finite at 0 and 180 degrees.
+torch::Tensor GeodesicLoss(const torch::Tensor& pred, const torch::Tensor& gt);
+
+struct RegressConfig {
+  PairEncoderConfig pair;
+  int hidden = 256;
+
+  void Check() const;
+  Json ToJson() const;  // {"method", "net"}
+  static RegressConfig FromJson(const Json& j);
+};
+
+struct RegressNetImpl : torch::nn::Module {
+  explicit RegressNetImpl(const RegressConfig& c);
+  torch::Tensor forward(const torch::Tensor& ref, const torch::Tensor& qry);  // [B, 3, 3]
+
+  RegressConfig config;
+  PairEncoder encoder{nullptr};
+  torch::nn::Sequential head{nullptr};
+};
+TORCH_MODULE(RegressNet);
+
+class RegressLearned : public learn::LearnedModel {
+ public:
+  explicit RegressLearned(const RegressConfig& c);
+  torch::nn::Module& module() override { return *net_; }
+  std::vector<torch::Tensor> EncoderParameters() override;
+  std::vector<torch::Tensor> OtherParameters() override;
+  torch::Tensor Loss(const learn::Batch& batch) override;
+  std::vector<Mat3> Predict(const learn::Batch& batch) override;
+  Json Config() const override { return config_.ToJson(); }
+  RegressNet& net() { return net_; }
+
+ private:
+  RegressConfig config_;
+  RegressNet net_;
+};
+
+std::string RegressDefaultWeightsPath();
+MethodInfo RegressMethodInfo();
+std::unique_ptr<Method> CreateRegressMethod(const Options& options);
+
+}  // namespace grop::baselines

@@ -1,0 +1,249 @@
+#include "baselines/learned/relpose.h"
+
+#include <stdexcept>
+
+#include "grop/error.h"
+#include "grop/learn/tensor.h"
+#include "grop/random.h"
+
+#ifndef GROP_SOURCE_DIR
+#define GROP_SOURCE_DIR "."
+#endif
+
+namespace grop::baselines {
+
+namespace nn = torch::nn;
+namespace F = torch::nn::functional;
+
+torch::Tensor RotationPositionalEncoding(const torch::Tensor& rots, int freqs) {
+  const torch::Tensor x = rots.reshape({rots.size(0), 9, 1});
+  const torch::Tensor f = torch::pow(2.0, torch::arange(freqs, rots.options()));  // [L]
+  const torch::Tensor spectrum = x * f;                                           // [N, 9, L]
+  return torch::stack({spectrum.sin(), spectrum.cos()}, 2).reshape({rots.size(0), -1});
+}
+
+torch::Tensor RelPoseNll(const torch::Tensor& scores) {
+  return -torch::log_softmax(scores, 1).select(1, 0).mean();
+}
+
+void RelPoseConfig::Check() const {
+  pair.Check();
+  if (embed_dim < 1 || freqs < 1 || layers < 0)
+    throw std::invalid_argument("embed_dim and freqs must be positive, layers at least 0");
+  if (train_queries < 2) throw std::invalid_argument("train_queries must be at least 2");
+  if (val_rotations < 1) throw std::invalid_argument("val_rotations must be positive");
+}
+
+Json RelPoseConfig::ToJson() const {
+  Json net = pair.ToJson();
+  net["embed_dim"] = embed_dim;
+  net["freqs"] = freqs;
+  net["layers"] = layers;
+  return {{"method", "relpose"},
+          {"net", net},
+          {"objective",
+           {{"train_queries", train_queries}, {"val_rotations", val_rotations}, {"seed", seed}}}};
+}
+
+RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
+  RelPoseConfig c;
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (it.key() != "method" && it.key() != "net" && it.key() != "objective")
+      throw std::invalid_argument("unknown key \"" + it.key() + "\"");
+  if (j.contains("net")) {
+    const Json& n = j.at("net");
+    c.pair = PairEncoderConfig::FromJson(n);
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string& k = it.key();
+      if (k == "embed_dim")
+        c.embed_dim = it->get<int>();
+      else if (k == "freqs")
+        c.freqs = it->get<int>();
+      else if (k == "layers")
+        c.layers = it->get<int>();
+      else if (k != "encoder" && k != "backbone")
+        throw std::invalid_argument("unknown key \"net." + k + "\"");
+    }
+  }
+  if (j.contains("objective")) {
+    const Json& o = j.at("objective");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const std::string& k = it.key();
+      if (k == "train_queries")
+        c.train_queries = it->get<int>();
+      else if (k == "val_rotations")
+        c.val_rotations = it->get<int>();
+      else if (k == "seed")
+        c.seed = it->get<uint64_t>();
+      else
+        throw std::invalid_argument("unknown key \"objective." + k + "\"");
+    }
+  }
+  c.Check();
+  return c;
+}
+
+RelPoseNetImpl::RelPoseNetImpl(const RelPoseConfig& c) : config(c) {
+  c.Check();
+  encoder = register_module("encoder", PairEncoder(c.pair));
+  feat_proj = register_module("feat_proj", nn::Linear(c.pair.FeatureDim(), c.embed_dim));
+  rot_proj = register_module("rot_proj", nn::Linear(18 * c.freqs, c.embed_dim));
+  for (int i = 0; i < c.layers; ++i) hidden->push_back(nn::Linear(c.embed_dim, c.embed_dim));
+  register_module("hidden", hidden);
+  out = register_module("out", nn::Linear(c.embed_dim, 1));
+}
+
+torch::Tensor RelPoseNetImpl::PairEmbedding(const torch::Tensor& ref, const torch::Tensor& qry) {
+  return feat_proj(encoder(ref, qry));
+}
+
+torch::Tensor RelPoseNetImpl::RotationEmbedding(const torch::Tensor& rots) {
+  return rot_proj(RotationPositionalEncoding(rots, config.freqs));
+}
+
+torch::Tensor RelPoseNetImpl::Scores(const torch::Tensor& pair_e, const torch::Tensor& rot_e) {
+  const torch::Tensor r = rot_e.dim() == 2 ? rot_e.unsqueeze(0) : rot_e;  // [1 or B, M, E]
+  torch::Tensor h = pair_e.unsqueeze(1) + r;
+  for (const auto& layer : *hidden) h = layer->as<nn::Linear>()->forward(F::leaky_relu(h));
+  return out(F::leaky_relu(h)).squeeze(-1);
+}
+
+RelPoseLearned::RelPoseLearned(const RelPoseConfig& c) : config_(c), net_(c) {
+  val_grid_ = learn::RotationsToTensor(SuperFibonacciRotations(c.val_rotations));
+}
+
+std::vector<torch::Tensor> RelPoseLearned::EncoderParameters() {
+  return net_->encoder->EncoderParameters();
+}
+
+std::vector<torch::Tensor> RelPoseLearned::OtherParameters() {
+  std::vector<torch::Tensor> p = net_->encoder->OtherParameters();
+  for (const auto& q : net_->named_parameters())
+    if (q.key().rfind("encoder.", 0) != 0) p.push_back(q.value());
+  return p;
+}
+
+torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
+  const int64_t b = batch.ref.size(0);
+  // One set of random queries per step, shared by the batch; each pair's ground truth is its
+  // own entry 0.
+  Rng rng(config_.seed, "relpose/train/" + std::to_string(step_++));
+  const torch::Tensor shared =
+      learn::RotationsToTensor(RandomRotations(config_.train_queries - 1, rng));
+  const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - 1, E]
+  const torch::Tensor e_gt = net_->RotationEmbedding(batch.R_gt);  // [B, E]
+  const torch::Tensor rot_e =
+      torch::cat({e_gt.unsqueeze(1), e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);
+  return RelPoseNll(net_->Scores(net_->PairEmbedding(batch.ref, batch.qry), rot_e));
+}
+
+std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {
+  // The grid's embedding depends on the weights: recomputed for every validation batch.
+  const torch::Tensor grid_e = net_->RotationEmbedding(val_grid_);
+  const torch::Tensor best =
+      net_->Scores(net_->PairEmbedding(batch.ref, batch.qry), grid_e).argmax(1);
+  std::vector<Mat3> out;
+  for (int64_t i = 0; i < best.size(0); ++i)
+    out.push_back(learn::TensorToRotation(val_grid_[best[i].item<int64_t>()]));
+  return out;
+}
+
+std::string RelPoseDefaultWeightsPath() {
+  return std::string(GROP_SOURCE_DIR) + "/methods/weights/relpose-grop-synth/weights.pt";
+}
+
+std::string RelPoseStarDefaultWeightsPath() {
+  return std::string(GROP_SOURCE_DIR) + "/methods/weights/relpose-star-grop-synth/weights.pt";
+}
+
+namespace {
+
+class RelPoseMethod : public Method {
+ public:
+  explicit RelPoseMethod(const Options& o)
+      : chunk_(o.Int("chunk")),
+        refine_(static_cast<int>(o.Int("refine"))),
+        refine_deg_(o.Double("refine_deg")),
+        seed_(static_cast<uint64_t>(o.Int("seed"))) {
+    const learn::TrainedWeights w =
+        learn::LocateWeights("relpose", o.String("weights"), RelPoseDefaultWeightsPath());
+    try {
+      config_ = RelPoseConfig::FromJson(w.model);
+    } catch (const std::exception& e) {
+      throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
+    }
+    net_ = RelPoseNet(config_);
+    learn::LoadWeights(*net_, w.weights);
+    net_->eval();
+    learn::SetMethodThreads(o.Int("threads"));
+    // The grid and its embedding are the same for every pair: made once.
+    torch::NoGradGuard ng;
+    grid_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("rotations"))));
+    grid_e_ = net_->RotationEmbedding(grid_);
+  }
+
+  Prediction Predict(const PairInput& pair) override {
+    torch::NoGradGuard ng;
+    const int s = config_.pair.backbone.input_size;
+    const torch::Tensor pe =
+        net_->PairEmbedding(learn::CropToTensor(pair.reference.crop, s).unsqueeze(0),
+                            learn::CropToTensor(pair.query.crop, s).unsqueeze(0));
+    std::vector<torch::Tensor> parts;
+    for (int64_t i = 0; i < grid_e_.size(0); i += chunk_)
+      parts.push_back(net_->Scores(pe, grid_e_.slice(0, i, i + chunk_))[0]);
+    const torch::Tensor scores = torch::cat(parts);
+    const int64_t best = scores.argmax().item<int64_t>();
+    Prediction p;
+    p.R = learn::TensorToRotation(grid_[best]);
+    p.score = scores[best].item<double>();
+    if (refine_ > 0) {
+      // Local refinement: random rotations near the grid's best, rescored; keeps the best.
+      Rng rng(seed_, "relpose/refine/" + pair.pair_id);
+      const torch::Tensor near =
+          learn::RotationsToTensor(RotationsNear(p.R, refine_, refine_deg_, rng));
+      const torch::Tensor ns = net_->Scores(pe, net_->RotationEmbedding(near))[0];
+      const int64_t nb = ns.argmax().item<int64_t>();
+      if (ns[nb].item<double>() > p.score) {
+        p.R = learn::TensorToRotation(near[nb]);
+        p.score = ns[nb].item<double>();
+      }
+    }
+    return p;
+  }
+
+ private:
+  int64_t chunk_;
+  int refine_;
+  double refine_deg_;
+  uint64_t seed_;
+  RelPoseConfig config_;
+  RelPoseNet net_{nullptr};
+  torch::Tensor grid_, grid_e_;
+};
+
+}  // namespace
+
+MethodInfo RelPoseMethodInfo() {
+  MethodInfo info;
+  info.name = "relpose";
+  info.description =
+      "RelPose (Zhang et al., ECCV 2022): energy-based scores of an equivolumetric rotation "
+      "grid from the pair's features; argmax";
+  info.options = {
+      OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped"),
+      OptionSpec::Int("rotations", 50000, "equivolumetric (super-Fibonacci) grid size", 1,
+                      10000000),
+      OptionSpec::Int("refine", 0, "rotations rescored near the grid's best (0: off)", 0, 10000000),
+      OptionSpec::Double("refine_deg", 5.0, "largest angle of the refinement set, degrees", 0, 180),
+      OptionSpec::Int("seed", 0, "seed of the refinement set", 0, 1e15),
+      OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
+      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
+  info.internally_parallel = true;
+  return info;
+}
+
+std::unique_ptr<Method> CreateRelPoseMethod(const Options& options) {
+  return std::make_unique<RelPoseMethod>(options);
+}
+
+}  // namespace grop::baselines

@@ -1,0 +1,245 @@
+// The learned baselines (RelPose, regression): their building blocks against hand computations,
+// training on a tiny drawn set, save/load, determinism, and the methods loading shipped weights.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "baselines/learned/regress.h"
+#include "baselines/learned/relpose.h"
+#include "grop/error.h"
+#include "grop/files.h"
+#include "grop/learn/data.h"
+#include "grop/learn/tensor.h"
+#include "grop/random.h"
+#include "grop/view_loader.h"
+#include "methods/ours_test_util.h"
+#include "test_util.h"
+
+namespace grop::baselines {
+namespace {
+
+namespace fs = std::filesystem;
+
+PairEncoderConfig TinyPair(const std::string& encoder = "cnn") {
+  PairEncoderConfig p;
+  p.encoder = encoder;
+  p.backbone = testing::TinyOursConfig();
+  return p;
+}
+
+RelPoseConfig TinyRelPose(const std::string& encoder = "cnn") {
+  RelPoseConfig c;
+  c.pair = TinyPair(encoder);
+  c.embed_dim = 32;
+  c.train_queries = 256;
+  c.val_rotations = 512;
+  return c;
+}
+
+RegressConfig TinyRegress() {
+  RegressConfig c;
+  c.pair = TinyPair();
+  c.hidden = 32;
+  return c;
+}
+
+learn::Batch TinyBatch(const fs::path& root, std::vector<size_t> idx, bool augment = false) {
+  const PairList list = testing::BoxPairs(root, 2);
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  d.augment = augment;
+  return learn::PairData(list, d).Make(idx, 0);
+}
+
+TEST(RelPoseEncoding, EqualsAHandComputation) {
+  const Mat3 r = RotZ(0.3) * RotX(-1.1);
+  const torch::Tensor pe = RotationPositionalEncoding(learn::RotationsToTensor({r}), 3)[0];
+  ASSERT_EQ(pe.size(0), 9 * 2 * 3);
+  for (int e = 0; e < 9; ++e)
+    for (int k = 0; k < 3; ++k) {
+      const double x = r(e / 3, e % 3) * std::pow(2.0, k);
+      EXPECT_NEAR(pe[e * 6 + k].item<double>(), std::sin(x), 1e-6) << e << " " << k;
+      EXPECT_NEAR(pe[e * 6 + 3 + k].item<double>(), std::cos(x), 1e-6) << e << " " << k;
+    }
+}
+
+TEST(RelPoseHead, EnergyMlpEqualsAHandComputation) {
+  // One hidden layer of width 2 with known weights:
+  // score = w_o . lrelu(W_h lrelu(e_img + e_rot) + b_h) + b_o, lrelu(x) = max(x, 0.01 x).
+  RelPoseConfig c = TinyRelPose();
+  c.embed_dim = 2;
+  c.layers = 1;
+  RelPoseNet net(c);
+  torch::NoGradGuard ng;
+  auto& h = *net->hidden[0]->as<torch::nn::Linear>();
+  h.weight.copy_(torch::tensor({{1.0f, -2.0f}, {0.5f, 3.0f}}));
+  h.bias.copy_(torch::tensor({0.1f, -0.2f}));
+  net->out->weight.copy_(torch::tensor({{2.0f, -1.0f}}));
+  net->out->bias.copy_(torch::tensor({0.3f}));
+  const torch::Tensor pair_e = torch::tensor({{0.5f, -1.0f}});
+  const torch::Tensor rot_e = torch::tensor({{0.2f, 0.4f}, {-1.0f, 2.0f}});
+  const torch::Tensor s = net->Scores(pair_e, rot_e);
+  auto lrelu = [](double x) { return x > 0 ? x : 0.01 * x; };
+  const double in[2][2] = {{0.7, -0.6}, {-0.5, 1.0}};
+  for (int m = 0; m < 2; ++m) {
+    const double a0 = lrelu(in[m][0]), a1 = lrelu(in[m][1]);
+    const double h0 = lrelu(1.0 * a0 - 2.0 * a1 + 0.1), h1 = lrelu(0.5 * a0 + 3.0 * a1 - 0.2);
+    EXPECT_NEAR(s[0][m].item<double>(), 2.0 * h0 - 1.0 * h1 + 0.3, 1e-5) << m;
+  }
+}
+
+TEST(RelPoseObjective, NllOfTheGroundTruthEntry) {
+  const torch::Tensor s = torch::tensor({{1.0f, 2.0f, 3.0f}, {0.0f, -1.0f, 0.5f}});
+  const double l0 = -std::log(std::exp(1.0) / (std::exp(1.0) + std::exp(2.0) + std::exp(3.0)));
+  const double l1 = -std::log(1.0 / (1.0 + std::exp(-1.0) + std::exp(0.5)));
+  EXPECT_NEAR(RelPoseNll(s).item<double>(), (l0 + l1) / 2, 1e-5);
+}
+
+TEST(Regress6D, OutputIsAlwaysARotation) {
+  torch::manual_seed(3);
+  const torch::Tensor r = Rotation6D(torch::randn({200, 6}) * 5);
+  for (int64_t i = 0; i < r.size(0); ++i) {
+    std::string why;
+    EXPECT_TRUE(IsRotation(learn::TensorToRotation(r[i]), 1e-4, &why)) << i << ": " << why;
+  }
+  // The first two columns of a rotation are a fixed point.
+  const Mat3 q = RotX(0.4) * RotY(-2.0);
+  const torch::Tensor q6 = torch::tensor({float(q(0, 0)), float(q(1, 0)), float(q(2, 0)),
+                                          float(q(0, 1)), float(q(1, 1)), float(q(2, 1))});
+  EXPECT_LT(GeodesicAngleDeg(learn::TensorToRotation(Rotation6D(q6.unsqueeze(0))[0]), q), 1e-3);
+}
+
+TEST(RegressObjective, GeodesicLossIsTheAngle) {
+  const torch::Tensor a = learn::RotationsToTensor({RotZ(0.5), RotX(0.0)});
+  const torch::Tensor b = learn::RotationsToTensor({RotZ(0.2), RotY(1.0)});
+  EXPECT_NEAR(GeodesicLoss(a, b).item<double>(), (0.3 + 1.0) / 2, 1e-4);
+}
+
+// Fits one batch for a few dozen steps: the loss falls.
+template <typename Learned, typename Config>
+void ExpectLossFalls(const Config& c, const learn::Batch& b, double factor) {
+  torch::manual_seed(0);
+  Learned model(c);
+  model.module().train();
+  torch::optim::Adam opt(model.module().parameters(), torch::optim::AdamOptions(1e-3));
+  double first = 0, last = 0;
+  for (int step = 0; step < 30; ++step) {
+    opt.zero_grad();
+    torch::Tensor loss = model.Loss(b);
+    loss.backward();
+    opt.step();
+    if (step < 3) first += loss.item<double>() / 3;
+    if (step >= 27) last += loss.item<double>() / 3;
+  }
+  EXPECT_LT(last, factor * first) << "first " << first << " last " << last;
+}
+
+TEST(LearnedBaselines, AFewTrainingStepsLowerTheLoss) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8, 11, 13});
+  ExpectLossFalls<RelPoseLearned>(TinyRelPose(), b, 0.8);
+  ExpectLossFalls<RegressLearned>(TinyRegress(), b, 0.8);
+}
+
+TEST(LearnedBaselines, RelPoseStarOnTheOursBackboneTrains) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8});
+  ExpectLossFalls<RelPoseLearned>(TinyRelPose("ours"), b, 0.9);
+}
+
+TEST(LearnedBaselines, SameSeedSameWeights) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);
+  auto train = [&] {
+    torch::manual_seed(7);
+    RelPoseLearned model(TinyRelPose());
+    model.module().train();
+    torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
+    for (int step = 0; step < 3; ++step) {
+      opt.zero_grad();
+      model.Loss(b).backward();
+      opt.step();
+    }
+    std::vector<torch::Tensor> w;
+    for (const auto& p : model.module().parameters()) w.push_back(p.detach().clone());
+    return w;
+  };
+  const auto w1 = train(), w2 = train();
+  ASSERT_EQ(w1.size(), w2.size());
+  for (size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(torch::equal(w1[i], w2[i])) << i;
+}
+
+TEST(LearnedBaselines, SaveLoadGivesIdenticalOutputs) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp / "data", {0, 3});
+  torch::manual_seed(1);
+  RegressNet a(TinyRegress());
+  RegressNet c(TinyRegress());  // other random weights
+  a->eval();
+  c->eval();
+  learn::SaveWeights(*a, tmp / "w.pt", false);
+  learn::LoadWeights(*c, tmp / "w.pt");
+  torch::NoGradGuard ng;
+  EXPECT_TRUE(torch::equal(a->forward(b.ref, b.qry), c->forward(b.ref, b.qry)));
+  // Weights of another configuration are a clear error naming the file.
+  RegressConfig other = TinyRegress();
+  other.hidden = 16;
+  RegressNet d(other);
+  EXPECT_THROW(learn::LoadWeights(*d, tmp / "w.pt"), FormatError);
+}
+
+TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp / "data", 3);
+  auto [train_list, val_list] = learn::SplitByObject(list, 1);
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  learn::PairData train(train_list, d);
+  d.augment = false;
+  learn::PairData val(val_list, d);
+  learn::TrainOptions o;
+  o.epochs = 1;
+  o.batch_size = 4;
+  o.steps_per_epoch = 2;
+  o.val_pairs = 4;
+  PairInput in;
+  in.pair_id = val_list.pairs[0].id;
+  const fs::path root = DatasetRoot(val_list);
+  in.reference = MakeViewInput(root, val_list.pairs[0].reference, 64, false);
+  in.query = MakeViewInput(root, val_list.pairs[0].query, 64, false);
+
+  o.out = tmp / "relpose";
+  RelPoseLearned relpose(TinyRelPose());
+  learn::Train(relpose, train, val, o);
+  Options ro("relpose", RelPoseMethodInfo().options);
+  ro.Set("weights", (o.out / "weights.pt").string());
+  ro.Set("rotations", 2000);
+  ro.Set("refine", 100);
+  auto rm = CreateRelPoseMethod(ro);
+  const Prediction r1 = rm->Predict(in), r2 = rm->Predict(in);
+  EXPECT_TRUE(IsRotation(r1.R, 1e-5));
+  EXPECT_EQ(r1.R, r2.R);
+
+  o.out = tmp / "regress";
+  RegressLearned regress(TinyRegress());
+  learn::Train(regress, train, val, o);
+  Options go("regress", RegressMethodInfo().options);
+  go.Set("weights", (o.out / "weights.pt").string());
+  const Prediction g = CreateRegressMethod(go)->Predict(in);
+  EXPECT_TRUE(IsRotation(g.R, 1e-9));
+
+  // Weights of one method given to the other: a clear error naming config.json's field.
+  Options wrong("regress", RegressMethodInfo().options);
+  wrong.Set("weights", (tmp / "relpose" / "weights.pt").string());
+  try {
+    CreateRegressMethod(wrong);
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("model.method"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace grop::baselines
