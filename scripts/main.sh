@@ -5,7 +5,7 @@
 #      data/grop-synth/) and writes the published lists into pairs/lists/ (their hashes must equal
 #      the ones in pairs/README.md);
 #   2. every built-in method that needs no training runs on the mini list (512 pairs, 4 per
-#      object), and `ours` too when its weights are present;
+#      object), and the learned methods (ours, relpose, regress) whose weights are shipped;
 #   3. `grop eval` prints each method's figures and `grop report` writes the leaderboard, curves
 #      and HTML page into out/main/report/.
 set -euo pipefail
@@ -19,7 +19,10 @@ mkdir -p "$out"
 "$grop" make-pairs
 "$grop" pairs info "$list" > "$out/pairs-info.txt"
 methods=(identity random sparse dense)
-[[ -f methods/weights/ours-grop-synth/weights.pt ]] && methods+=(ours)
+# The learned methods whose shipped weights are present (methods/weights/<method>-grop-synth/).
+for m in ours relpose regress; do
+  [[ -f methods/weights/$m-grop-synth/weights.pt ]] && methods+=("$m")
+done
 results=()
 for m in "${methods[@]}"; do
   # --resume: a rerun continues where an interrupted one stopped, and skips finished methods.

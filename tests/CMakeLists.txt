@@ -83,6 +83,8 @@ if(GROP_BUILD_BENCHMARKS)
   target_link_libraries(grop_matching_bench PRIVATE grop_baselines benchmark::benchmark)
   add_executable(grop_ours_bench methods/ours_bench.cc)
   target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
+  add_executable(grop_learned_bench baselines/learned_bench.cc)
+  target_link_libraries(grop_learned_bench PRIVATE grop_learned_baselines benchmark::benchmark)
   # Runner overhead per pair with `identity` (README, "Speed of the runner").
   add_executable(grop_runner_bench grop/runner_bench.cc)
   target_link_libraries(grop_runner_bench PRIVATE grop_run_fixture grop_builtin_methods

@@ -1,0 +1,50 @@
+// Speed of the learned baselines per pair with their default (shipped) configurations: RelPose
+// scoring a 50,000-rotation equivolumetric grid (the grid's rotation embedding is made once per
+// method, as RelPoseMethod does) and direct regression. Random weights: speed does not depend on
+// their values. Compare with BM_OursFastScore/50000 in grop_ours_bench.
+#include <benchmark/benchmark.h>
+
+#include "baselines/learned/regress.h"
+#include "baselines/learned/relpose.h"
+#include "grop/learn/tensor.h"
+#include "grop/rotation.h"
+
+namespace {
+
+using namespace grop::baselines;
+
+// range(0): rotations scored per pair, range(1): threads. Pair encoding included.
+void BM_RelPosePair(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(static_cast<int>(state.range(1)));
+  RelPoseNet net{RelPoseConfig{}};
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor grid = grop::learn::RotationsToTensor(
+      grop::SuperFibonacciRotations(static_cast<int>(state.range(0))));
+  const torch::Tensor grid_e = net->RotationEmbedding(grid);
+  const torch::Tensor a = torch::randn({1, 3, 128, 128}), b = torch::randn({1, 3, 128, 128});
+  for (auto _ : state) {
+    const torch::Tensor pe = net->PairEmbedding(a, b);
+    for (int64_t i = 0; i < grid_e.size(0); i += 10000)
+      benchmark::DoNotOptimize(net->Scores(pe, grid_e.slice(0, i, i + 10000)).argmax());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RelPosePair)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::kMillisecond);
+
+void BM_RegressPair(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(static_cast<int>(state.range(0)));
+  RegressNet net{RegressConfig{}};
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor a = torch::randn({1, 3, 128, 128}), b = torch::randn({1, 3, 128, 128});
+  for (auto _ : state) benchmark::DoNotOptimize(net->forward(a, b));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RegressPair)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
