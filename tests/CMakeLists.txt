@@ -39,9 +39,9 @@ add_dependencies(grop_reports_test grop)
 grop_add_test(grop_baselines_test
   baselines/matching_test.cc
   baselines/relative_pose_test.cc
-  baselines/synthetic_views.cc
+  baselines/rendered_views.cc
 )
-target_link_libraries(grop_baselines_test PRIVATE grop_baselines)
+target_link_libraries(grop_baselines_test PRIVATE grop_baselines grop_renderers)
 
 # The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
 add_library(grop_run_fixture STATIC grop/run_fixture.cc)
@@ -63,22 +63,26 @@ target_compile_definitions(grop_plugin_test PRIVATE
   GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
 add_dependencies(grop_plugin_test grop grop_core)
 
+# The renderer library's tests need no `grop` binary (it links LibTorch and takes long to build);
+# `grop render` has its own target.
 grop_add_test(grop_renderers_test
   renderers/render_test_util.cc
   renderers/mesh_io_test.cc
-  renderers/render_cli_test.cc
   renderers/renderer_test.cc
   renderers/view_folders_test.cc
 )
 target_link_libraries(grop_renderers_test PRIVATE grop_renderers)
-add_dependencies(grop_renderers_test grop)
+grop_add_test(grop_render_cli_test renderers/render_cli_test.cc renderers/render_test_util.cc)
+target_link_libraries(grop_render_cli_test PRIVATE grop_renderers)
+add_dependencies(grop_render_cli_test grop)
 
 # Google Benchmark targets (not part of ctest): build with GROP_BUILD_BENCHMARKS=ON.
 if(GROP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  add_executable(grop_matching_bench baselines/matching_bench.cc baselines/synthetic_views.cc)
+  add_executable(grop_matching_bench baselines/matching_bench.cc baselines/rendered_views.cc)
   target_include_directories(grop_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(grop_matching_bench PRIVATE grop_baselines benchmark::benchmark)
+  target_link_libraries(grop_matching_bench PRIVATE grop_baselines grop_renderers
+                                                    benchmark::benchmark)
   add_executable(grop_ours_bench methods/ours_bench.cc)
   target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
   # Runner overhead per pair with `identity` (README, "Speed of the runner").

@@ -15,23 +15,25 @@
 #include "baselines/dense.h"
 #include "baselines/register.h"
 #include "baselines/sparse.h"
-#include "synthetic_views.h"
+#include "rendered_views.h"
 
 namespace grop::baselines {
 namespace {
 
+// Procedural test object 4 (rendered_views.h) seen at two poses 20 degrees apart, the first scene
+// of the image test (matching_test.cc) on which both methods are within 5 degrees.
 PairInput MakePair() {
-  const auto box = testing::TexturedBox::Random(1);
+  const testing::RenderedObject object(4);
   Mat3 K = Mat3::Identity();
   K(0, 0) = K(1, 1) = 380;
   K(0, 2) = K(1, 2) = 127.5;
-  const Mat3 R_ref = RotX(-0.35) * RotY(0.35);
+  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
   const Mat3 R_query = testing::AxisAngleDeg(Vec3(0.3, 1.0, 0.2), 20.0) * R_ref;
   PairInput p;
   p.pair_id = "bench";
   p.reference.K_crop = p.query.K_crop = K;
-  p.reference.crop = testing::RenderView(box, K, R_ref, Vec3(0, 0, 2.2), 256);
-  p.query.crop = testing::RenderView(box, K, R_query, Vec3(0, 0, 2.2), 256);
+  p.reference.crop = object.View(K, R_ref, Vec3(0, 0, 2.0), 256);
+  p.query.crop = object.View(K, R_query, Vec3(0, 0, 2.0), 256);
   return p;
 }
 

@@ -1,0 +1,89 @@
+#include "rendered_views.h"
+
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
+
+#include "renderers/procedural.h"
+
+namespace grop::testing {
+
+namespace {
+
+// Gives every texture of `mesh` fine detail, seeded: 40 sharp-edged discs and rectangles of
+// random colours (corners and blobs at several scales, as natural textures have), then fine
+// fractal luminance noise (octaves of random values from 16 to 128 cells per side, bicubically
+// upsampled, amplitude 0.7 per octave) multiplied in, around 0.8 of the colour so that bright
+// colours do not saturate.
+void AddFineDetail(render::Mesh* mesh, uint64_t seed) {
+  cv::RNG rng(seed * 2654435761u + 7);
+  for (auto& m : mesh->materials) {
+    if (m.texture.empty()) continue;
+    const cv::Size size = m.texture.size();
+    const int n = size.width;
+    for (int k = 0; k < 40; ++k) {
+      const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256), 255);
+      const cv::Point c(rng.uniform(0, n), rng.uniform(0, size.height));
+      const int r = rng.uniform(n / 50 + 1, n / 12 + 2);
+      if (k % 2)
+        cv::circle(m.texture, c, r, colour, cv::FILLED, cv::LINE_AA);
+      else
+        cv::rectangle(m.texture, c, c + cv::Point(r, rng.uniform(n / 50 + 1, n / 12 + 2)), colour,
+                      cv::FILLED);
+    }
+    cv::Mat acc(size, CV_32F, cv::Scalar(0)), up;
+    double amplitude = 1, total = 0;
+    for (int cells = 16; cells <= std::max(16, n / 2); cells *= 2, amplitude *= 0.7) {
+      cv::Mat coarse(cells, cells, CV_32F);
+      rng.fill(coarse, cv::RNG::UNIFORM, -1.0, 1.0);
+      cv::resize(coarse, up, size, 0, 0, cv::INTER_CUBIC);
+      acc += amplitude * up;
+      total += amplitude;
+    }
+    for (int y = 0; y < size.height; ++y) {
+      auto* px = m.texture.ptr<cv::Vec4b>(y);
+      const float* a = acc.ptr<float>(y);
+      for (int x = 0; x < size.width; ++x) {
+        const double gain = 0.8 * std::clamp(1.0 + 0.6 * a[x] / total, 0.2, 1.8);
+        for (int c = 0; c < 3; ++c) px[x][c] = cv::saturate_cast<uint8_t>(px[x][c] * gain);
+      }
+    }
+  }
+}
+
+render::Mesh Object(int64_t test_index, bool fine_detail) {
+  render::Mesh mesh = render::MakeProceduralObject(render::Split::kTest, test_index);
+  if (fine_detail) AddFineDetail(&mesh, static_cast<uint64_t>(test_index));
+  return mesh;
+}
+
+}  // namespace
+
+RenderedObject::RenderedObject(int64_t test_index, bool fine_detail)
+    : renderer_(render::CreateRenderer()), mesh_(renderer_->Add(Object(test_index, fine_detail))) {}
+
+RenderedObject::~RenderedObject() = default;
+
+cv::Mat RenderedObject::View(const Mat3& K, const Mat3& R, const Vec3& t, int size) const {
+  render::RenderRequest rq;
+  rq.mesh = mesh_;
+  rq.K = K;
+  rq.R = R;
+  rq.t = t;
+  rq.width = rq.height = size;
+  rq.want_depth = rq.want_mask = false;
+  const cv::Mat rgba = renderer_->Render(rq).color;
+  cv::Mat rgb(size, size, CV_8UC3);
+  for (int y = 0; y < size; ++y) {
+    const auto* s = rgba.ptr<cv::Vec4b>(y);
+    auto* d = rgb.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < size; ++x)
+      for (int c = 0; c < 3; ++c) d[x][c] = static_cast<uint8_t>((s[x][c] * s[x][3] + 127) / 255);
+  }
+  return rgb;
+}
+
+Mat3 AxisAngleDeg(const Vec3& axis, double deg) {
+  return Eigen::AngleAxisd(RadFromDeg(deg), axis.normalized()).toRotationMatrix();
+}
+
+}  // namespace grop::testing

@@ -1,0 +1,41 @@
+// Two-view test data for the feature-matching baselines, made by the real renderer
+// (renderers/): a seeded procedural test object (renderers/procedural.h; textured, non-symmetric)
+// rendered by the OSMesa backend with its defaults (4x multisampled colour, light at the camera)
+// and composited over black, as the benchmark's crops of GROP-Synth renders are.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "grop/rotation.h"
+#include "renderers/renderer.h"
+
+namespace grop::testing {
+
+class RenderedObject {
+ public:
+  // The procedural test object `test_index` (render::Split::kTest), normalised (largest side 1,
+  // centred at the origin). Creates a renderer bound to the calling thread: use the object on
+  // that thread only.
+  // With `fine_detail`, every texture is modulated by fine fractal luminance noise first
+  // (rendered_views.cc): GROP-Synth's textures are deliberately low-frequency (stripes, smooth
+  // noise, a few patches), and on them SIFT finds a few dozen keypoints per crop, too few to test
+  // the pose geometry on.
+  explicit RenderedObject(int64_t test_index, bool fine_detail = true);
+  ~RenderedObject();
+
+  // The object seen by a camera with intrinsics K (centre convention, size x size pixels) and
+  // pose x_cam = R x_obj + t: CV_8UC3 RGB, premultiplied by coverage over a black (zero)
+  // background.
+  cv::Mat View(const Mat3& K, const Mat3& R, const Vec3& t, int size) const;
+
+ private:
+  std::unique_ptr<render::Renderer> renderer_;
+  render::MeshId mesh_ = 0;
+};
+
+// Rotation of `deg` degrees about `axis` (normalised here).
+Mat3 AxisAngleDeg(const Vec3& axis, double deg);
+
+}  // namespace grop::testing
