@@ -8,13 +8,24 @@
 //
 // OpenCV's own thread pool is switched off (cv::setNumThreads(1)) so that N threads means N
 // cores, as with the runner's one instance per worker.
+//
+// Every case runs twice: first "Default/..." with glibc's default allocator settings, then, after
+// grop::TuneAllocatorForThroughput() (what `grop run` does before the first pair, runner.cc),
+// "Tuned/..."; the ratios are printed at the end. With the defaults, SIFT's float pyramid (the
+// doubled first octave of a 256-pixel crop is 512 x 512) is returned to the kernel after every
+// image and page-faulted back in on the next.
+//
+//   build/tests/grop_matching_bench [--benchmark_filter=REGEX]   (REGEX applies to both phases)
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <map>
 #include <opencv2/core/utility.hpp>
 
 #include "baselines/dense.h"
 #include "baselines/register.h"
 #include "baselines/sparse.h"
+#include "grop/allocator.h"
 #include "rendered_views.h"
 
 namespace grop::baselines {
@@ -61,16 +72,6 @@ void BM_Predict(benchmark::State& state, const std::string& name) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK_CAPTURE(BM_Predict, sparse, std::string("sparse"))
-    ->Threads(1)
-    ->Threads(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Predict, dense, std::string("dense"))
-    ->Threads(1)
-    ->Threads(2)
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
 
 RelativePoseOptions PoseOptions(const std::string& name) {
   for (auto& [info, factory] : FeatureMatchingMethods())
@@ -96,9 +97,6 @@ void BM_SparseStage(benchmark::State& state, int stage) {
     }
   }
 }
-BENCHMARK_CAPTURE(BM_SparseStage, sparse_extract, 0)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SparseStage, sparse_match, 1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SparseStage, sparse_estimate, 2)->Unit(benchmark::kMillisecond);
 
 void BM_DenseStage(benchmark::State& state, int stage) {
   const PairInput& pair = Pair();
@@ -120,9 +118,49 @@ void BM_DenseStage(benchmark::State& state, int stage) {
     }
   }
 }
-BENCHMARK_CAPTURE(BM_DenseStage, dense_extract, 0)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_DenseStage, dense_match_and_refine, 1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_DenseStage, dense_estimate, 2)->Unit(benchmark::kMillisecond);
+
+void Register(const std::string& phase) {
+  for (const std::string method : {"sparse", "dense"})
+    benchmark::RegisterBenchmark((phase + "/BM_Predict/" + method).c_str(), BM_Predict, method)
+        ->Threads(1)
+        ->Threads(2)
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  const char* sparse[] = {"sparse_extract", "sparse_match", "sparse_estimate"};
+  const char* dense[] = {"dense_extract", "dense_match_and_refine", "dense_estimate"};
+  for (int stage = 0; stage < 3; ++stage) {
+    benchmark::RegisterBenchmark((phase + "/BM_SparseStage/" + sparse[stage]).c_str(),
+                                 BM_SparseStage, stage)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark((phase + "/BM_DenseStage/" + dense[stage]).c_str(), BM_DenseStage,
+                                 stage)
+        ->Unit(benchmark::kMillisecond);
+  }
+}
+
+// Console output plus the real time per name, for the ratios.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    // Single runs, or the median of repetitions (--benchmark_repetitions).
+    for (const Run& r : runs)
+      if (!r.error_occurred && (r.aggregate_name.empty() || r.aggregate_name == "median"))
+        ms_[r.run_name.str()] = r.GetAdjustedRealTime();
+  }
+  void PrintRatios() const {
+    std::printf("\nDefault / Tuned time (allocator tuning speed-up, same run):\n");
+    for (const auto& [name, t] : ms_) {
+      if (name.rfind("Tuned/", 0) != 0) continue;
+      const auto d = ms_.find("Default/" + name.substr(6));
+      if (d == ms_.end()) continue;
+      std::printf("  %-44s %6.2fx\n", name.substr(6).c_str(), d->second / t);
+    }
+  }
+
+ private:
+  std::map<std::string, double> ms_;
+};
 
 }  // namespace
 }  // namespace grop::baselines
@@ -131,7 +169,14 @@ int main(int argc, char** argv) {
   cv::setNumThreads(1);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
+  grop::baselines::RatioReporter reporter;
+  grop::baselines::Register("Default");
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::ClearRegisteredBenchmarks();
+  grop::TuneAllocatorForThroughput();
+  grop::baselines::Register("Tuned");
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  reporter.PrintRatios();
   benchmark::Shutdown();
   return 0;
 }

@@ -203,6 +203,60 @@ TEST(MeshIo, MissingTextureWarnsAndUsesMaterialColour) {
   EXPECT_NEAR(c[2], 153, 1);
 }
 
+// COLLADA (issue 3): a quad at z = 0 spanning [-1, 1]^2 with a red Lambert material, written
+// here. FrontView projects it to u, v in [30.17, 96.83], so exactly the 66 x 66 pixel
+// centres 31..96 are covered; the top-left triangle is red and the bottom-right one green, which
+// catches a flipped or rotated up axis (Y_UP: no rotation).
+TEST(MeshIo, ColladaQuadRendersItsMask) {
+  TempDir tmp;
+  auto effect = [](const std::string& id, const std::string& rgba) {
+    return "<effect id=\"" + id +
+           "\"><profile_COMMON><technique sid=\"common\"><lambert><diffuse>" + "<color>" + rgba +
+           "</color></diffuse></lambert></technique></profile_COMMON></effect>";
+  };
+  WriteText(
+      tmp / "quad.dae",
+      "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+      "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+      "<asset><unit name=\"meter\" meter=\"1\"/><up_axis>Y_UP</up_axis></asset>\n"
+      "<library_effects>" +
+          effect("red-fx", "1 0 0 1") + effect("green-fx", "0 1 0 1") +
+          "</library_effects>\n"
+          "<library_materials><material id=\"red\"><instance_effect url=\"#red-fx\"/></material>"
+          "<material id=\"green\"><instance_effect url=\"#green-fx\"/></material>"
+          "</library_materials>\n"
+          "<library_geometries><geometry id=\"quad\"><mesh>\n"
+          "<source id=\"pos\"><float_array id=\"pos-array\" count=\"12\">"
+          "-1 -1 0 1 -1 0 1 1 0 -1 1 0</float_array><technique_common>"
+          "<accessor source=\"#pos-array\" count=\"4\" stride=\"3\"><param name=\"X\" "
+          "type=\"float\"/><param name=\"Y\" type=\"float\"/><param name=\"Z\" "
+          "type=\"float\"/></accessor></technique_common></source>\n"
+          "<vertices id=\"vtx\"><input semantic=\"POSITION\" source=\"#pos\"/></vertices>\n"
+          "<triangles material=\"m0\" count=\"1\"><input semantic=\"VERTEX\" source=\"#vtx\" "
+          "offset=\"0\"/><p>0 1 3</p></triangles>\n"
+          "<triangles material=\"m1\" count=\"1\"><input semantic=\"VERTEX\" source=\"#vtx\" "
+          "offset=\"0\"/><p>1 2 3</p></triangles>\n"
+          "</mesh></geometry></library_geometries>\n"
+          "<library_visual_scenes><visual_scene id=\"scene\"><node id=\"n\">"
+          "<instance_geometry url=\"#quad\"><bind_material><technique_common>"
+          "<instance_material symbol=\"m0\" target=\"#red\"/>"
+          "<instance_material symbol=\"m1\" target=\"#green\"/>"
+          "</technique_common></bind_material></instance_geometry></node></visual_scene>"
+          "</library_visual_scenes>\n"
+          "<scene><instance_visual_scene url=\"#scene\"/></scene>\n</COLLADA>\n");
+  const LoadedMesh m = LoadMesh(tmp / "quad.dae");
+  EXPECT_TRUE(m.warnings.empty());
+  ASSERT_EQ(m.mesh.TriangleCount(), 2u);
+  auto r = CreateRenderer();
+  const RenderOutput o = r->Render(FrontView(r->Add(m.mesh)));
+  EXPECT_EQ(cv::countNonZero(o.mask), 66 * 66);
+  EXPECT_EQ(cv::countNonZero(o.mask(cv::Rect(31, 31, 66, 66))), 66 * 66);
+  // Object (-1, -1) (vertex 0, in the red triangle) is the image's top-left (FrontView).
+  EXPECT_EQ(At(o, 40, 40), cv::Vec4b(255, 0, 0, 255));
+  EXPECT_EQ(At(o, 88, 88), cv::Vec4b(0, 255, 0, 255));
+  EXPECT_EQ(At(o, 5, 5)[3], 0);
+}
+
 TEST(MeshIo, IsMeshFile) {
   EXPECT_TRUE(IsMeshFile("a/b.OBJ"));
   EXPECT_TRUE(IsMeshFile("x.glb"));
