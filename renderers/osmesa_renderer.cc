@@ -362,6 +362,27 @@ class OsMesaRenderer final : public Renderer {
     const bool ms = samples_ > 1;
     const float zero[4] = {0, 0, 0, 0};
     glViewport(0, 0, w, h);
+    // The single-sample pass (depth, and colour too without multisampling) is drawn and read back
+    // before the multisampled one. In the other order (colour first, then depth into the FBO that
+    // the resolve had just written) llvmpipe took longer than the two passes alone: the LM-O duck
+    // at 640x480 cost 23.9 ms, against 13.4 ms (colour only) + 2.4 ms (depth only) in the same run
+    // (render_bench, "only:"); this order made colour + depth 1.15x (640x480) to 1.3x (256x256)
+    // faster, alternating runs of both builds on the loaded 2-core machine.
+    const bool single_pass = rq.want_color && !ms;
+    if (single_pass || need_depth) {
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
+      const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+      const GLenum depth_only[] = {GL_NONE, GL_COLOR_ATTACHMENT1};
+      glDrawBuffers(2, single_pass ? both : depth_only);
+      if (single_pass) glClearBufferfv(GL_COLOR, 0, zero);
+      glClearBufferfv(GL_COLOR, 1, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, single_pass ? shade_ : depth_);
+      if (need_depth) {
+        glReadBuffer(GL_COLOR_ATTACHMENT1);
+        glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, out->depth.data);
+      }
+    }
     if (rq.want_color && ms) {
       glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
       const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
@@ -374,25 +395,11 @@ class OsMesaRenderer final : public Renderer {
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_ss_);
       glDrawBuffers(1, bufs);
       glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    }
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
-    const bool single_pass = rq.want_color && !ms;
-    if (single_pass || need_depth) {
-      const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-      const GLenum depth_only[] = {GL_NONE, GL_COLOR_ATTACHMENT1};
-      glDrawBuffers(2, single_pass ? both : depth_only);
-      if (single_pass) glClearBufferfv(GL_COLOR, 0, zero);
-      glClearBufferfv(GL_COLOR, 1, zero);
-      glClear(GL_DEPTH_BUFFER_BIT);
-      Draw(g, single_pass ? shade_ : depth_);
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
     }
     if (rq.want_color) {
       glReadBuffer(GL_COLOR_ATTACHMENT0);
       glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, out->color.data);
-    }
-    if (need_depth) {
-      glReadBuffer(GL_COLOR_ATTACHMENT1);
-      glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, out->depth.data);
     }
     CheckGl("render");
 

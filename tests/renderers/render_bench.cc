@@ -39,7 +39,12 @@ const Mesh& MeshFor(const std::string& name) {
   return cache.emplace(name, std::move(m)).first->second;
 }
 
-void BM_Render(benchmark::State& state, std::string mesh, int width, int height, int msaa) {
+// `outputs`: "" colour and depth (the benchmark's figure); "color" or "depth" alone, which split
+// the multisampled case into its two passes (renderer.h: colour is drawn multisampled and
+// resolved, depth and mask come from a second, single-sample pass; with msaa 1 one pass gives
+// both).
+void BM_Render(benchmark::State& state, std::string mesh, int width, int height, int msaa,
+               std::string outputs) {
   if (mesh != "procedural" && grop::testing::SharedDataDir().empty()) {
     state.SkipWithError("../shared/data absent");
     for (auto _ : state) {
@@ -61,12 +66,14 @@ void BM_Render(benchmark::State& state, std::string mesh, int width, int height,
     rq.t = Vec3(0, 0, 800);
   }
   rq.want_mask = false;
+  rq.want_color = outputs != "depth";
+  rq.want_depth = outputs != "color";
   RenderOutput out;
   int i = 0;
   for (auto _ : state) {
     rq.R = RotZ(0.3 * i) * RotX(2.0 + 0.2 * (i % 16));
     r->Render(rq, &out);
-    benchmark::DoNotOptimize(out.color.data);
+    benchmark::DoNotOptimize(rq.want_color ? out.color.data : out.depth.data);
     ++i;
   }
   state.SetItemsProcessed(state.iterations());
@@ -78,15 +85,19 @@ void Register(const std::string& phase) {
   struct Case {
     const char* mesh;
     int w, h, msaa;
+    const char* outputs = "";
   };
-  const Case cases[] = {{"duck", 256, 256, 4},      {"duck", 640, 480, 4},
-                        {"duck", 640, 480, 1},      {"can", 256, 256, 4},
-                        {"can", 640, 480, 4},       {"procedural", 256, 256, 4},
-                        {"procedural", 640, 480, 4}};
+  const Case cases[] = {{"duck", 256, 256, 4},          {"duck", 640, 480, 4},
+                        {"duck", 640, 480, 4, "color"}, {"duck", 640, 480, 4, "depth"},
+                        {"duck", 640, 480, 1},          {"duck", 640, 480, 1, "color"},
+                        {"can", 256, 256, 4},           {"can", 640, 480, 4},
+                        {"procedural", 256, 256, 4},    {"procedural", 640, 480, 4}};
   for (const Case& c : cases) {
-    const std::string name = phase + "/" + c.mesh + "/" + std::to_string(c.w) + "x" +
-                             std::to_string(c.h) + "/msaa:" + std::to_string(c.msaa);
-    benchmark::RegisterBenchmark(name.c_str(), BM_Render, c.mesh, c.w, c.h, c.msaa)
+    std::string name = phase + "/" + c.mesh + "/" + std::to_string(c.w) + "x" +
+                       std::to_string(c.h) + "/msaa:" + std::to_string(c.msaa);
+    if (*c.outputs) name += std::string("/only:") + c.outputs;
+    benchmark::RegisterBenchmark(name.c_str(), BM_Render, c.mesh, c.w, c.h, c.msaa,
+                                 std::string(c.outputs))
         ->Threads(1)
         ->Threads(2)
         ->UseRealTime()
