@@ -20,9 +20,11 @@
 // benchmark's pairs go up to 90 degrees. Descriptor matching on the grid finds the coarse match
 // wherever it is, and the local refinement gives flow's sub-pixel accuracy where it is valid.
 // (This is reasoning, not a measurement: a DIS/Farneback variant was not built for comparison.)
-// Measured on the synthetic textured box (tests/baselines; 3 textures x poses 10, 20, 30 degrees
-// apart): mean error 1.8 degrees for dense (1.6 for sparse); at 45 degrees both find fewer than
-// 10 matches.
+// Measured on a homography-warped textured box (the tests' data before they used the renderer;
+// 3 textures x poses 10, 20, 30 degrees apart): mean error 1.8 degrees for dense (1.6 for
+// sparse); at 45 degrees both find fewer than 10 matches. On rendered procedural objects with
+// fine texture detail at 20 degrees (tests/baselines/matching_test.cc), dense is within 5 degrees
+// on 12 of 24 pairs and sparse on 16.
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -105,8 +105,9 @@ std::vector<cv::Point2d> NormalisePoints(const std::vector<cv::Point2d>& pts, co
 // max_iterations, min_inliers, refine, second_opinion, seed), shared by `sparse` and `dense`, and
 // reading them back. `default_threshold_px` is the method's default inlier threshold: `sparse` uses
 // 2 px (keypoint localisation on 256-pixel crops is about a pixel), `dense` 1 px (its matches are
-// refined to sub-pixel precision); measured on the synthetic box at 10-30 degrees: 1 px gave sparse
-// a mean error of 7.9 degrees against 1.6 with 2 px, and dense 1.8 against 2.1.
+// refined to sub-pixel precision); measured on a homography-warped textured box at 10-30 degrees
+// (the tests' data before the renderer): 1 px gave sparse a mean error of 7.9 degrees against 1.6
+// with 2 px, and dense 1.8 against 2.1.
 std::vector<OptionSpec> RelativePoseOptionSpecs(double default_threshold_px = 1.0);
 RelativePoseOptions RelativePoseOptionsFrom(const Options& options);
 
