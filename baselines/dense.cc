@@ -101,13 +101,42 @@ void DenseMatcher::Refine(const Grid& ref, const Grid& query,
 Correspondences DenseMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& rgb_query) {
   Correspondences c;
   auto t0 = std::chrono::steady_clock::now();
-  const Grid gr = Extract(rgb_ref), gq = Extract(rgb_query);
+  const Grid gr = Extract(rgb_ref);
   c.extract_s = Seconds(t0);
   c.features_ref = static_cast<int>(gr.points.size());
-  c.features_query = static_cast<int>(gq.points.size());
-  t0 = std::chrono::steady_clock::now();
-  Refine(gr, gq, MatchCoarse(gr, gq), &c.ref, &c.query);
-  c.match_s = Seconds(t0);
+  // The grid descriptors are upright, so a query turned in-plane by more than about 45 degrees
+  // against the reference matches little. With quarter_turns the query is also matched turned
+  // by 90, 180 and 270 degrees (exact pixel permutations, cv::rotate) and the turn with the
+  // most verified correspondences is kept; its query points are mapped back to the query crop's
+  // own pixels, so the pose is estimated with the crop's intrinsics unchanged.
+  const int turns = options_.quarter_turns ? 4 : 1;
+  const int w = rgb_query.cols, h = rgb_query.rows;
+  for (int k = 0; k < turns; ++k) {
+    // A fresh Mat for each turn: rotating into a header that shares the input's buffer would
+    // turn the caller's crop in place.
+    cv::Mat turned;
+    if (k == 0) turned = rgb_query;
+    if (k == 1) cv::rotate(rgb_query, turned, cv::ROTATE_90_CLOCKWISE);
+    if (k == 2) cv::rotate(rgb_query, turned, cv::ROTATE_180);
+    if (k == 3) cv::rotate(rgb_query, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
+    t0 = std::chrono::steady_clock::now();
+    const Grid gq = Extract(turned);
+    c.extract_s += Seconds(t0);
+    t0 = std::chrono::steady_clock::now();
+    std::vector<cv::Point2d> ref, query;
+    Refine(gr, gq, MatchCoarse(gr, gq), &ref, &query);
+    c.match_s += Seconds(t0);
+    if (k > 0 && query.size() <= c.query.size()) continue;
+    for (cv::Point2d& q : query) {  // turned-crop pixel -> query-crop pixel
+      const cv::Point2d t = q;
+      if (k == 1) q = {t.y, h - 1 - t.x};          // inverse of (x, y) -> (h-1-y, x)
+      if (k == 2) q = {w - 1 - t.x, h - 1 - t.y};  // its own inverse
+      if (k == 3) q = {w - 1 - t.y, t.x};          // inverse of (x, y) -> (y, w-1-x)
+    }
+    c.ref = std::move(ref);
+    c.query = std::move(query);
+    c.features_query = static_cast<int>(gq.points.size());
+  }
   return c;
 }
 
@@ -121,6 +150,7 @@ DenseOptions DenseOptionsFrom(const Options& options) {
   o.levels = static_cast<int>(options.Int("levels"));
   o.fb_threshold = options.Double("fb_threshold");
   o.mask_margin = static_cast<int>(options.Int("mask_margin"));
+  o.quarter_turns = options.Bool("quarter_turns");
   o.Check();
   return o;
 }
@@ -151,6 +181,9 @@ MethodInfo DenseMethodInfo() {
                          "forward-backward consistency threshold, pixels", 0.01, 32),
       OptionSpec::Int("mask_margin", d.mask_margin,
                       "grid points at least this far from the crop's zero padding, pixels", 0, 64),
+      OptionSpec::Bool("quarter_turns", d.quarter_turns,
+                       "also match the query turned by 90, 180, 270 degrees; keep the turn with "
+                       "the most correspondences (in-plane rotation)"),
       OptionSpec::Int("crop_size", 256, "crop side, pixels", 64, 2048),
   };
   for (auto& s : RelativePoseOptionSpecs(/*default_threshold_px=*/1.0))

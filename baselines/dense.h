@@ -48,6 +48,7 @@ struct DenseOptions {
   int levels = 2;              // Lucas-Kanade pyramid levels above the crop (0 = crop only)
   double fb_threshold = 1.0;   // forward-backward consistency, pixels
   int mask_margin = 4;         // grid points at least this far from the zero padding, pixels
+  bool quarter_turns = true;   // also match the query turned by 90, 180 and 270 degrees
 
   void Check() const;  // throws UsageError
 };

@@ -213,6 +213,40 @@ TEST(SparseTest, BadOptionsAreRefused) {
   EXPECT_THROW(o.Check(), UsageError);
 }
 
+// The query crop turned in-plane by an exact quarter or half turn (cv::rotate) is the same
+// camera rolled about its optical axis: a clockwise quarter turn maps pixel (u, v) to
+// (H-1-v, u), i.e. camera axes X' = -Y, Y' = X (RotZ(+90)) with the principal point moved to
+// (H-1-cy, cx); a half turn is RotZ(180) with (W-1-cx, H-1-cy). The upright grid descriptors
+// match little across such a turn; quarter_turns finds it.
+TEST(DenseTest, QuarterTurnsRecoverAQueryTurnedInPlane) {
+  auto with = Make("dense"), without = Make("dense", {"quarter_turns=false"});
+  const double pi = std::acos(-1.0);
+  for (const int turn : {0, 1, 2}) {
+    Scene s = MakeScene(4, 20.0);
+    const Mat3 K = s.pair.query.K_crop;
+    cv::Mat turned;
+    const int n = s.pair.query.crop.cols - 1;
+    if (turn == 0) {
+      turned = s.pair.query.crop;
+    } else if (turn == 1) {
+      cv::rotate(s.pair.query.crop, turned, cv::ROTATE_90_CLOCKWISE);
+      s.pair.query.K_crop = CropK(K(0, 0), n - K(1, 2), K(0, 2));
+      s.R_gt = RotZ(pi / 2) * s.R_gt;
+    } else {
+      cv::rotate(s.pair.query.crop, turned, cv::ROTATE_180);
+      s.pair.query.K_crop = CropK(K(0, 0), n - K(0, 2), n - K(1, 2));
+      s.R_gt = RotZ(pi) * s.R_gt;
+    }
+    s.pair.query.crop = turned;
+    const Prediction p = with->Predict(s.pair), q = without->Predict(s.pair);
+    ASSERT_EQ(p.status, Status::kOk) << "turn " << turn << ": " << p.message;
+    EXPECT_LT(GeodesicAngleDeg(p.R, s.R_gt), 5.0) << "turn " << turn;
+    std::printf("turn %d: error %.1f deg with quarter turns, %.1f without (%s)\n", turn,
+                GeodesicAngleDeg(p.R, s.R_gt), GeodesicAngleDeg(q.R, s.R_gt),
+                q.status == Status::kOk ? "ok" : "fallback");
+  }
+}
+
 TEST(DenseTest, EvenWindowIsRefused) {
   Options options("dense", DenseMethodInfo().options);
   options.Set("window", 16);
