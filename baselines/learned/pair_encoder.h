@@ -15,7 +15,9 @@
 
 #include <string>
 
+#include "grop/error.h"
 #include "grop/json_fields.h"
+#include "grop/learn/trainer.h"
 #include "methods/ours/model.h"
 
 namespace grop::baselines {
@@ -43,5 +45,49 @@ struct PairEncoderImpl : torch::nn::Module {
   ours::OursNet backbone{nullptr};
 };
 TORCH_MODULE(PairEncoder);
+
+// The training-stack plumbing of a baseline built on a PairEncoder (RelPose, regression): `Net`
+// is a module holder with an `encoder` member; `Config` has ToJson().
+template <typename Net, typename Cfg>
+class PairLearned : public learn::LearnedModel {
+ public:
+  explicit PairLearned(const Cfg& c) : config_(c), net_(c) {}
+  torch::nn::Module& module() override { return *net_; }
+  std::vector<torch::Tensor> EncoderParameters() override {
+    return net_->encoder->EncoderParameters();
+  }
+  std::vector<torch::Tensor> OtherParameters() override {
+    std::vector<torch::Tensor> p = net_->encoder->OtherParameters();
+    for (const auto& q : net_->named_parameters())
+      if (q.key().rfind("encoder.", 0) != 0) p.push_back(q.value());
+    return p;
+  }
+  Json Config() const override { return config_.ToJson(); }
+  Net& net() { return net_; }
+
+ protected:
+  Cfg config_;
+  Net net_;
+};
+
+// A trained baseline for inference: the configuration from config.json beside the weights
+// (learn::LocateWeights; `weights` empty = `default_path`), the network in eval mode, and the
+// method's LibTorch threads set. Errors name the file and the field.
+template <typename Net, typename Config>
+std::pair<Config, Net> LoadTrained(const std::string& method, const std::string& weights,
+                                   const std::string& default_path, int64_t threads) {
+  const learn::TrainedWeights w = learn::LocateWeights(method, weights, default_path);
+  Config c;
+  try {
+    c = Config::FromJson(w.model);
+  } catch (const std::exception& e) {
+    throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
+  }
+  Net net(c);
+  learn::LoadWeights(*net, w.weights);
+  net->eval();
+  learn::SetMethodThreads(threads);
+  return {c, net};
+}
 
 }  // namespace grop::baselines

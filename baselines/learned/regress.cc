@@ -1,6 +1,7 @@
 #include "baselines/learned/regress.h"
 
 #include <stdexcept>
+#include <tuple>
 
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
@@ -70,19 +71,6 @@ torch::Tensor RegressNetImpl::forward(const torch::Tensor& ref, const torch::Ten
   return Rotation6D(head->forward(encoder(ref, qry)));
 }
 
-RegressLearned::RegressLearned(const RegressConfig& c) : config_(c), net_(c) {}
-
-std::vector<torch::Tensor> RegressLearned::EncoderParameters() {
-  return net_->encoder->EncoderParameters();
-}
-
-std::vector<torch::Tensor> RegressLearned::OtherParameters() {
-  std::vector<torch::Tensor> p = net_->encoder->OtherParameters();
-  for (const auto& q : net_->named_parameters())
-    if (q.key().rfind("encoder.", 0) != 0) p.push_back(q.value());
-  return p;
-}
-
 torch::Tensor RegressLearned::Loss(const learn::Batch& batch) {
   return GeodesicLoss(net_->forward(batch.ref, batch.qry), batch.R_gt);
 }
@@ -103,17 +91,8 @@ namespace {
 class RegressMethod : public Method {
  public:
   explicit RegressMethod(const Options& o) {
-    const learn::TrainedWeights w =
-        learn::LocateWeights("regress", o.String("weights"), RegressDefaultWeightsPath());
-    try {
-      config_ = RegressConfig::FromJson(w.model);
-    } catch (const std::exception& e) {
-      throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
-    }
-    net_ = RegressNet(config_);
-    learn::LoadWeights(*net_, w.weights);
-    net_->eval();
-    learn::SetMethodThreads(o.Int("threads"));
+    std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
+        "regress", o.String("weights"), RegressDefaultWeightsPath(), o.Int("threads"));
   }
 
   Prediction Predict(const PairInput& pair) override {

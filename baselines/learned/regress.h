@@ -43,20 +43,11 @@ struct RegressNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(RegressNet);
 
-class RegressLearned : public learn::LearnedModel {
+class RegressLearned : public PairLearned<RegressNet, RegressConfig> {
  public:
-  explicit RegressLearned(const RegressConfig& c);
-  torch::nn::Module& module() override { return *net_; }
-  std::vector<torch::Tensor> EncoderParameters() override;
-  std::vector<torch::Tensor> OtherParameters() override;
+  using PairLearned::PairLearned;
   torch::Tensor Loss(const learn::Batch& batch) override;
   std::vector<Mat3> Predict(const learn::Batch& batch) override;
-  Json Config() const override { return config_.ToJson(); }
-  RegressNet& net() { return net_; }
-
- private:
-  RegressConfig config_;
-  RegressNet net_;
 };
 
 std::string RegressDefaultWeightsPath();

@@ -1,6 +1,7 @@
 #include "baselines/learned/relpose.h"
 
 #include <stdexcept>
+#include <tuple>
 
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
@@ -108,19 +109,8 @@ torch::Tensor RelPoseNetImpl::Scores(const torch::Tensor& pair_e, const torch::T
   return out(F::leaky_relu(h)).squeeze(-1);
 }
 
-RelPoseLearned::RelPoseLearned(const RelPoseConfig& c) : config_(c), net_(c) {
+RelPoseLearned::RelPoseLearned(const RelPoseConfig& c) : PairLearned(c) {
   val_grid_ = learn::RotationsToTensor(SuperFibonacciRotations(c.val_rotations));
-}
-
-std::vector<torch::Tensor> RelPoseLearned::EncoderParameters() {
-  return net_->encoder->EncoderParameters();
-}
-
-std::vector<torch::Tensor> RelPoseLearned::OtherParameters() {
-  std::vector<torch::Tensor> p = net_->encoder->OtherParameters();
-  for (const auto& q : net_->named_parameters())
-    if (q.key().rfind("encoder.", 0) != 0) p.push_back(q.value());
-  return p;
 }
 
 torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
@@ -165,17 +155,8 @@ class RelPoseMethod : public Method {
         refine_(static_cast<int>(o.Int("refine"))),
         refine_deg_(o.Double("refine_deg")),
         seed_(static_cast<uint64_t>(o.Int("seed"))) {
-    const learn::TrainedWeights w =
-        learn::LocateWeights("relpose", o.String("weights"), RelPoseDefaultWeightsPath());
-    try {
-      config_ = RelPoseConfig::FromJson(w.model);
-    } catch (const std::exception& e) {
-      throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
-    }
-    net_ = RelPoseNet(config_);
-    learn::LoadWeights(*net_, w.weights);
-    net_->eval();
-    learn::SetMethodThreads(o.Int("threads"));
+    std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
+        "relpose", o.String("weights"), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
     torch::NoGradGuard ng;
     grid_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("rotations"))));

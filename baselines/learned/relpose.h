@@ -62,21 +62,14 @@ struct RelPoseNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(RelPoseNet);
 
-class RelPoseLearned : public learn::LearnedModel {
+class RelPoseLearned : public PairLearned<RelPoseNet, RelPoseConfig> {
  public:
   explicit RelPoseLearned(const RelPoseConfig& c);
-  torch::nn::Module& module() override { return *net_; }
-  std::vector<torch::Tensor> EncoderParameters() override;
-  std::vector<torch::Tensor> OtherParameters() override;
   torch::Tensor Loss(const learn::Batch& batch) override;
   std::vector<Mat3> Predict(const learn::Batch& batch) override;
-  Json Config() const override { return config_.ToJson(); }
-  RelPoseNet& net() { return net_; }
 
  private:
-  RelPoseConfig config_;
-  RelPoseNet net_;
-  torch::Tensor val_grid_, val_grid_e_;
+  torch::Tensor val_grid_;
   uint64_t step_ = 0;
 };
 

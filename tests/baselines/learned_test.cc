@@ -116,22 +116,12 @@ TEST(RegressObjective, GeodesicLossIsTheAngle) {
   EXPECT_NEAR(GeodesicLoss(a, b).item<double>(), (0.3 + 1.0) / 2, 1e-4);
 }
 
-// Fits one batch for a few dozen steps: the loss falls.
+// Fits one batch for 30 steps: the loss falls by at least `factor`.
 template <typename Learned, typename Config>
 void ExpectLossFalls(const Config& c, const learn::Batch& b, double factor) {
   torch::manual_seed(0);
   Learned model(c);
-  model.module().train();
-  torch::optim::Adam opt(model.module().parameters(), torch::optim::AdamOptions(1e-3));
-  double first = 0, last = 0;
-  for (int step = 0; step < 30; ++step) {
-    opt.zero_grad();
-    torch::Tensor loss = model.Loss(b);
-    loss.backward();
-    opt.step();
-    if (step < 3) first += loss.item<double>() / 3;
-    if (step >= 27) last += loss.item<double>() / 3;
-  }
+  const auto [first, last] = testing::FitOneBatch(model, b, 30);
   EXPECT_LT(last, factor * first) << "first " << first << " last " << last;
 }
 
@@ -154,20 +144,9 @@ TEST(LearnedBaselines, SameSeedSameWeights) {
   auto train = [&] {
     torch::manual_seed(7);
     RelPoseLearned model(TinyRelPose());
-    model.module().train();
-    torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
-    for (int step = 0; step < 3; ++step) {
-      opt.zero_grad();
-      model.Loss(b).backward();
-      opt.step();
-    }
-    std::vector<torch::Tensor> w;
-    for (const auto& p : model.module().parameters()) w.push_back(p.detach().clone());
-    return w;
+    return testing::WeightsAfterThreeSteps(model, b);
   };
-  const auto w1 = train(), w2 = train();
-  ASSERT_EQ(w1.size(), w2.size());
-  for (size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(torch::equal(w1[i], w2[i])) << i;
+  testing::ExpectSameTensors(train(), train());
 }
 
 TEST(LearnedBaselines, SaveLoadGivesIdenticalOutputs) {

@@ -2,6 +2,8 @@
 // reasoning block) and a training set of coloured boxes drawn by the test itself.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -14,6 +16,7 @@
 
 #include "grop/datasets.h"
 #include "grop/json_fields.h"
+#include "grop/learn/trainer.h"
 #include "grop/pair_list.h"
 #include "grop/random.h"
 #include "methods/ours/model.h"
@@ -90,6 +93,45 @@ inline PairList BoxPairs(const std::filesystem::path& root, int objects) {
   list.source = root / "list.json";  // the dataset root is relative to the list's folder
   list.dataset["root"] = ".";
   return list;
+}
+
+// Fits one batch for `steps` Adam steps (lr 1e-3, module in train mode); returns the mean loss
+// of the first three steps and of the last three.
+inline std::pair<double, double> FitOneBatch(learn::LearnedModel& model, const learn::Batch& b,
+                                             int steps) {
+  model.module().train();
+  torch::optim::Adam opt(model.module().parameters(), torch::optim::AdamOptions(1e-3));
+  double first = 0, last = 0;
+  for (int step = 0; step < steps; ++step) {
+    opt.zero_grad();
+    torch::Tensor loss = model.Loss(b);
+    loss.backward();
+    opt.step();
+    if (step < 3) first += loss.item<double>() / 3;
+    if (step >= steps - 3) last += loss.item<double>() / 3;
+  }
+  return {first, last};
+}
+
+// The parameters after three AdamW steps on one batch, for same-seed-same-weights tests.
+inline std::vector<torch::Tensor> WeightsAfterThreeSteps(learn::LearnedModel& model,
+                                                         const learn::Batch& b) {
+  model.module().train();
+  torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
+  for (int step = 0; step < 3; ++step) {
+    opt.zero_grad();
+    model.Loss(b).backward();
+    opt.step();
+  }
+  std::vector<torch::Tensor> w;
+  for (const auto& p : model.module().parameters()) w.push_back(p.detach().clone());
+  return w;
+}
+
+inline void ExpectSameTensors(const std::vector<torch::Tensor>& a,
+                              const std::vector<torch::Tensor>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << i;
 }
 
 }  // namespace grop::testing

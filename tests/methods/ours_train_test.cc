@@ -48,17 +48,7 @@ TEST(OursTraining, InfoNceLossFallsWhenFittingOneBatch) {
   OursConfig c = Tiny();
   c.mask = "none";
   OursLearned model(c, tc);
-  model.module().train();
-  torch::optim::Adam opt(model.module().parameters(), torch::optim::AdamOptions(1e-3));
-  double first = 0, last = 0;
-  for (int step = 0; step < 40; ++step) {
-    opt.zero_grad();
-    torch::Tensor loss = model.Loss(b);
-    loss.backward();
-    opt.step();
-    if (step < 3) first += loss.item<double>() / 3;
-    if (step >= 37) last += loss.item<double>() / 3;
-  }
+  const auto [first, last] = testing::FitOneBatch(model, b, 40);
   EXPECT_LT(last, 0.7 * first) << "first " << first << " last " << last;
 }
 
@@ -72,20 +62,9 @@ TEST(OursTraining, SameSeedSameWeights) {
   auto train = [&] {
     torch::manual_seed(11);
     OursLearned model(Tiny(), tc);
-    model.module().train();
-    torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
-    for (int step = 0; step < 3; ++step) {
-      opt.zero_grad();
-      model.Loss(b).backward();
-      opt.step();
-    }
-    std::vector<torch::Tensor> w;
-    for (const auto& p : model.module().parameters()) w.push_back(p.detach().clone());
-    return w;
+    return testing::WeightsAfterThreeSteps(model, b);
   };
-  const auto w1 = train(), w2 = train();
-  ASSERT_EQ(w1.size(), w2.size());
-  for (size_t i = 0; i < w1.size(); ++i) EXPECT_TRUE(torch::equal(w1[i], w2[i])) << i;
+  testing::ExpectSameTensors(train(), train());
 }
 
 TEST(OursSearch, CoarseToFineFindsTheBestOfASmoothScoreWithFewEvaluations) {
