@@ -53,9 +53,16 @@ const PairInput& Pair() {
   return pair;
 }
 
-std::unique_ptr<Method> Make(const std::string& name) {
-  for (auto& [info, factory] : FeatureMatchingMethods())
-    if (info.name == name) return factory(Options(info.name, info.options));
+// "dense-upright" is `dense` with quarter_turns=false (one query orientation instead of four),
+// the baseline of the quarter-turn search's cost.
+std::unique_ptr<Method> Make(const std::string& label) {
+  const std::string name = label == "dense-upright" ? "dense" : label;
+  for (auto& [info, factory] : FeatureMatchingMethods()) {
+    if (info.name != name) continue;
+    Options options(info.name, info.options);
+    if (label == "dense-upright") options.Set("quarter_turns", false);
+    return factory(options);
+  }
   return nullptr;
 }
 
@@ -120,7 +127,7 @@ void BM_DenseStage(benchmark::State& state, int stage) {
 }
 
 void Register(const std::string& phase) {
-  for (const std::string method : {"sparse", "dense"})
+  for (const std::string method : {"sparse", "dense", "dense-upright"})
     benchmark::RegisterBenchmark((phase + "/BM_Predict/" + method).c_str(), BM_Predict, method)
         ->Threads(1)
         ->Threads(2)
