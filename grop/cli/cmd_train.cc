@@ -160,6 +160,15 @@ int RunTrain(TrainArgs a) {
   d.augment = false;
   learn::PairData val(val_list, d);
   a.train.out = a.out;
+  a.train.data = {{"pairs", a.pairs},
+                  {"sha256", list.sha256},
+                  {"val_objects", val_objects},
+                  {"seed", a.seed},
+                  {"crop_size", d.crop_size},
+                  {"inplane_prob", d.inplane_prob},
+                  {"background_prob", d.background_prob},
+                  {"backgrounds", a.backgrounds.empty() ? "procedural noise" : a.backgrounds},
+                  {"loader_threads", a.loader_threads}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
             << val_objects << " held-out training objects\n";

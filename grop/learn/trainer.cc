@@ -162,6 +162,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
   WriteFileAtomic(o.out / "config.json",
                   Json({{"model", model.Config()},
                         {"train", o.ToJson()},
+                        {"data", o.data},
                         {"train_list", {{"name", train.list().name}, {"pairs", train.size()}}},
                         {"val_list", {{"name", val.list().name}, {"pairs", val.size()}}}})
                           .dump(2) +

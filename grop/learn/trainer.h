@@ -3,7 +3,8 @@
 // objects with best-checkpoint selection, resume, a progress line, and a log file.
 //
 // Output folder:
-//   config.json      the model configuration, training options and the lists' hashes
+//   config.json      the model configuration, training options, the data's provenance ("data":
+//                    source list and its sha256, split, seed, augmentation) and the lists' sizes
 //   checkpoint.pt    the latest state (model, optimiser, epoch), for --resume
 //   weights.pt       the weights of the best validation epoch, stored as float16
 //   train.log        one line per logged step and per validation
@@ -48,6 +49,9 @@ struct TrainOptions {
   double max_hours = 0;   // stop after this wall time (0: no limit); the best weights stay
   bool resume = false;
   std::filesystem::path out;
+  // Where the data came from (the caller's: list path and sha256, held-out objects, seed,
+  // augmentation), written into config.json as "data".
+  Json data = Json::object();
   Json ToJson() const;
 };
 

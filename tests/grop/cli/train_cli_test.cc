@@ -22,6 +22,7 @@ class TrainCli : public ::testing::Test {
   void SetUp() override {
     PairList list = testing::BoxPairs(tmp / "data", 3);
     WritePairList(tmp / "data" / "list.json", list);
+    sha256 = list.sha256;
   }
   std::vector<std::string> Train(const std::string& method, const std::string& out) const {
     return {"train",
@@ -49,6 +50,7 @@ class TrainCli : public ::testing::Test {
             "enc_channels=32"};
   }
   TempDir tmp;
+  std::string sha256;
 };
 
 TEST_F(TrainCli, EveryLearnedMethodTrainsAndItsWeightsRun) {
@@ -64,6 +66,11 @@ TEST_F(TrainCli, EveryLearnedMethodTrainsAndItsWeightsRun) {
     ASSERT_EQ(t.exit_code, 0) << method << ": " << t.err;
     for (const char* f : {"weights.pt", "config.json", "train.log", "checkpoint.pt"})
       EXPECT_TRUE(std::filesystem::exists(tmp / method / f)) << method << " " << f;
+    // config.json says what the weights are and where their data came from.
+    const Json config = Json::parse(ReadFile(tmp / method / "config.json"));
+    EXPECT_EQ(config["model"]["method"], method);
+    EXPECT_EQ(config["data"]["sha256"], sha256);
+    EXPECT_EQ(config["data"]["val_objects"], 1);
     std::vector<std::string> run = {"run",
                                     "--method",
                                     method,
