@@ -103,4 +103,12 @@ void WriteText(const std::filesystem::path& path, const std::string& text) {
   f << text;
 }
 
+std::map<std::string, std::string> ReadTree(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = ReadFile(e.path());
+  return out;
+}
+
 }  // namespace grop::testing

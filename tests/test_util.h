@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -43,5 +44,9 @@ PairList MakeSyntheticPairList(int n, const std::vector<std::string>& objects, u
                                Averaging averaging = Averaging::kPooled);
 
 void WriteText(const std::filesystem::path& path, const std::string& text);
+
+// Every regular file below `dir` (recursively) by its path relative to `dir`, with its bytes:
+// for "byte-identical output" checks.
+std::map<std::string, std::string> ReadTree(const std::filesystem::path& dir);
 
 }  // namespace grop::testing

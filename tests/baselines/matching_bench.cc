@@ -18,6 +18,8 @@
 //   build/tests/grop_matching_bench [--benchmark_filter=REGEX]   (REGEX applies to both phases)
 #include <benchmark/benchmark.h>
 
+#include "bench_ratio_reporter.h"
+
 #include <cstdio>
 #include <map>
 #include <opencv2/core/utility.hpp>
@@ -145,30 +147,6 @@ void Register(const std::string& phase) {
   }
 }
 
-// Console output plus the real time per name, for the ratios.
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    // Single runs, or the median of repetitions (--benchmark_repetitions).
-    for (const Run& r : runs)
-      if (!r.error_occurred && (r.aggregate_name.empty() || r.aggregate_name == "median"))
-        ms_[r.run_name.str()] = r.GetAdjustedRealTime();
-  }
-  void PrintRatios() const {
-    std::printf("\nDefault / Tuned time (allocator tuning speed-up, same run):\n");
-    for (const auto& [name, t] : ms_) {
-      if (name.rfind("Tuned/", 0) != 0) continue;
-      const auto d = ms_.find("Default/" + name.substr(6));
-      if (d == ms_.end()) continue;
-      std::printf("  %-44s %6.2fx\n", name.substr(6).c_str(), d->second / t);
-    }
-  }
-
- private:
-  std::map<std::string, double> ms_;
-};
-
 }  // namespace
 }  // namespace grop::baselines
 
@@ -176,14 +154,14 @@ int main(int argc, char** argv) {
   cv::setNumThreads(1);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  grop::baselines::RatioReporter reporter;
+  grop::testing::RatioReporter reporter;
   grop::baselines::Register("Default");
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::ClearRegisteredBenchmarks();
   grop::TuneAllocatorForThroughput();
   grop::baselines::Register("Tuned");
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  reporter.PrintRatios();
+  reporter.PrintRatios("per pair");
   benchmark::Shutdown();
   return 0;
 }

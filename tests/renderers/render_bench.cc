@@ -9,6 +9,8 @@
 //   build/tests/grop_render_bench [--benchmark_filter=REGEX]   (REGEX applies to both phases)
 #include <benchmark/benchmark.h>
 
+#include "bench_ratio_reporter.h"
+
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -106,42 +108,20 @@ void Register(const std::string& phase) {
   }
 }
 
-// Console output plus the real time per name, for the ratios.
-class RatioReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& r : runs)
-      if (!r.error_occurred) ms_[r.benchmark_name()] = r.GetAdjustedRealTime();
-  }
-  void PrintRatios() const {
-    std::cout << "\nDefault / Tuned time per view (allocator tuning speed-up):\n";
-    for (const auto& [name, t] : ms_) {
-      if (name.rfind("Tuned/", 0) != 0) continue;
-      const auto d = ms_.find("Default/" + name.substr(6));
-      if (d == ms_.end()) continue;
-      std::printf("  %-44s %6.2fx\n", name.substr(6).c_str(), d->second / t);
-    }
-  }
-
- private:
-  std::map<std::string, double> ms_;
-};
-
 }  // namespace
 }  // namespace grop::render
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  grop::render::RatioReporter reporter;
+  grop::testing::RatioReporter reporter;
   grop::render::Register("Default");
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::ClearRegisteredBenchmarks();
   grop::TuneAllocatorForThroughput();
   grop::render::Register("Tuned");
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  reporter.PrintRatios();
+  reporter.PrintRatios("per view");
   benchmark::Shutdown();
   return 0;
 }

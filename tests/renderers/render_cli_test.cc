@@ -11,15 +11,9 @@ namespace grop::render {
 namespace {
 
 namespace fs = std::filesystem;
+using grop::testing::ReadTree;
 using grop::testing::RunGrop;
 using grop::testing::TempDir;
-
-std::map<std::string, std::string> AllFiles(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = ReadFile(e.path());
-  return out;
-}
 
 TEST(RenderCli, ProceduralIsByteIdenticalWhateverTheThreads) {
   TempDir tmp;
@@ -31,7 +25,7 @@ TEST(RenderCli, ProceduralIsByteIdenticalWhateverTheThreads) {
     EXPECT_NE(r.err.find("2/2 objects, 4/4 views"), std::string::npos) << r.err;
   }
   EXPECT_TRUE(fs::exists(tmp / "1" / "train-000001" / "001_depth.png"));
-  EXPECT_EQ(AllFiles(tmp / "1"), AllFiles(tmp / "2"));
+  EXPECT_EQ(ReadTree(tmp / "1"), ReadTree(tmp / "2"));
 }
 
 TEST(RenderCli, MeshesWithGivenPoses) {

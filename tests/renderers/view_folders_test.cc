@@ -16,14 +16,8 @@ namespace grop::render {
 namespace {
 
 namespace fs = std::filesystem;
+using grop::testing::ReadTree;
 using grop::testing::TempDir;
-
-std::map<std::string, std::string> AllFiles(const fs::path& dir) {
-  std::map<std::string, std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir))
-    if (e.is_regular_file()) out[fs::relative(e.path(), dir).string()] = ReadFile(e.path());
-  return out;
-}
 
 RenderJob SmallJob(const fs::path& out, int threads) {
   RenderJob job;
@@ -49,10 +43,10 @@ TEST(ViewFolders, ByteIdenticalAcrossRunsAndThreadCounts) {
   EXPECT_EQ(seen.back().views_done, 9);
   RenderViewFolders(SmallJob(b.path(), 2));
   RenderViewFolders(SmallJob(c.path(), 3));
-  const auto fa = AllFiles(a.path());
+  const auto fa = ReadTree(a.path());
   EXPECT_EQ(fa.size(), 3u * (3 * 3 + 1));
-  EXPECT_EQ(fa, AllFiles(b.path()));
-  EXPECT_EQ(fa, AllFiles(c.path()));
+  EXPECT_EQ(fa, ReadTree(b.path()));
+  EXPECT_EQ(fa, ReadTree(c.path()));
 }
 
 // views.json alone is enough to check a render: project the mesh with normalization, K, R, t.
