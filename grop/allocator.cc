@@ -22,6 +22,12 @@ bool TuneAllocatorForThroughput() {
   return ok;
 }
 
+bool TuneAllocatorForTraining() {
+  bool ok = TuneAllocatorForThroughput();
+  if (!std::getenv("MALLOC_MMAP_MAX_")) ok &= mallopt(M_MMAP_MAX, 0) == 1;
+  return ok;
+}
+
 bool AllocatorTuned() {
   return g_tuned;
 }

@@ -21,6 +21,13 @@ namespace grop {
 // peak stays with the process until it exits. Returns false when glibc refused a setting.
 bool TuneAllocatorForThroughput();
 
+// For training (grop::learn::Train): also takes glibc's mmap out of use (M_MMAP_MAX 0).
+// Training tensors (hypothesis volumes, their planes and gradients) are hundreds of MB, above the
+// largest mmap threshold (32 MiB), so each step mapped them and page-faulted them in afresh:
+// measured on 2 cores with the default `ours` (batch 8, 256 hypotheses) 4.4 s per step before,
+// 2.7 s after. A user's MALLOC_MMAP_MAX_ wins. Returns false when glibc refused.
+bool TuneAllocatorForTraining();
+
 // Whether TuneAllocatorForThroughput() ran in this process.
 bool AllocatorTuned();
 

@@ -63,6 +63,7 @@ class PairLearned : public learn::LearnedModel {
     return p;
   }
   Json Config() const override { return config_.ToJson(); }
+  int InputSize() const override { return config_.pair.backbone.input_size; }
   Net& net() { return net_; }
 
  protected:

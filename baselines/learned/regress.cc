@@ -119,9 +119,7 @@ MethodInfo RegressMethodInfo() {
   info.description =
       "Direct regression of the 6D rotation representation from the pair's features (the "
       "paper's Regress baseline)";
-  info.options = {
-      OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped"),
-      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
+  info.options = {learn::WeightsOptionSpec(), learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

@@ -211,14 +211,14 @@ MethodInfo RelPoseMethodInfo() {
       "RelPose (Zhang et al., ECCV 2022): energy-based scores of an equivolumetric rotation "
       "grid from the pair's features; argmax";
   info.options = {
-      OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped"),
+      learn::WeightsOptionSpec(),
       OptionSpec::Int("rotations", 50000, "equivolumetric (super-Fibonacci) grid size", 1,
                       10000000),
       OptionSpec::Int("refine", 0, "rotations rescored near the grid's best (0: off)", 0, 10000000),
       OptionSpec::Double("refine_deg", 5.0, "largest angle of the refinement set, degrees", 0, 180),
       OptionSpec::Int("seed", 0, "seed of the refinement set", 0, 1e15),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
-      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024)};
+      learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

@@ -86,47 +86,26 @@ void ApplySets(const std::vector<std::string>& sets, const std::string& method, 
 struct Trainable {
   Json defaults;
   std::function<std::unique_ptr<learn::LearnedModel>(const Json&)> make;
-  std::function<int(const Json&)> input_size;
 };
 
-ours::OursTrainConfig OursObjective(const Json& j) {
-  ours::OursTrainConfig o;
-  o.train_hypotheses = j.at("train_hypotheses").get<int>();
-  o.val_hypotheses = j.at("val_hypotheses").get<int>();
-  o.temperature = j.at("temperature").get<double>();
-  o.positive_deg = j.at("positive_deg").get<double>();
-  o.max_gt_deg = j.at("max_gt_deg").get<double>();
-  o.seed = j.at("seed").get<uint64_t>();
-  if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
-  if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
-  return o;
-}
-
 Trainable TrainableMethod(const std::string& method) {
+  using Model = std::unique_ptr<learn::LearnedModel>;
   if (method == "ours")
-    return {ours::OursLearned(ours::OursConfig{}, ours::OursTrainConfig{}).Config(),
-            [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
-              return std::make_unique<ours::OursLearned>(ours::OursConfig::FromJson(j.at("net")),
-                                                         OursObjective(j.at("objective")));
-            },
-            [](const Json& j) { return j.at("net").at("input_size").get<int>(); }};
+    return {ours::OursModelJson(ours::OursConfig{}, ours::OursTrainConfig{}),
+            [](const Json& j) -> Model {
+              return std::make_unique<ours::OursLearned>(
+                  ours::OursConfig::FromJson(j.at("net")),
+                  ours::OursTrainConfig::FromJson(j.at("objective")));
+            }};
   if (method == "relpose")
     return {
-        baselines::RelPoseConfig{}.ToJson(),
-        [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
+        baselines::RelPoseConfig{}.ToJson(), [](const Json& j) -> Model {
           return std::make_unique<baselines::RelPoseLearned>(baselines::RelPoseConfig::FromJson(j));
-        },
-        [](const Json& j) {
-          return baselines::RelPoseConfig::FromJson(j).pair.backbone.input_size;
         }};
   if (method == "regress")
     return {
-        baselines::RegressConfig{}.ToJson(),
-        [](const Json& j) -> std::unique_ptr<learn::LearnedModel> {
+        baselines::RegressConfig{}.ToJson(), [](const Json& j) -> Model {
           return std::make_unique<baselines::RegressLearned>(baselines::RegressConfig::FromJson(j));
-        },
-        [](const Json& j) {
-          return baselines::RegressConfig::FromJson(j).pair.backbone.input_size;
         }};
   throw UsageError("grop train: method \"" + method +
                    "\" cannot be trained (trainable: ours, relpose, regress)");
@@ -139,11 +118,9 @@ int RunTrain(TrainArgs a) {
     config["objective"]["seed"] = a.seed;
   ApplySets(a.sets, a.method, config);
   std::unique_ptr<learn::LearnedModel> model;
-  int input_size = 0;
   torch::manual_seed(a.seed);  // initial weights and training-time masks
   try {
     model = t.make(config);
-    input_size = t.input_size(config);
   } catch (const std::exception& e) {  // invalid_argument from Check, json errors
     throw UsageError("train --method " + a.method + ": " + e.what());
   }
@@ -152,7 +129,7 @@ int RunTrain(TrainArgs a) {
   const int val_objects = a.val_objects >= 0 ? a.val_objects : std::max(1, objects / 10);
   auto [train_list, val_list] = learn::SplitByObject(list, val_objects);
   learn::DataOptions d;
-  d.input_size = input_size;
+  d.input_size = model->InputSize();
   d.backgrounds = a.backgrounds;
   d.seed = a.seed;
   d.threads = a.loader_threads;

@@ -1,6 +1,5 @@
 #include "grop/learn/trainer.h"
 
-#include <malloc.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -12,6 +11,7 @@
 #include <iostream>
 #include <thread>
 
+#include "grop/allocator.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/tensor.h"
@@ -89,6 +89,14 @@ TrainedWeights LocateWeights(const std::string& method, const std::string& weigh
   return t;
 }
 
+OptionSpec WeightsOptionSpec() {
+  return OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped");
+}
+
+OptionSpec ThreadsOptionSpec() {
+  return OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024);
+}
+
 int SetMethodThreads(int64_t threads_option) {
   const int n = threads_option > 0
                     ? static_cast<int>(threads_option)
@@ -125,11 +133,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
   SetTorchThreads(o.threads > 0
                       ? o.threads
                       : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-  // Training tensors (hypothesis volumes, their planes and gradients) are hundreds of MB, above
-  // glibc's largest mmap threshold (32 MiB), so every step mapped and faulted them in afresh:
-  // with mmap off they come from the heap and stay (default `ours`, batch 8, 256 hypotheses,
-  // 2 cores: 4.4 s per step before, 2.7 s after). A user's MALLOC_MMAP_MAX_ wins.
-  if (!std::getenv("MALLOC_MMAP_MAX_")) mallopt(M_MMAP_MAX, 0);
+  TuneAllocatorForTraining();
   torch::nn::Module& net = model.module();
   torch::optim::AdamW opt(
       {torch::optim::OptimizerParamGroup(

@@ -18,6 +18,7 @@
 
 #include "grop/json_fields.h"
 #include "grop/learn/data.h"
+#include "grop/method.h"
 
 namespace grop::learn {
 
@@ -33,7 +34,8 @@ class LearnedModel {
   virtual torch::Tensor Loss(const Batch& batch) = 0;
   // Predicted rotations (query from reference) for a batch (module in eval mode, no grad).
   virtual std::vector<Mat3> Predict(const Batch& batch) = 0;
-  virtual Json Config() const = 0;  // written to config.json and beside the weights
+  virtual Json Config() const = 0;    // written to config.json and beside the weights
+  virtual int InputSize() const = 0;  // side of the encoder's input tensors, px
 };
 
 struct TrainOptions {
@@ -72,6 +74,11 @@ struct TrainedWeights {
 };
 TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
                              const std::string& default_path);
+
+// The `weights` and `threads` options every learned method declares (read back with
+// LocateWeights and SetMethodThreads).
+OptionSpec WeightsOptionSpec();
+OptionSpec ThreadsOptionSpec();
 
 // The LibTorch thread count of a learned method's `threads` option (0: every core), set and
 // returned. Debian's LibTorch starts with one intra-op thread.

@@ -172,7 +172,7 @@ MethodInfo OursMethodInfo() {
       "3D-aware hypothesis and verification (Zhao et al., ICLR 2024): verifier scores random "
       "rotation hypotheses by rotating a learned 3D volume; argmax";
   info.options = {
-      OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped"),
+      learn::WeightsOptionSpec(),
       OptionSpec::Int("hypotheses", 50000, "rotation hypotheses per pair (paper: 50,000)", 1,
                       10000000),
       OptionSpec::String("search", "random",
@@ -193,7 +193,7 @@ MethodInfo OursMethodInfo() {
                          0, 180),
       OptionSpec::Int("seed", 0, "seed of the hypotheses", 0, 1e15),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
-      OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024),
+      learn::ThreadsOptionSpec(),
       // Ablation variants (paper Table 4). Each is a model trained with that setting; the
       // option picks its shipped folder (VariantWeightsPath) and is checked against the weights.
       OptionSpec::Bool("attention", true, "ablation: false = without the attention layers"),
@@ -275,16 +275,41 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
   return out;
 }
 
-Json OursLearned::Config() const {
-  return {{"method", "ours"},
-          {"net", config_.ToJson()},
-          {"objective",
-           {{"train_hypotheses", train_.train_hypotheses},
-            {"val_hypotheses", train_.val_hypotheses},
-            {"temperature", train_.temperature},
-            {"positive_deg", train_.positive_deg},
-            {"max_gt_deg", train_.max_gt_deg},
-            {"seed", train_.seed}}}};
+Json OursTrainConfig::ToJson() const {
+  return {{"train_hypotheses", train_hypotheses},
+          {"val_hypotheses", val_hypotheses},
+          {"temperature", temperature},
+          {"positive_deg", positive_deg},
+          {"max_gt_deg", max_gt_deg},
+          {"seed", seed}};
+}
+
+OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
+  OursTrainConfig o;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& k = it.key();
+    if (k == "train_hypotheses")
+      o.train_hypotheses = it->get<int>();
+    else if (k == "val_hypotheses")
+      o.val_hypotheses = it->get<int>();
+    else if (k == "temperature")
+      o.temperature = it->get<double>();
+    else if (k == "positive_deg")
+      o.positive_deg = it->get<double>();
+    else if (k == "max_gt_deg")
+      o.max_gt_deg = it->get<double>();
+    else if (k == "seed")
+      o.seed = it->get<uint64_t>();
+    else
+      throw std::invalid_argument("unknown key \"objective." + k + "\"");
+  }
+  if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
+  if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
+  return o;
+}
+
+Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective) {
+  return {{"method", "ours"}, {"net", net.ToJson()}, {"objective", objective.ToJson()}};
 }
 
 }  // namespace grop::ours

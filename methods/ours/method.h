@@ -62,7 +62,12 @@ struct OursTrainConfig {
   double positive_deg = 15.0;
   double max_gt_deg = 90.0;
   uint64_t seed = 0;
+  Json ToJson() const;
+  static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
 };
+
+// config.json's "model" for `ours`: {"method": "ours", "net": ..., "objective": ...}.
+Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective);
 
 class OursLearned : public learn::LearnedModel {
  public:
@@ -72,7 +77,8 @@ class OursLearned : public learn::LearnedModel {
   std::vector<torch::Tensor> OtherParameters() override;
   torch::Tensor Loss(const learn::Batch& batch) override;
   std::vector<Mat3> Predict(const learn::Batch& batch) override;
-  Json Config() const override;
+  Json Config() const override { return OursModelJson(config_, train_); }
+  int InputSize() const override { return config_.input_size; }
   OursNet& net() { return net_; }
 
  private:
