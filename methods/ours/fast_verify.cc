@@ -1,102 +1,139 @@
 #include "methods/ours/fast_verify.h"
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
 
 namespace grop::ours {
 
 namespace {
 
 constexpr int kMaxK = 64;
+// Hypotheses scored together by one thread (see ScoreBatch); their accumulators take
+// kBatch * S^2 * K floats (128 KiB at the paper's sizes), which stay in L2 beside the three
+// table slices one output voxel reads.
+constexpr int kBatch = 16;
 
-// One hypothesis. Compiled for AVX2+FMA and for the baseline, chosen at load time (GCC
-// function multi-versioning), so the binary stays portable.
-// dst += wt * src over KD floats; KD (the embedding size, 32 in the paper) is fixed at compile
-// time so the loop is fully vectorised. The three accumulators of one voxel can be the same plane
-// position (h == d for two of them), so each blend is its own loop: dst and src never alias, but
-// the destinations may.
-template <int KD>
-inline void Blend(float* __restrict__ dst, const float* __restrict__ src, float wt) {
-  for (int k = 0; k < KD; ++k) dst[k] += wt * src[k];
-}
+// 16 floats: one AVX-512 register, two AVX2 registers, four SSE registers; GCC lowers the
+// operators for whichever clone it compiles. Loads and stores go through memcpy (unaligned).
+typedef float V16 __attribute__((vector_size(64)));
 
+// Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out. Compiled for
+// AVX-512, AVX2+FMA and the baseline, chosen at load time (GCC function multi-versioning), so the
+// binary stays portable.
+//
+// Loop order and accumulation are what make it fast (about 2 times the straightforward loop of
+// one hypothesis at a time that blended each corner straight into the plane accumulator; see
+// BM_OursFastScore):
+// - the output voxel (d, h, w) is the outer loop and the batch the inner one, so the table slices
+//   that voxel reads (axis D slice d, axis H slice h, axis W slice w: 3 x 64 KiB) stay in cache
+//   across the batch; the table is laid out [axis][slice][voxel][K] for that reason;
+// - the eight trilinear corners are summed in registers, and each of the three plane
+//   accumulators is read and written once per voxel, not once per corner (the per-corner version
+//   spent its time waiting on store-to-load forwarding).
+// Per hypothesis the order of the floating-point additions depends only on the hypothesis, not on
+// the batch it is in or the thread count: results are bit-identical for any threading.
 template <int KD>
-__attribute__((target_clones("arch=haswell", "default"))) float ScoreOne(
-    const float* r, int s, const float* __restrict__ u, const float* b1, const float* w2,
-    const float* b2, const float* query, float* acc) {
-  constexpr int kd = KD;
-  const int planes = s * s;
-  for (int p = 0; p < planes; ++p)
-    for (int k = 0; k < kd; ++k) acc[p * kd + k] = b1[k];
-  const int stride_y = 3 * s * kd;  // floats per voxel in u
+__attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) void ScoreBatch(
+    const float* rs, int nb, int s, const float* __restrict__ u, const float* b1, const float* w2,
+    const float* b2, const float* query, float* __restrict__ accs, float* out) {
+  constexpr int kd = KD, nv = KD / 16;
+  const int planes = s * s, s3 = s * s * s;
+  for (int b = 0; b < nb; ++b)
+    for (int p = 0; p < planes; ++p)
+      for (int k = 0; k < kd; ++k) accs[(b * planes + p) * kd + k] = b1[k];
   // Normalised coordinate of index i (align_corners = false): (2 i + 1) / s - 1; sample point
   // q = R^T x with x = (x_w, y_h, z_d); back to index space: ((q + 1) s - 1) / 2.
   auto coord = [s](int i) { return (2.0f * i + 1.0f) / s - 1.0f; };
   for (int d = 0; d < s; ++d) {
     const float z = coord(d);
+    const float* ud = u + static_cast<size_t>(0 * s + d) * s3 * kd;
     for (int h = 0; h < s; ++h) {
       const float y = coord(h);
+      const float* uh = u + static_cast<size_t>(1 * s + h) * s3 * kd;
       for (int w = 0; w < s; ++w) {
         const float x = coord(w);
-        // R^T x: rows of R^T are the columns of R (r is row-major 3x3).
-        const float qx = r[0] * x + r[3] * y + r[6] * z;
-        const float qy = r[1] * x + r[4] * y + r[7] * z;
-        const float qz = r[2] * x + r[5] * y + r[8] * z;
-        const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
-        const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
-        const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
-        const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
-                  z0 = static_cast<int>(std::floor(fz));
-        const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
-        float* acc_d = acc + (h * s + w) * kd;  // plane position of the D projection
-        float* acc_h = acc + (d * s + w) * kd;  // of the H projection
-        float* acc_w = acc + (d * s + h) * kd;  // of the W projection
-        for (int cz = 0; cz < 2; ++cz) {
-          const int zi = z0 + cz;
-          if (zi < 0 || zi >= s) continue;
-          const float wz = cz ? tz : 1.0f - tz;
-          for (int cy = 0; cy < 2; ++cy) {
-            const int yi = y0 + cy;
-            if (yi < 0 || yi >= s) continue;
-            const float wzy = wz * (cy ? ty : 1.0f - ty);
-            for (int cx = 0; cx < 2; ++cx) {
-              const int xi = x0 + cx;
-              if (xi < 0 || xi >= s) continue;
-              const float wt = wzy * (cx ? tx : 1.0f - tx);
-              const float* uy = u + ((zi * s + yi) * s + xi) * stride_y;
-              const float* ud = uy + (0 * s + d) * kd;
-              const float* uh = uy + (1 * s + h) * kd;
-              const float* uw = uy + (2 * s + w) * kd;
-              Blend<KD>(acc_d, ud, wt);
-              Blend<KD>(acc_h, uh, wt);
-              Blend<KD>(acc_w, uw, wt);
+        const float* uw = u + static_cast<size_t>(2 * s + w) * s3 * kd;
+        for (int b = 0; b < nb; ++b) {
+          // R^T x: rows of R^T are the columns of R.
+          const float* r = rs + 9 * b;
+          const float qx = r[0] * x + r[3] * y + r[6] * z;
+          const float qy = r[1] * x + r[4] * y + r[7] * z;
+          const float qz = r[2] * x + r[5] * y + r[8] * z;
+          const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
+          const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
+          const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
+          const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
+                    z0 = static_cast<int>(std::floor(fz));
+          const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
+          // Blends for the plane positions (h, w) of the D projection, (d, w) of H, (d, h) of W.
+          V16 ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
+          for (int cz = 0; cz < 2; ++cz) {
+            const int zi = z0 + cz;
+            if (zi < 0 || zi >= s) continue;
+            const float wz = cz ? tz : 1.0f - tz;
+            for (int cy = 0; cy < 2; ++cy) {
+              const int yi = y0 + cy;
+              if (yi < 0 || yi >= s) continue;
+              const float wzy = wz * (cy ? ty : 1.0f - ty);
+              for (int cx = 0; cx < 2; ++cx) {
+                const int xi = x0 + cx;
+                if (xi < 0 || xi >= s) continue;
+                const float wt = wzy * (cx ? tx : 1.0f - tx);
+                const int vi = ((zi * s + yi) * s + xi) * kd;
+#pragma GCC unroll 4
+                for (int j = 0; j < nv; ++j) {
+                  V16 vd, vh, vw;
+                  std::memcpy(&vd, ud + vi + 16 * j, sizeof(V16));
+                  std::memcpy(&vh, uh + vi + 16 * j, sizeof(V16));
+                  std::memcpy(&vw, uw + vi + 16 * j, sizeof(V16));
+                  ad[j] += wt * vd;
+                  ah[j] += wt * vh;
+                  aw[j] += wt * vw;
+                }
+              }
             }
           }
+          // The three positions can coincide (h == d, ...): added one after the other.
+          float* acc = accs + static_cast<size_t>(b) * planes * kd;
+          const V16* blends[3] = {ad, ah, aw};
+          float* dsts[3] = {acc + (h * s + w) * kd, acc + (d * s + w) * kd, acc + (d * s + h) * kd};
+          for (int a = 0; a < 3; ++a)
+#pragma GCC unroll 4
+            for (int j = 0; j < nv; ++j) {
+              V16 v;
+              std::memcpy(&v, dsts[a] + 16 * j, sizeof(V16));
+              v += blends[a][j];
+              std::memcpy(dsts[a] + 16 * j, &v, sizeof(V16));
+            }
         }
       }
     }
   }
   // ReLU, second 1x1 conv, L2 normalisation, cosine with the query, mean over positions.
-  float total = 0;
   float e[kMaxK];
-  for (int p = 0; p < planes; ++p) {
-    const float* a = acc + p * kd;
-    for (int k = 0; k < kd; ++k) e[k] = b2[k];
-    for (int j = 0; j < kd; ++j) {
-      const float aj = a[j] > 0 ? a[j] : 0.0f;
-      const float* col = w2 + j * kd;  // w2 stored [in j][out k]
-      for (int k = 0; k < kd; ++k) e[k] += col[k] * aj;
+  for (int b = 0; b < nb; ++b) {
+    float total = 0;
+    for (int p = 0; p < planes; ++p) {
+      const float* a = accs + (static_cast<size_t>(b) * planes + p) * kd;
+      for (int k = 0; k < kd; ++k) e[k] = b2[k];
+      for (int j = 0; j < kd; ++j) {
+        const float aj = a[j] > 0 ? a[j] : 0.0f;
+        const float* col = w2 + j * kd;  // w2 stored [in j][out k]
+        for (int k = 0; k < kd; ++k) e[k] += col[k] * aj;
+      }
+      float nn = 0, dot = 0;
+      const float* qp = query + p * kd;
+      for (int k = 0; k < kd; ++k) {
+        nn += e[k] * e[k];
+        dot += e[k] * qp[k];
+      }
+      total += dot / std::max(std::sqrt(nn), 1e-12f);
     }
-    float nn = 0, dot = 0;
-    const float* qp = query + p * kd;
-    for (int k = 0; k < kd; ++k) {
-      nn += e[k] * e[k];
-      dot += e[k] * qp[k];
-    }
-    total += dot / std::max(std::sqrt(nn), 1e-12f);
+    out[b] = total / planes;
   }
-  return total / planes;
 }
 
 }  // namespace
@@ -110,13 +147,13 @@ FastVerifier::FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch
   if (k_ != 16 && k_ != 32 && k_ != 64)
     throw std::invalid_argument("FastVerifier: agg_dim must be 16, 32 or 64");
   const int64_t ch = vol_r.size(1), s = s_;
-  // W1 [K, 3*C*S] with channel index axis*C*S + c*S + slice -> [C, 3, S, K].
+  // W1 [K, 3*C*S] with channel index axis*C*S + c*S + slice -> [3, S, C, K].
   const torch::Tensor w1 = net->agg1->weight.detach()
                                .view({k_, 3, ch, s})
-                               .permute({2, 1, 3, 0})
-                               .reshape({ch, 3 * s * k_});
+                               .permute({1, 3, 2, 0})
+                               .reshape({3 * s, ch, k_});
   const torch::Tensor vr = vol_r.detach()[0].reshape({ch, s * s * s}).transpose(0, 1);  // [S^3, C]
-  const torch::Tensor u = vr.matmul(w1).contiguous();  // [S^3, 3*S*K]
+  const torch::Tensor u = vr.matmul(w1).contiguous();  // [3*S, S^3, K] (batched over axis, slice)
   u_.assign(u.data_ptr<float>(), u.data_ptr<float>() + u.numel());
   const torch::Tensor b1 = net->agg1->bias.detach().contiguous();
   b1_.assign(b1.data_ptr<float>(), b1.data_ptr<float>() + b1.numel());
@@ -135,15 +172,19 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
   const float* rp = r.data_ptr<float>();
   float* op = out.data_ptr<float>();
   auto score = [&](int64_t begin, int64_t end) {
-    std::vector<float> acc(static_cast<size_t>(s_) * s_ * k_);
-    for (int64_t i = begin; i < end; ++i) {
-      const float* ri = rp + 9 * i;
-      op[i] = k_ == 32   ? ScoreOne<32>(ri, s_, u_.data(), b1_.data(), w2_.data(), b2_.data(),
-                                      query_.data(), acc.data())
-              : k_ == 16 ? ScoreOne<16>(ri, s_, u_.data(), b1_.data(), w2_.data(), b2_.data(),
-                                        query_.data(), acc.data())
-                         : ScoreOne<64>(ri, s_, u_.data(), b1_.data(), w2_.data(), b2_.data(),
-                                        query_.data(), acc.data());
+    std::vector<float> accs(static_cast<size_t>(kBatch) * s_ * s_ * k_);
+    for (int64_t i = begin; i < end; i += kBatch) {
+      const int nb = static_cast<int>(std::min<int64_t>(kBatch, end - i));
+      auto run = [&](auto kd) {
+        ScoreBatch<decltype(kd)::value>(rp + 9 * i, nb, s_, u_.data(), b1_.data(), w2_.data(),
+                                        b2_.data(), query_.data(), accs.data(), op + i);
+      };
+      if (k_ == 32)
+        run(std::integral_constant<int, 32>());
+      else if (k_ == 16)
+        run(std::integral_constant<int, 16>());
+      else
+        run(std::integral_constant<int, 64>());
     }
   };
   // Hypotheses split evenly over LibTorch's intra-op thread count (std::thread: this LibTorch

@@ -5,12 +5,13 @@
 // trilinear grid sample: ~1 MFLOP) and then applies the aggregation's first 1x1 conv on the
 // 384-channel planes (~0.8 MFLOP). That conv is linear, and the rotation only resamples space, so
 // the two commute: per pair, the conv's weights are applied to every reference voxel once,
-// U[y][axis][slice][k] = sum_c W1[k, axis, c, slice] V_r[c, y] (a [512 x 16] x [16 x 768] product),
+// U[axis][slice][y][k] = sum_c W1[k, axis, c, slice] V_r[c, y] (a [512 x 16] x [16 x 768] product),
 // and per hypothesis each output voxel x = (d, h, w) gathers, at its sample point R^T x, the
 // trilinear blend of three precomputed 32-vectors (slice d of axis D, h of H, w of W) into the
-// plane positions (h, w), (d, w) and (d, h). That is ~0.4 MFLOP of contiguous 32-float blends per
-// hypothesis, then ReLU, the second 1x1 conv, normalisation and the cosine with the query as
-// before. Zero padding is exact: corners outside the volume contribute nothing, as in grid_sample.
+// plane positions (h, w), (d, w) and (d, h) (fast_verify.cc says how the loop is arranged). That is
+// ~0.4 MFLOP of contiguous 32-float blends per hypothesis, then ReLU, the second 1x1 conv,
+// normalisation and the cosine with the query as before. Zero padding is exact: corners outside the
+// volume contribute nothing, as in grid_sample.
 #pragma once
 
 #include <torch/torch.h>
@@ -34,7 +35,7 @@ class FastVerifier {
 
  private:
   int s_ = 8, k_ = 32;
-  std::vector<float> u_;      // [S^3][3][S][K]
+  std::vector<float> u_;      // [3][S][S^3][K]: axis, slice, reference voxel, channel
   std::vector<float> b1_;     // [K]
   std::vector<float> w2_;     // [K][K]
   std::vector<float> b2_;     // [K]

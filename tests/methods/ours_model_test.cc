@@ -143,5 +143,42 @@ TEST(OursFastVerifier, EqualsTheNaiveRotateThenAggregatePath) {
   EXPECT_EQ(naive.argmax().item<int64_t>(), fast.argmax().item<int64_t>());
 }
 
+// The fast path is compiled per embedding size (16, 32, 64) and scores hypotheses in batches;
+// each size must equal the naive path, including a last, partial batch.
+TEST(OursFastVerifier, EqualsTheNaivePathForEveryEmbeddingSize) {
+  for (int agg_dim : {16, 64}) {
+    torch::manual_seed(agg_dim);
+    OursConfig c;
+    c.agg_dim = agg_dim;
+    OursNet net(c);
+    net->eval();
+    torch::NoGradGuard ng;
+    const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
+    Rng rng(agg_dim);
+    const torch::Tensor rots = learn::RotationsToTensor(RandomRotations(37, rng));
+    const torch::Tensor naive = net->Score(vq, vr, rots, 64);
+    const torch::Tensor fast = FastVerifier(net, vq, vr).Score(rots);
+    EXPECT_LT((naive - fast).abs().max().item<double>(), 1e-4) << "agg_dim " << agg_dim;
+  }
+}
+
+TEST(OursFastVerifier, ScoresAreBitIdenticalWhateverTheThreadCount) {
+  torch::manual_seed(6);
+  OursNet net(OursConfig{});
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
+  Rng rng(9);
+  const torch::Tensor rots = learn::RotationsToTensor(RandomRotations(1001, rng));
+  const FastVerifier fast(net, vq, vr);
+  const int before = torch::get_num_threads();
+  torch::set_num_threads(1);
+  const torch::Tensor one = fast.Score(rots);
+  torch::set_num_threads(2);
+  const torch::Tensor two = fast.Score(rots);
+  torch::set_num_threads(before);
+  EXPECT_TRUE(torch::equal(one, two));
+}
+
 }  // namespace
 }  // namespace grop::ours
