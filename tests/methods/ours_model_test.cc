@@ -143,6 +143,34 @@ TEST(OursFastVerifier, EqualsTheNaiveRotateThenAggregatePath) {
   EXPECT_EQ(naive.argmax().item<int64_t>(), fast.argmax().item<int64_t>());
 }
 
+// The recognition test at test-time scale: the query is the reference turned by
+// R = RotZ(90) RotX(90), built by the exact voxel permutations of the quarter-turn test (RotX:
+// Q[d, h, w] = V[7 - h, d, w], then RotZ: Q[d, h, w] = Q1[d, 7 - w, h]), and R hides among
+// 20,000 uniformly random hypotheses. With the aggregation module at its random initial weights,
+// the fast verifier scores R highest, at 1 (identical embeddings), and the naive path agrees.
+TEST(OursFastVerifier, TheTrueRotationScoresHighestAmongTwentyThousandHypotheses) {
+  torch::manual_seed(12);
+  OursNet net(OursConfig{});
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor vr = torch::randn({1, 16, 8, 8, 8});
+  const torch::Tensor q1 = vr.transpose(2, 3).flip(3);
+  const torch::Tensor vq = q1.transpose(3, 4).flip(4).contiguous();
+  const double q = std::acos(-1.0) / 2;
+  Rng rng(13);
+  std::vector<Mat3> hyps = RandomRotations(20000, rng);
+  const int truth = 12345;
+  hyps[truth] = RotZ(q) * RotX(q);
+  const torch::Tensor rots = learn::RotationsToTensor(hyps);
+  const torch::Tensor fast = FastVerifier(net, vq, vr).Score(rots);
+  EXPECT_EQ(fast.argmax().item<int64_t>(), truth);
+  EXPECT_NEAR(fast[truth].item<double>(), 1.0, 1e-4);
+  // The naive path on the truth and its closest competitors by the fast score.
+  const torch::Tensor top = std::get<1>(fast.topk(8));
+  const torch::Tensor naive = net->Score(vq, vr, rots.index_select(0, top));
+  EXPECT_EQ(top[naive.argmax().item<int64_t>()].item<int64_t>(), truth);
+}
+
 // The fast path is compiled per embedding size (16, 32, 64) and scores hypotheses in batches;
 // each size must equal the naive path, including a last, partial batch.
 TEST(OursFastVerifier, EqualsTheNaivePathForEveryEmbeddingSize) {
