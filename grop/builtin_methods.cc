@@ -3,7 +3,9 @@
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
 #include "baselines/register.h"
+#include "grop/error.h"
 #include "grop/exec_method.h"
+#include "grop/learn/trainer.h"
 #include "grop/trivial_methods.h"
 #include "methods/ours/method.h"
 
@@ -18,9 +20,21 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
   registry.Register(ours::OursMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
     if (o.String("head") != "energy") return ours::CreateOursMethod(o);
+    const std::string weights = o.String("weights").empty()
+                                    ? baselines::RelPoseStarDefaultWeightsPath()
+                                    : o.String("weights");
+    // RelPose* is relpose on the 3D-aware backbone: weights of plain RelPose (encoder=cnn) would
+    // run another model under this name.
+    const learn::TrainedWeights w = learn::LocateWeights("relpose", weights, weights);
+    const Json& net = w.model.contains("net") ? w.model.at("net") : Json::object();
+    const std::string encoder = net.value("encoder", std::string("cnn"));
+    if (encoder != "ours")
+      throw UsageError(
+          "ours: head=energy (RelPose*) needs relpose weights trained with "
+          "encoder=ours; " +
+          w.weights.string() + " has encoder=" + encoder);
     Options r("relpose", baselines::RelPoseMethodInfo().options);
-    r.Set("weights", o.String("weights").empty() ? baselines::RelPoseStarDefaultWeightsPath()
-                                                 : o.String("weights"));
+    r.Set("weights", weights);
     r.Set("threads", o.Int("threads"));
     return baselines::CreateRelPoseMethod(r);
   });

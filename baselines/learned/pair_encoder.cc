@@ -1,11 +1,12 @@
 #include "baselines/learned/pair_encoder.h"
 
 #include <stdexcept>
+#include <string>
 
 namespace grop::baselines {
 
 int PairEncoderConfig::FeatureDim() const {
-  const int s = backbone.feature_size;
+  const int s = backbone.feature_size / volume_pool;
   return encoder == "cnn" ? 2 * backbone.enc_channels : 2 * backbone.c3d_out * s * s * s;
 }
 
@@ -13,15 +14,19 @@ void PairEncoderConfig::Check() const {
   if (encoder != "cnn" && encoder != "ours")
     throw std::invalid_argument("encoder must be cnn or ours");
   backbone.Check();
+  if (volume_pool < 1 || backbone.feature_size % volume_pool != 0)
+    throw std::invalid_argument("volume_pool must be a positive divisor of feature_size (" +
+                                std::to_string(backbone.feature_size) + ")");
 }
 
 Json PairEncoderConfig::ToJson() const {
-  return {{"encoder", encoder}, {"backbone", backbone.ToJson()}};
+  return {{"encoder", encoder}, {"volume_pool", volume_pool}, {"backbone", backbone.ToJson()}};
 }
 
 PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
   PairEncoderConfig c;
   if (j.contains("encoder")) c.encoder = j.at("encoder").get<std::string>();
+  if (j.contains("volume_pool")) c.volume_pool = j.at("volume_pool").get<int>();
   if (j.contains("backbone")) c.backbone = ours::OursConfig::FromJson(j.at("backbone"));
   c.Check();
   return c;
@@ -45,6 +50,10 @@ torch::Tensor PairEncoderImpl::forward(const torch::Tensor& ref, const torch::Te
     return torch::cat({f.slice(0, 0, b), f.slice(0, b, 2 * b)}, 1);
   }
   auto [vr, vq] = backbone->Volumes(ref, qry, is_training());
+  if (config.volume_pool > 1) {
+    vr = torch::avg_pool3d(vr, config.volume_pool);
+    vq = torch::avg_pool3d(vq, config.volume_pool);
+  }
   return torch::cat({vr.flatten(1), vq.flatten(1)}, 1);
 }
 

@@ -6,9 +6,13 @@
 //                     to enc_channels numbers (RelPose pools ResNet-50 to 2048 the same way);
 //                     the two vectors concatenated: [B, 2 * enc_channels].
 //   encoder = "ours": the whole 3D-aware backbone (encoder, lifting, self/cross attention, 3D
-//                     volume; ours::OursNet::Volumes) with both volumes flattened and
-//                     concatenated: [B, 2 * c3d_out * feature_size^3]. With the energy head this
-//                     is the paper's "RelPose*" ablation (same backbone, energy-based head).
+//                     volume; ours::OursNet::Volumes), both volumes average-pooled over
+//                     volume_pool^3 voxels, flattened and concatenated:
+//                     [B, 2 * c3d_out * (feature_size / volume_pool)^3]. With the energy head
+//                     this is the paper's "RelPose*" ablation (same backbone, energy-based head).
+//                     volume_pool = 2 (default) gives 2,048 numbers, the size of RelPose's pooled
+//                     ResNet-50 feature, and keeps RelPose*'s first layer at 0.5 M parameters
+//                     (unpooled: 16,384 inputs, 4.2 M, which took the weights over 20 MB).
 #pragma once
 
 #include <torch/torch.h>
@@ -25,12 +29,17 @@ namespace grop::baselines {
 struct PairEncoderConfig {
   std::string encoder = "cnn";  // "cnn" or "ours"
   ours::OursConfig backbone;    // sizes of the shared backbone (ours' defaults)
+  int volume_pool = 2;          // encoder "ours": average pooling of each volume (divides S)
 
   int FeatureDim() const;  // length of the pair feature vector
   void Check() const;      // throws std::invalid_argument naming the field
   Json ToJson() const;
-  // Reads {"encoder", "backbone"} keys of `j` (other keys are the caller's).
+  // Reads {"encoder", "volume_pool", "backbone"} keys of `j` (other keys are the caller's).
   static PairEncoderConfig FromJson(const Json& j);
+  // Whether `key` of a "net" object is one of FromJson's (the caller reads the others).
+  static bool Reads(const std::string& key) {
+    return key == "encoder" || key == "volume_pool" || key == "backbone";
+  }
 };
 
 struct PairEncoderImpl : torch::nn::Module {

@@ -51,7 +51,7 @@ RegressConfig RegressConfig::FromJson(const Json& j) {
     for (auto it = n.begin(); it != n.end(); ++it) {
       if (it.key() == "hidden")
         c.hidden = it->get<int>();
-      else if (it.key() != "encoder" && it.key() != "backbone")
+      else if (!PairEncoderConfig::Reads(it.key()))
         throw std::invalid_argument("unknown key \"net." + it.key() + "\"");
     }
   }

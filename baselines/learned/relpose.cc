@@ -62,7 +62,7 @@ RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
         c.freqs = it->get<int>();
       else if (k == "layers")
         c.layers = it->get<int>();
-      else if (k != "encoder" && k != "backbone")
+      else if (!PairEncoderConfig::Reads(k))
         throw std::invalid_argument("unknown key \"net." + k + "\"");
     }
   }

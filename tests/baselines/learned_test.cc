@@ -6,10 +6,12 @@
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
+#include "grop/builtin_methods.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/data.h"
 #include "grop/learn/tensor.h"
+#include "grop/method_registry.h"
 #include "grop/random.h"
 #include "grop/view_loader.h"
 #include "methods/ours_test_util.h"
@@ -138,6 +140,33 @@ TEST(LearnedBaselines, RelPoseStarOnTheOursBackboneTrains) {
   ExpectLossFalls<RelPoseLearned>(TinyRelPose("ours"), b, 0.9);
 }
 
+// RelPose* pools each 3D volume before its first layer (volume_pool^3 voxels): the pair feature
+// of c3d_out x (S / pool)^3 per view is what the network sees, and a pool that does not divide
+// the volume is refused by name.
+TEST(LearnedBaselines, RelPoseStarPoolsTheVolumesToTheDeclaredFeatureSize) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3});
+  for (int pool : {1, 2, 4}) {
+    PairEncoderConfig p = TinyPair("ours");
+    p.volume_pool = pool;
+    const int s = p.backbone.feature_size / pool;
+    EXPECT_EQ(p.FeatureDim(), 2 * p.backbone.c3d_out * s * s * s);
+    PairEncoder enc(p);
+    enc->eval();
+    torch::NoGradGuard ng;
+    EXPECT_EQ(enc->forward(b.ref, b.qry).sizes(), (std::vector<int64_t>{2, p.FeatureDim()}));
+    EXPECT_EQ(PairEncoderConfig::FromJson(p.ToJson()).volume_pool, pool);
+  }
+  PairEncoderConfig bad = TinyPair("ours");
+  bad.volume_pool = 3;
+  try {
+    bad.Check();
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("volume_pool"), std::string::npos) << e.what();
+  }
+}
+
 TEST(LearnedBaselines, SameSeedSameWeights) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);
@@ -217,6 +246,60 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
     FAIL() << "no error";
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("model.method"), std::string::npos) << e.what();
+  }
+}
+
+// `ours --set head=energy` is the paper's RelPose* ablation: the relpose method on relpose
+// weights trained with the 3D-aware backbone (encoder=ours). Through the registry it predicts what
+// relpose predicts with those weights, and plain RelPose weights (encoder=cnn) are refused.
+TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp / "data", 3);
+  auto [train_list, val_list] = learn::SplitByObject(list, 1);
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  learn::PairData train(train_list, d);
+  d.augment = false;
+  learn::PairData val(val_list, d);
+  learn::TrainOptions o;
+  o.epochs = 1;
+  o.batch_size = 2;
+  o.steps_per_epoch = 1;
+  o.val_pairs = 2;
+  o.out = tmp / "relpose-star";
+  RelPoseLearned star(TinyRelPose("ours"));
+  learn::Train(star, train, val, o);
+  o.out = tmp / "relpose";
+  RelPoseLearned plain(TinyRelPose());
+  learn::Train(plain, train, val, o);
+
+  PairInput in;
+  in.pair_id = val_list.pairs[0].id;
+  const fs::path root = DatasetRoot(val_list);
+  in.reference = MakeViewInput(root, val_list.pairs[0].reference, 64, false);
+  in.query = MakeViewInput(root, val_list.pairs[0].query, 64, false);
+
+  MethodRegistry registry;
+  RegisterBuiltinMethods(registry);
+  const std::string star_weights = (tmp / "relpose-star" / "weights.pt").string();
+  const Options ours = registry.MakeOptions(
+      "ours", {"head=energy", "weights=" + star_weights, "threads=1"}, nullptr);
+  const Options relpose =
+      registry.MakeOptions("relpose", {"weights=" + star_weights, "threads=1"}, nullptr);
+  const Prediction a = registry.Create("ours", ours)->Predict(in);
+  const Prediction b = registry.Create("relpose", relpose)->Predict(in);
+  EXPECT_TRUE(IsRotation(a.R, 1e-5));
+  EXPECT_EQ(a.R, b.R);
+  EXPECT_EQ(a.score, b.score);
+
+  const Options wrong = registry.MakeOptions(
+      "ours", {"head=energy", "weights=" + (tmp / "relpose" / "weights.pt").string()}, nullptr);
+  try {
+    registry.Create("ours", wrong);
+    FAIL() << "no error";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("encoder=cnn"), std::string::npos) << e.what();
   }
 }
 
