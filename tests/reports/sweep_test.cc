@@ -29,6 +29,13 @@ TEST(SweepSpec, ShippedSpecsParse) {
   EXPECT_EQ(ablation.methods[1].variant, "w/o attention");
   EXPECT_EQ(ablation.methods[1].options, Json({{"attention", false}}));
   EXPECT_EQ(ablation.methods[5].options, Json({{"head", "energy"}}));
+  // The same variants on the family the weights are trained on, runnable without LINEMOD.
+  const SweepSpec synth = Shipped("ablation-synth");
+  ASSERT_EQ(synth.methods.size(), ablation.methods.size());
+  for (size_t i = 0; i < synth.methods.size(); ++i)
+    EXPECT_EQ(synth.methods[i].options, ablation.methods[i].options) << i;
+  ASSERT_EQ(synth.pairs.size(), 1u);
+  EXPECT_EQ(synth.pairs[0], "pairs/lists/grop-synth-mini.json");
   const SweepSpec hyp = Shipped("hypotheses");
   ASSERT_EQ(hyp.methods.size(), 6u);
   EXPECT_EQ(hyp.methods.front().options["hypotheses"], 1000);
