@@ -3,6 +3,7 @@
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/osmesa.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -83,9 +84,36 @@ struct GpuPrimitive {
 struct GpuMesh {
   std::vector<GpuPrimitive> primitives;
   std::vector<GLuint> textures;
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // bounding box
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   double radius = 0;
 };
+
+// A rectangle of pixels (columns x .. x + w - 1, rows y .. y + h - 1).
+struct Rect {
+  int x = 0, y = 0, w = 0, h = 0;
+  bool Empty() const { return w <= 0 || h <= 0; }
+};
+
+// An FBO and its renderbuffers, grown to the largest size asked for.
+struct Target {
+  GLuint fbo = 0;
+  GLuint rb[3] = {};  // RGBA8 colour (attachment 0), R32F camera z (attachment 1), depth buffer
+  int w = 0, h = 0;
+};
+
+// Sets every pixel of *m outside r to 0.
+void ZeroOutside(cv::Mat* m, const Rect& r) {
+  if (m->empty()) return;
+  if (r.Empty()) {
+    m->setTo(0);
+    return;
+  }
+  if (r.y > 0) m->rowRange(0, r.y).setTo(0);
+  if (r.y + r.h < m->rows) m->rowRange(r.y + r.h, m->rows).setTo(0);
+  if (r.x > 0) (*m)(cv::Rect(0, r.y, r.x, r.h)).setTo(0);
+  if (r.x + r.w < m->cols) (*m)(cv::Rect(r.x + r.w, r.y, m->cols - r.x - r.w, r.h)).setTo(0);
+}
 
 void CheckGl(const char* where) {
   const GLenum e = glGetError();
@@ -183,10 +211,17 @@ class OsMesaRenderer final : public Renderer {
     MakeCurrent();
     shade_.Init(kVertexShader, kShadeFragment);
     depth_.Init(kVertexShader, kDepthFragment);
-    glGetIntegerv(GL_MAX_SAMPLES, &max_samples_);
-    samples_ = std::min(options_.msaa_samples, std::max(1, static_cast<int>(max_samples_)));
-    glGenFramebuffers(1, &fbo_ss_);
-    glGenFramebuffers(1, &fbo_ms_);
+    GLint max_samples = 1, max_rb = 0, max_viewport[2] = {0, 0};
+    glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+    glGetIntegerv(GL_MAX_VIEWPORT_DIMS, max_viewport);
+    max_target_ = std::min({max_rb, max_viewport[0], max_viewport[1]});
+    if (options_.antialiasing == AntiAliasing::kMultisample) {
+      samples_ = std::min(options_.msaa_samples, std::max(1, static_cast<int>(max_samples)));
+    } else {
+      factor_ = SupersamplingFactor(options_.msaa_samples);
+    }
+    for (Target* t : {&hi_, &lo_, &ms_}) glGenFramebuffers(1, &t->fbo);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
@@ -195,8 +230,10 @@ class OsMesaRenderer final : public Renderer {
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     description_ = std::string("osmesa: ") +
                    reinterpret_cast<const char*>(glGetString(GL_RENDERER)) + ", OpenGL " +
-                   reinterpret_cast<const char*>(glGetString(GL_VERSION)) + ", msaa " +
-                   std::to_string(samples_);
+                   reinterpret_cast<const char*>(glGetString(GL_VERSION)) +
+                   (options_.antialiasing == AntiAliasing::kMultisample
+                        ? ", msaa " + std::to_string(samples_)
+                        : ", ssaa " + std::to_string(factor_) + "x" + std::to_string(factor_));
     CheckGl("context setup");
   }
 
@@ -205,9 +242,10 @@ class OsMesaRenderer final : public Renderer {
     MakeCurrent();
     for (auto& [id, m] : meshes_) Free(&m);
     meshes_.clear();
-    DeleteTargets();
-    glDeleteFramebuffers(1, &fbo_ss_);
-    glDeleteFramebuffers(1, &fbo_ms_);
+    for (Target* t : {&hi_, &lo_, &ms_}) {
+      DeleteRenderbuffers(t);
+      glDeleteFramebuffers(1, &t->fbo);
+    }
     glDeleteProgram(shade_.id);
     glDeleteProgram(depth_.id);
     OSMesaMakeCurrent(nullptr, nullptr, GL_UNSIGNED_BYTE, 0, 0);
@@ -220,6 +258,8 @@ class OsMesaRenderer final : public Renderer {
     GpuMesh g;
     Vec3f lo, hi;
     mesh.Bounds(&lo, &hi);
+    g.lo = lo.cast<double>();
+    g.hi = hi.cast<double>();
     g.center = (0.5 * (lo + hi)).cast<double>();
     for (const auto& p : mesh.primitives)
       for (size_t i = 0; i < p.positions.size(); i += 3) {
@@ -346,69 +386,32 @@ class OsMesaRenderer final : public Renderer {
     const GpuMesh& g = it->second;
     const double zc = (rq.R * g.center + rq.t).z();
     const double far = zc + 1.01 * g.radius + 1e-6;
-    if (far <= 0) {  // entirely behind the camera
-      if (!out->color.empty()) out->color.setTo(0);
-      if (!out->depth.empty()) out->depth.setTo(0);
-      if (!out->mask.empty()) out->mask.setTo(0);
-      if (!rq.want_depth) out->depth.release();
-      return;
+    // Only the pixels that the object can reach are cleared, drawn and read back; the rest is
+    // set to the empty values here. An object entirely behind the camera or outside the image
+    // draws nothing.
+    Rect box;
+    if (far > 0) box = options_.restrict_to_object ? ObjectRect(g, rq) : Rect{0, 0, w, h};
+    if (!box.Empty() && (rq.want_color || need_depth)) {
+      const double near = std::max(zc - 1.01 * g.radius, far * 1e-5);
+      MakeCurrent();
+      SetupUniforms(rq, near, far);
+      glEnable(GL_SCISSOR_TEST);
+      if (options_.antialiasing == AntiAliasing::kMultisample)
+        DrawMultisampled(g, rq, box, out);
+      else
+        DrawSupersampled(g, rq, box, out);
+      glDisable(GL_SCISSOR_TEST);
+      CheckGl("render");
     }
-    const double near = std::max(zc - 1.01 * g.radius, far * 1e-5);
-
-    MakeCurrent();
-    EnsureTargets(w, h);
-    SetupUniforms(rq, near, far);
-
-    const bool ms = samples_ > 1;
-    const float zero[4] = {0, 0, 0, 0};
-    glViewport(0, 0, w, h);
-    // The single-sample pass (depth, and colour too without multisampling) is drawn and read back
-    // before the multisampled one. In the other order (colour first, then depth into the FBO that
-    // the resolve had just written) llvmpipe took longer than the two passes alone: the LM-O duck
-    // at 640x480 cost 23.9 ms, against 13.4 ms (colour only) + 2.4 ms (depth only) in the same run
-    // (render_bench, "only:"); this order made colour + depth 1.15x (640x480) to 1.3x (256x256)
-    // faster, alternating runs of both builds on the loaded 2-core machine.
-    const bool single_pass = rq.want_color && !ms;
-    if (single_pass || need_depth) {
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
-      const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-      const GLenum depth_only[] = {GL_NONE, GL_COLOR_ATTACHMENT1};
-      glDrawBuffers(2, single_pass ? both : depth_only);
-      if (single_pass) glClearBufferfv(GL_COLOR, 0, zero);
-      glClearBufferfv(GL_COLOR, 1, zero);
-      glClear(GL_DEPTH_BUFFER_BIT);
-      Draw(g, single_pass ? shade_ : depth_);
-      if (need_depth) {
-        glReadBuffer(GL_COLOR_ATTACHMENT1);
-        glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, out->depth.data);
-      }
-    }
-    if (rq.want_color && ms) {
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
-      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
-      glDrawBuffers(1, bufs);
-      glClearBufferfv(GL_COLOR, 0, zero);
-      glClear(GL_DEPTH_BUFFER_BIT);
-      Draw(g, shade_);
-      glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_ms_);
-      glReadBuffer(GL_COLOR_ATTACHMENT0);
-      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_ss_);
-      glDrawBuffers(1, bufs);
-      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
-    }
-    if (rq.want_color) {
-      glReadBuffer(GL_COLOR_ATTACHMENT0);
-      glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, out->color.data);
-    }
-    CheckGl("render");
-
-    if (rq.want_color && ms) Unpremultiply(&out->color);
+    ZeroOutside(&out->color, box);
+    ZeroOutside(&out->depth, box);
     if (rq.want_mask) {
-      const float* d = out->depth.ptr<float>();
-      uint8_t* m = out->mask.ptr<uint8_t>();
-      const size_t n = static_cast<size_t>(w) * h;
-      for (size_t i = 0; i < n; ++i) m[i] = d[i] > 0.0f ? 255 : 0;
+      ZeroOutside(&out->mask, box);
+      for (int y = box.y; y < box.y + box.h; ++y) {
+        const float* d = out->depth.ptr<float>(y) + box.x;
+        uint8_t* m = out->mask.ptr<uint8_t>(y) + box.x;
+        for (int x = 0; x < box.w; ++x) m[x] = d[x] > 0.0f ? 255 : 0;
+      }
     }
     if (!rq.want_depth) out->depth.release();
   }
@@ -423,16 +426,212 @@ class OsMesaRenderer final : public Renderer {
       throw std::runtime_error("osmesa renderer: OSMesaMakeCurrent failed");
   }
 
+  // f x f sub-pixels per pixel for msaa_samples colour samples: the smallest f with f^2 >= it.
+  static int SupersamplingFactor(int samples) {
+    int f = 1;
+    while (f * f < samples) ++f;
+    return f;
+  }
+
+  // The pixels that the object's bounding box covers, clamped to the image, with one pixel to
+  // spare on each side (rounding); the whole image when the box reaches the camera plane (its
+  // projection is then unbounded). Empty when the box projects outside the image. Pixel column
+  // i (K's convention) spans u in [i - 0.5, i + 0.5].
+  static Rect ObjectRect(const GpuMesh& g, const RenderRequest& rq) {
+    const Rect full{0, 0, rq.width, rq.height};
+    const Mat3& K = rq.K;
+    double u0 = HUGE_VAL, u1 = -HUGE_VAL, v0 = HUGE_VAL, v1 = -HUGE_VAL;
+    for (int i = 0; i < 8; ++i) {
+      const Vec3 p((i & 1) ? g.hi.x() : g.lo.x(), (i & 2) ? g.hi.y() : g.lo.y(),
+                   (i & 4) ? g.hi.z() : g.lo.z());
+      const Vec3 x = rq.R * p + rq.t;
+      if (!(x.z() > 0)) return full;
+      const double u = (K(0, 0) * x.x() + K(0, 1) * x.y()) / x.z() + K(0, 2);
+      const double v = K(1, 1) * x.y() / x.z() + K(1, 2);
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    const double x0 = std::max(0.0, std::ceil(u0 - 0.5) - 1);
+    const double x1 = std::min(rq.width - 1.0, std::floor(u1 + 0.5) + 1);
+    const double y0 = std::max(0.0, std::ceil(v0 - 0.5) - 1);
+    const double y1 = std::min(rq.height - 1.0, std::floor(v1 + 0.5) + 1);
+    if (!(x0 <= x1 && y0 <= y1)) return {};
+    const int x = static_cast<int>(x0), y = static_cast<int>(y0);
+    return {x, y, static_cast<int>(x1) - x + 1, static_cast<int>(y1) - y + 1};
+  }
+
+  // Reads rectangle r of the bound read framebuffer's `attachment` into dst, whose rows are
+  // row_length pixels apart.
+  static void ReadRect(GLenum attachment, const Rect& r, GLenum format, GLenum type, void* dst,
+                       int row_length) {
+    glReadBuffer(attachment);
+    glPixelStorei(GL_PACK_ROW_LENGTH, row_length);
+    glReadPixels(r.x, r.y, r.w, r.h, format, type, dst);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+  }
+
+  // Binds t as the framebuffer, with a viewport of the whole w x h image (so that every pixel is
+  // rasterised exactly as in a full-frame render) and a scissor of r.
+  static void BindTarget(const Target& t, int w, int h, const Rect& r) {
+    glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+    glViewport(0, 0, w, h);
+    glScissor(r.x, r.y, r.w, r.h);
+  }
+
+  // Supersampling: colour is drawn single-sampled at f times the resolution (pixel (i, j)'s
+  // sub-pixels are (f i + a, f j + b), 0 <= a, b < f, of a viewport f times the image's, so the
+  // sub-pixel grid is the pixel grid divided f ways) and box-averaged here. Camera z comes from a
+  // single-sample pass at the image's resolution (without supersampling, the same pass as
+  // colour), so depth and mask are byte-identical whatever msaa_samples. Taking them from the
+  // centre sub-pixel of a 3 x 3 grid (the pixel centre) in the colour pass was tried (the LM-O duck
+  // at 640x480: 6.5 ms, against 5.9 ms for that colour pass alone and 2.4 ms for the depth pass
+  // alone, same run), but llvmpipe snaps vertices to 1/256 of a (sub-)pixel, so that depth
+  // differed from the single-sample render's in the last bits (relative 1e-6, up to 4e-4) at about
+  // half the pixels, and the mask at about 1 pixel in 3,000.
+  void DrawSupersampled(const GpuMesh& g, const RenderRequest& rq, const Rect& box,
+                        RenderOutput* out) {
+    const int w = rq.width, h = rq.height;
+    int f = factor_;
+    while (f > 1 && (w * f > max_target_ || h * f > max_target_)) --f;
+    const bool color = rq.want_color, depth = !out->depth.empty();
+    const float zero[4] = {0, 0, 0, 0};
+    const GLenum none = GL_NONE, att0 = GL_COLOR_ATTACHMENT0, att1 = GL_COLOR_ATTACHMENT1;
+    if (f == 1) {
+      EnsureTarget(&hi_, w, h, 1, "single-sample");
+      BindTarget(hi_, w, h, box);
+      const GLenum bufs[] = {color ? att0 : none, depth ? att1 : none};
+      glDrawBuffers(2, bufs);
+      if (color) glClearBufferfv(GL_COLOR, 0, zero);
+      if (depth) glClearBufferfv(GL_COLOR, 1, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, color ? shade_ : depth_);
+      if (color)
+        ReadRect(att0, box, GL_RGBA, GL_UNSIGNED_BYTE, out->color.ptr<uint8_t>(box.y) + 4 * box.x,
+                 w);
+      if (depth) ReadRect(att1, box, GL_RED, GL_FLOAT, out->depth.ptr<float>(box.y) + box.x, w);
+      return;
+    }
+    // Depth first, read back before the colour pass is drawn. Drawing both before either read
+    // back (so that llvmpipe rasterises one while this thread bins the other) was not faster:
+    // 0.9-1.0x on the LM-O duck and can and a procedural object (alternating runs).
+    if (depth) {
+      EnsureTarget(&lo_, w, h, 1, "single-sample depth");
+      BindTarget(lo_, w, h, box);
+      const GLenum bufs[] = {none, att1};
+      glDrawBuffers(2, bufs);
+      glClearBufferfv(GL_COLOR, 1, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, depth_);
+      ReadRect(att1, box, GL_RED, GL_FLOAT, out->depth.ptr<float>(box.y) + box.x, w);
+    }
+    if (color) {
+      const Rect sub{box.x * f, box.y * f, box.w * f, box.h * f};
+      EnsureTarget(&hi_, w * f, h * f, 1, "supersampled");
+      BindTarget(hi_, w * f, h * f, sub);
+      const GLenum bufs[] = {att0, none};
+      glDrawBuffers(2, bufs);
+      glClearBufferfv(GL_COLOR, 0, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, shade_);
+      sub_color_.resize(4 * static_cast<size_t>(sub.w) * sub.h);
+      ReadRect(att0, sub, GL_RGBA, GL_UNSIGNED_BYTE, sub_color_.data(), sub.w);
+      BoxAverage(sub_color_.data(), box, f, &out->color);
+    }
+  }
+
+  // Averages f x f sub-pixels (RGBA, rows of box.w * f) into the pixels of box in *color. A
+  // sub-pixel is covered when its alpha is 255 (drawn) and empty with 0 (cleared); the pixel's
+  // alpha is the covered fraction and its RGB the mean of the covered sub-pixels (straight
+  // alpha, as renderer.h promises), both rounded to nearest.
+  static void BoxAverage(const uint8_t* sub, const Rect& box, int f, cv::Mat* color) {
+    const size_t stride = 4 * static_cast<size_t>(box.w) * f;
+    const unsigned ff = static_cast<unsigned>(f * f);
+    for (int y = 0; y < box.h; ++y) {
+      uint8_t* d = color->ptr<uint8_t>(box.y + y) + 4 * box.x;
+      const uint8_t* row = sub + static_cast<size_t>(y) * f * stride;
+      for (int x = 0; x < box.w; ++x, d += 4) {
+        unsigned r = 0, gr = 0, b = 0, covered = 0;
+        for (int sy = 0; sy < f; ++sy) {
+          const uint8_t* s = row + sy * stride + 4 * static_cast<size_t>(x) * f;
+          for (int sx = 0; sx < f; ++sx, s += 4) {
+            r += s[0], gr += s[1], b += s[2];
+            covered += s[3] != 0;
+          }
+        }
+        if (covered == 0) {
+          d[0] = d[1] = d[2] = d[3] = 0;
+          continue;
+        }
+        d[0] = static_cast<uint8_t>((r + covered / 2) / covered);
+        d[1] = static_cast<uint8_t>((gr + covered / 2) / covered);
+        d[2] = static_cast<uint8_t>((b + covered / 2) / covered);
+        d[3] = static_cast<uint8_t>((255 * covered + ff / 2) / ff);
+      }
+    }
+  }
+
+  // GL multisampling: depth (and colour without multisampling) in a single-sample pass, then
+  // colour drawn into a multisampled FBO and resolved with a blit.
+  void DrawMultisampled(const GpuMesh& g, const RenderRequest& rq, const Rect& box,
+                        RenderOutput* out) {
+    const int w = rq.width, h = rq.height;
+    const bool ms = samples_ > 1, need_depth = !out->depth.empty();
+    const float zero[4] = {0, 0, 0, 0};
+    EnsureTarget(&hi_, w, h, 1, "single-sample");
+    // The single-sample pass (depth, and colour too without multisampling) is drawn and read back
+    // before the multisampled one. In the other order (colour first, then depth into the FBO that
+    // the resolve had just written) llvmpipe took longer than the two passes alone: the LM-O duck
+    // at 640x480 cost 23.9 ms, against 13.4 ms (colour only) + 2.4 ms (depth only) in the same run
+    // (render_bench, "only:"); this order made colour + depth 1.15x (640x480) to 1.3x (256x256)
+    // faster, alternating runs of both builds on the loaded 2-core machine.
+    const bool single_pass = rq.want_color && !ms;
+    if (single_pass || need_depth) {
+      BindTarget(hi_, w, h, box);
+      const GLenum both[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+      const GLenum depth_only[] = {GL_NONE, GL_COLOR_ATTACHMENT1};
+      glDrawBuffers(2, single_pass ? both : depth_only);
+      if (single_pass) glClearBufferfv(GL_COLOR, 0, zero);
+      glClearBufferfv(GL_COLOR, 1, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, single_pass ? shade_ : depth_);
+      if (need_depth)
+        ReadRect(GL_COLOR_ATTACHMENT1, box, GL_RED, GL_FLOAT, out->depth.ptr<float>(box.y) + box.x,
+                 w);
+    }
+    if (rq.want_color && ms) {
+      EnsureTarget(&ms_, w, h, samples_, "multisample");
+      BindTarget(ms_, w, h, box);
+      const GLenum bufs[] = {GL_COLOR_ATTACHMENT0};
+      glDrawBuffers(1, bufs);
+      glClearBufferfv(GL_COLOR, 0, zero);
+      glClear(GL_DEPTH_BUFFER_BIT);
+      Draw(g, shade_);
+      glBindFramebuffer(GL_READ_FRAMEBUFFER, ms_.fbo);
+      glReadBuffer(GL_COLOR_ATTACHMENT0);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, hi_.fbo);
+      glDrawBuffers(1, bufs);
+      const int x1 = box.x + box.w, y1 = box.y + box.h;
+      glBlitFramebuffer(box.x, box.y, x1, y1, box.x, box.y, x1, y1, GL_COLOR_BUFFER_BIT,
+                        GL_NEAREST);
+      glBindFramebuffer(GL_FRAMEBUFFER, hi_.fbo);
+    }
+    if (rq.want_color) {
+      ReadRect(GL_COLOR_ATTACHMENT0, box, GL_RGBA, GL_UNSIGNED_BYTE,
+               out->color.ptr<uint8_t>(box.y) + 4 * box.x, w);
+      if (ms) Unpremultiply(&out->color, box);
+    }
+  }
+
   // Resolved MSAA colour is premultiplied by coverage (the clear colour is 0); PNG wants straight
   // alpha, so edge pixels are divided by their alpha.
-  static void Unpremultiply(cv::Mat* color) {
-    uint8_t* p = color->ptr<uint8_t>();
-    const size_t n = color->total();
-    for (size_t i = 0; i < n; ++i, p += 4) {
-      const unsigned a = p[3];
-      if (a == 255 || a == 0) continue;
-      for (int c = 0; c < 3; ++c)
-        p[c] = static_cast<uint8_t>(std::min(255u, (p[c] * 255u + a / 2) / a));
+  static void Unpremultiply(cv::Mat* color, const Rect& box) {
+    for (int y = box.y; y < box.y + box.h; ++y) {
+      uint8_t* p = color->ptr<uint8_t>(y) + 4 * box.x;
+      for (int x = 0; x < box.w; ++x, p += 4) {
+        const unsigned a = p[3];
+        if (a == 255 || a == 0) continue;
+        for (int c = 0; c < 3; ++c)
+          p[c] = static_cast<uint8_t>(std::min(255u, (p[c] * 255u + a / 2) / a));
+      }
     }
   }
 
@@ -489,35 +688,30 @@ class OsMesaRenderer final : public Renderer {
     glBindVertexArray(0);
   }
 
-  void EnsureTargets(int w, int h) {
-    if (w <= target_w_ && h <= target_h_) return;
-    DeleteTargets();
-    target_w_ = std::max(w, target_w_);
-    target_h_ = std::max(h, target_h_);
-    glGenRenderbuffers(5, rb_);
-    auto storage = [&](GLuint rb, int samples, GLenum format) {
+  // Grows t's renderbuffers to at least w x h (samples > 1: multisampled, colour and depth
+  // buffer only; else RGBA8 colour, R32F camera z and a depth buffer).
+  void EnsureTarget(Target* t, int w, int h, int samples, const char* which) {
+    if (w <= t->w && h <= t->h) return;
+    DeleteRenderbuffers(t);
+    t->w = std::max(w, t->w);
+    t->h = std::max(h, t->h);
+    glGenRenderbuffers(3, t->rb);
+    auto storage = [&](GLuint rb, GLenum format) {
       glBindRenderbuffer(GL_RENDERBUFFER, rb);
       if (samples > 1)
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, target_w_, target_h_);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, t->w, t->h);
       else
-        glRenderbufferStorage(GL_RENDERBUFFER, format, target_w_, target_h_);
+        glRenderbufferStorage(GL_RENDERBUFFER, format, t->w, t->h);
     };
-    storage(rb_[0], 1, GL_RGBA8);
-    storage(rb_[1], 1, GL_R32F);
-    storage(rb_[2], 1, GL_DEPTH_COMPONENT32F);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_ss_);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_[0]);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, rb_[1]);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_[2]);
-    CheckComplete("single-sample");
-    if (samples_ > 1) {
-      storage(rb_[3], samples_, GL_RGBA8);
-      storage(rb_[4], samples_, GL_DEPTH_COMPONENT32F);
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo_ms_);
-      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, rb_[3]);
-      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, rb_[4]);
-      CheckComplete("multisample");
-    }
+    storage(t->rb[0], GL_RGBA8);
+    if (samples == 1) storage(t->rb[1], GL_R32F);
+    storage(t->rb[2], GL_DEPTH_COMPONENT32F);
+    glBindFramebuffer(GL_FRAMEBUFFER, t->fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, t->rb[0]);
+    if (samples == 1)
+      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, t->rb[1]);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, t->rb[2]);
+    CheckComplete(which);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     CheckGl("framebuffer setup");
   }
@@ -529,9 +723,10 @@ class OsMesaRenderer final : public Renderer {
                                " framebuffer incomplete (status " + std::to_string(s) + ")");
   }
 
-  void DeleteTargets() {
-    if (rb_[0]) glDeleteRenderbuffers(5, rb_);
-    std::memset(rb_, 0, sizeof rb_);
+  static void DeleteRenderbuffers(Target* t) {
+    if (t->rb[0]) glDeleteRenderbuffers(3, t->rb);
+    std::memset(t->rb, 0, sizeof t->rb);
+    t->w = t->h = 0;
   }
 
   static void Free(GpuMesh* g) {
@@ -550,11 +745,13 @@ class OsMesaRenderer final : public Renderer {
   OSMesaContext ctx_ = nullptr;
   uint8_t dummy_[16] = {};
   Program shade_, depth_;
-  GLint max_samples_ = 1;
-  int samples_ = 1;
-  GLuint fbo_ss_ = 0, fbo_ms_ = 0;
-  GLuint rb_[5] = {};
-  int target_w_ = 0, target_h_ = 0;
+  int max_target_ = 0;  // largest renderbuffer and viewport side
+  int samples_ = 1;     // GL multisampling: samples per pixel
+  int factor_ = 1;      // supersampling: f x f sub-pixels per pixel
+  // hi_: colour at f times the resolution, or (f = 1, and GL multisampling) single-sample colour
+  // and camera z; lo_: single-sample camera z with f > 1; ms_: multisampled colour.
+  Target hi_, lo_, ms_;
+  std::vector<uint8_t> sub_color_;  // supersampled colour read back
   std::unordered_map<MeshId, GpuMesh> meshes_;
   MeshId next_id_ = 1;
   std::string description_;

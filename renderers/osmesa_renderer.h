@@ -4,10 +4,16 @@
 // only; this header exists for the factory. OSMesa was removed in Mesa 25.1: an EGL backend
 // (surfaceless platform) can reuse everything here but the context creation.
 //
-// Per render: with msaa_samples > 1, pass 1 draws the shaded colour into a multisampled FBO and
-// resolves it; pass 2 draws camera z (float, R32F) at one sample per pixel centre into a second
-// FBO (depth test on a 32-bit float depth buffer). With msaa_samples == 1 one pass writes both.
-// Colour and depth are read back with glReadPixels; the mask is depth > 0.
+// Per render, only the pixels that the object's bounding box covers (projected, clamped to the
+// image; the whole image when the box reaches the camera plane) are cleared, drawn and read back,
+// with the viewport of the whole image and a scissor, so every pixel is rasterised as in a
+// full-frame render; the rest of the outputs is filled with the empty values on the CPU.
+// Supersampling (the default, RendererOptions::antialiasing): with f x f sub-pixels (f^2 >=
+// msaa_samples), one pass draws camera z (float, R32F) at one sample per pixel centre (depth test
+// on a 32-bit float depth buffer), a second draws the shaded colour single-sampled at f times the
+// resolution, and the colour is box-averaged on the CPU. GL multisampling: depth as above, then the
+// colour into a multisampled FBO, resolved with a blit. Without anti-aliasing (msaa_samples 1) one
+// pass writes both. Colour and depth are read back with glReadPixels; the mask is depth > 0.
 #pragma once
 
 #include <memory>

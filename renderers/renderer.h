@@ -14,7 +14,8 @@
 //
 // Outputs, all pixel-aligned and width x height:
 // - color: CV_8UC4 RGBA; RGB is the shaded base colour, alpha the coverage (255 inside, 0 empty,
-//   fractional along silhouettes when multisampling). Where alpha is 0, RGB is 0.
+//   fractional along silhouettes when anti-aliased; RGB is then the mean over the covered samples,
+//   straight alpha). Where alpha is 0, RGB is 0.
 // - depth: CV_32F, the camera-frame z (not the distance along the ray) of the nearest surface at
 // the
 //   pixel centre, in the mesh's units; 0 where empty. Not anti-aliased.
@@ -65,13 +66,33 @@ struct RenderOutput {
   cv::Mat mask;   // CV_8U (empty unless want_mask)
 };
 
+// How colour samples are taken (RendererOptions::antialiasing).
+enum class AntiAliasing {
+  // Supersampling: f x f sub-pixels per pixel (a regular grid, the pixel divided f ways), f the
+  // smallest with f^2 >= msaa_samples (2-4 give 2 x 2, 5-9 give 3 x 3, 10-16 give 4 x 4), drawn
+  // single-sampled at f times the resolution and averaged with equal weights. Every fragment is
+  // shaded: faster than kMultisample for dense meshes (the LM-O models), slower for objects of
+  // few triangles that fill much of the image (README, "Renderer"). f is lowered for images whose
+  // side times f exceeds the OpenGL implementation's limit (16384 for llvmpipe).
+  kSupersample,
+  // OpenGL multisampling with msaa_samples samples (llvmpipe: 4), resolved by a blit; one shaded
+  // fragment per pixel; the resolve is premultiplied and rounded to 8 bits before RGB is divided
+  // by alpha, so RGB is off by a few levels where alpha is small.
+  kMultisample,
+};
+
 struct RendererOptions {
-  // Samples per pixel for the colour image (1 = no anti-aliasing). Depth and mask are always
-  // rendered with one sample at the pixel centre.
+  // Colour samples per pixel (1 = no anti-aliasing; see AntiAliasing). Depth and mask are always
+  // rendered with one sample at the pixel centre, in a single-sample pass (with msaa_samples 1, the
+  // colour's): they are byte-identical whatever msaa_samples and antialiasing.
   int msaa_samples = 4;
   // Largest image side accepted; buffers are kept across renders and grow to the largest size
   // seen so far.
   int max_size = 8192;
+  AntiAliasing antialiasing = AntiAliasing::kSupersample;
+  // Clear, draw and read back only the pixels that the object's bounding box covers (the rest is
+  // filled with the empty values); false renders the whole image. The outputs are the same.
+  bool restrict_to_object = true;
   void Check() const;  // throws UsageError
 };
 

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "render_test_util.h"
+#include "renderers/procedural.h"
 #include "renderers/renderer.h"
 
 namespace grop::render {
@@ -107,6 +109,171 @@ INSTANTIATE_TEST_SUITE_P(Cameras, CubeGeometry,
                                            CubeCase{280, 360, 0, 64.2, 71.9, 160, 140, 4},
                                            // skew
                                            CubeCase{300, 260, 25, 90.0, 50.0, 180, 110, 4}));
+
+// Byte-for-byte equality (same size, type and bytes; -0.0f and 0.0f differ).
+bool SameBytes(const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return false;
+  for (int y = 0; y < a.rows; ++y)
+    if (std::memcmp(a.ptr(y), b.ptr(y), a.cols * a.elemSize()) != 0) return false;
+  return true;
+}
+
+// Views of a procedural object (about 1 unit across) at 160x120: inside the image, partly outside
+// (left and bottom edges), fully outside, and with the camera inside the object's bounding box
+// (the box crosses the camera plane, so the whole image is rendered).
+std::vector<RenderRequest> ViewsInAndOutOfFrame(MeshId id) {
+  std::vector<RenderRequest> views;
+  const Vec3 ts[] = {{0.1, -0.05, 3.0}, {-1.1, 0.2, 3.0}, {0.3, 0.9, 2.5},
+                     {4.0, 0.0, 3.0},   {0.0, 0.0, 0.2},  {0.0, 0.0, -3.0}};
+  for (int k = 0; k < 6; ++k) {
+    RenderRequest rq;
+    rq.mesh = id;
+    rq.width = 160;
+    rq.height = 120;
+    rq.K << 150, 0, 79.5, 0, 150, 59.5, 0, 0, 1;
+    rq.R = RotZ(0.4 * k) * RotX(0.3 + 0.5 * k);
+    rq.t = ts[k];
+    views.push_back(rq);
+  }
+  return views;
+}
+
+struct AaCase {
+  int samples;
+  AntiAliasing aa;
+};
+
+class AntiAliasingModes : public ::testing::TestWithParam<AaCase> {};
+
+TEST_P(AntiAliasingModes, BoundingBoxRestrictionGivesTheFullFrameResult) {
+  const AaCase c = GetParam();
+  RendererOptions restricted{.msaa_samples = c.samples, .antialiasing = c.aa};
+  RendererOptions full = restricted;
+  full.restrict_to_object = false;
+  auto a = CreateRenderer(Backend::kOsMesa, restricted);
+  auto b = CreateRenderer(Backend::kOsMesa, full);
+  int partly = 0;
+  // The cube's bounding box is the cube: its silhouette reaches the projected box's corners.
+  for (const Mesh& mesh : {UnitCube(), MakeProceduralObject(Split::kTest, 3)}) {
+    const MeshId ia = a->Add(mesh), ib = b->Add(mesh);
+    ASSERT_EQ(ia, ib);
+    for (const RenderRequest& rq : ViewsInAndOutOfFrame(ia)) {
+      const RenderOutput oa = a->Render(rq), ob = b->Render(rq);
+      EXPECT_TRUE(SameBytes(oa.color, ob.color)) << mesh.name << " " << rq.t.transpose();
+      EXPECT_TRUE(SameBytes(oa.depth, ob.depth)) << mesh.name << " " << rq.t.transpose();
+      EXPECT_TRUE(SameBytes(oa.mask, ob.mask)) << mesh.name << " " << rq.t.transpose();
+      const int on = cv::countNonZero(oa.mask);
+      const int at_border =
+          cv::countNonZero(oa.mask.col(0)) + cv::countNonZero(oa.mask.row(oa.mask.rows - 1));
+      partly += on > 0 && at_border > 0;
+    }
+  }
+  EXPECT_GE(partly, 4);  // the views cut by the image's edges are
+}
+
+TEST_P(AntiAliasingModes, ObjectOutsideTheImageOrBehindTheCameraGivesEmptyOutputs) {
+  const AaCase c = GetParam();
+  auto r = CreateRenderer(Backend::kOsMesa, {.msaa_samples = c.samples, .antialiasing = c.aa});
+  const std::vector<RenderRequest> views = ViewsInAndOutOfFrame(r->Add(UnitCube()));
+  RenderOutput out;
+  for (const RenderRequest& rq : {views[3], views[5]}) {
+    // Reusing outputs that held a rendered object: they are emptied, not left as they were.
+    r->Render(views[0], &out);
+    ASSERT_GT(cv::countNonZero(out.mask), 0);
+    r->Render(rq, &out);
+    EXPECT_EQ(cv::countNonZero(out.mask), 0);
+    EXPECT_EQ(cv::countNonZero(out.depth), 0);
+    EXPECT_EQ(cv::countNonZero(out.color.reshape(1)), 0);
+  }
+}
+
+TEST_P(AntiAliasingModes, DepthAndMaskEqualSingleSample) {
+  // Depth and mask are sampled at pixel centres whatever the colour sampling, and whether or not
+  // colour is asked for.
+  const AaCase c = GetParam();
+  auto aa = CreateRenderer(Backend::kOsMesa, {.msaa_samples = c.samples, .antialiasing = c.aa});
+  auto one = CreateRenderer(Backend::kOsMesa, {.msaa_samples = 1});
+  const Mesh mesh = MakeProceduralObject(Split::kTest, 5);
+  const MeshId id = aa->Add(mesh);
+  ASSERT_EQ(one->Add(mesh), id);
+  for (const RenderRequest& rq : ViewsInAndOutOfFrame(id)) {
+    const RenderOutput a = aa->Render(rq), b = one->Render(rq);
+    EXPECT_TRUE(SameBytes(a.depth, b.depth)) << rq.t.transpose();
+    EXPECT_TRUE(SameBytes(a.mask, b.mask)) << rq.t.transpose();
+    RenderRequest no_color = rq;
+    no_color.want_color = false;
+    const RenderOutput d = aa->Render(no_color);
+    EXPECT_TRUE(d.color.empty());
+    EXPECT_TRUE(SameBytes(d.depth, b.depth)) << rq.t.transpose();
+    EXPECT_TRUE(SameBytes(d.mask, b.mask)) << rq.t.transpose();
+  }
+}
+
+TEST_P(AntiAliasingModes, AntiAliasedEdgeHasIntermediateCoverage) {
+  // A flat-coloured square (the cube's front face, turned about the optical axis) of 40 x 40 px:
+  // with more than one sample, pixels along its edges have alpha strictly between 0 and 255 and
+  // the alphas add up to its area; RGB is the face's colour wherever alpha > 0 (straight alpha).
+  const AaCase c = GetParam();
+  auto r = CreateRenderer(Backend::kOsMesa, {.msaa_samples = c.samples, .antialiasing = c.aa});
+  RenderRequest rq = FrontView(r->Add(UnitCube(Vec4f(0.8f, 0.6f, 0.4f, 1))));
+  rq.R = RotZ(0.3);
+  const RenderOutput out = r->Render(rq);
+  int partial = 0, off_colour = 0;
+  double area = 0;
+  for (int y = 0; y < out.color.rows; ++y)
+    for (int x = 0; x < out.color.cols; ++x) {
+      const cv::Vec4b p = out.color.at<cv::Vec4b>(y, x);
+      area += p[3] / 255.0;
+      partial += p[3] > 0 && p[3] < 255;
+      const int err = std::max({std::abs(p[0] - 204), std::abs(p[1] - 153), std::abs(p[2] - 102)});
+      if (p[3] == 0) {
+        EXPECT_EQ(p, cv::Vec4b(0, 0, 0, 0)) << x << "," << y;
+      } else if (c.aa == AntiAliasing::kSupersample) {
+        off_colour += err > 0;  // the mean of equal sub-pixels
+      } else {
+        // The multisample resolve is premultiplied and rounded to 8 bits before it is divided by
+        // alpha: off by a few levels where alpha is small.
+        off_colour += p[3] >= 64 && err > 2;
+      }
+    }
+  if (c.samples == 1) {
+    EXPECT_EQ(partial, 0);
+  } else {
+    EXPECT_GT(partial, 80);  // most of the ~4 x 40 edge pixels
+    EXPECT_NEAR(area, 1600.0, 1600.0 * 0.01);
+  }
+  EXPECT_EQ(off_colour, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Modes, AntiAliasingModes,
+    ::testing::Values(AaCase{1, AntiAliasing::kSupersample}, AaCase{4, AntiAliasing::kSupersample},
+                      AaCase{9, AntiAliasing::kSupersample}, AaCase{16, AntiAliasing::kSupersample},
+                      AaCase{4, AntiAliasing::kMultisample}),
+    [](const ::testing::TestParamInfo<AaCase>& i) {
+      return std::string(i.param.aa == AntiAliasing::kSupersample ? "Supersample" : "Multisample") +
+             std::to_string(i.param.samples);
+    });
+
+TEST(Renderer, WideImagesBeyondTheSupersamplingLimitStillRender) {
+  // 6000 x 3 exceeds llvmpipe's 16384 limit on a side at 3 x 3 (msaa 9): fewer sub-pixels are
+  // used, and the outputs are still those of a render (depth and mask as without anti-aliasing).
+  auto aa = CreateRenderer(Backend::kOsMesa, {.msaa_samples = 9});
+  auto one = CreateRenderer(Backend::kOsMesa, {.msaa_samples = 1});
+  RenderRequest rq = FrontView(aa->Add(UnitCube()));
+  ASSERT_EQ(one->Add(UnitCube()), rq.mesh);
+  rq.R = RotZ(0.3);
+  rq.width = 6000;
+  rq.K(0, 2) = 2999.5;
+  const RenderOutput a = aa->Render(rq), b = one->Render(rq);
+  EXPECT_GT(cv::countNonZero(a.mask), 1000);
+  EXPECT_TRUE(SameBytes(a.mask, b.mask));
+  EXPECT_TRUE(SameBytes(a.depth, b.depth));
+  int partial = 0;
+  for (int y = 0; y < a.color.rows; ++y)
+    for (int x = 0; x < a.color.cols; ++x) partial += a.color.at<cv::Vec4b>(y, x)[3] % 255 != 0;
+  EXPECT_GT(partial, 50);
+}
 
 TEST(Renderer, EmptyWhenBehindCamera) {
   auto r = CreateRenderer();
