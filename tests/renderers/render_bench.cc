@@ -1,6 +1,8 @@
 // Renderer throughput: views per second with colour and depth read back (renderer.h), for the
 // LM-O duck (obj_000009.ply, 15,820 faces) and can (obj_000005.ply, 45,666 faces) at 800 mm and a
-// procedural object, at 256x256 and 640x480, on 1 and 2 threads (one renderer each).
+// procedural object, at 256x256 and 640x480, on 1 and 2 threads (one renderer each). "msaa:N" is
+// RendererOptions::msaa_samples with the default supersampling; "aa:multisample" is OpenGL
+// multisampling instead, "full-frame" renders the whole image (restrict_to_object = false).
 //
 // Every case runs twice: first "Default/..." with glibc's default allocator settings, then, after
 // grop::TuneAllocatorForThroughput(), "Tuned/..." (the settings are process-wide and cannot be
@@ -42,18 +44,18 @@ const Mesh& MeshFor(const std::string& name) {
 }
 
 // `outputs`: "" colour and depth (the benchmark's figure); "color" or "depth" alone, which split
-// the multisampled case into its two passes (renderer.h: colour is drawn multisampled and
-// resolved, depth and mask come from a second, single-sample pass; with msaa 1 one pass gives
+// the anti-aliased case into its two passes (osmesa_renderer.h: depth and mask come from a
+// single-sample pass, colour from a supersampled or multisampled one; with msaa 1 one pass gives
 // both).
-void BM_Render(benchmark::State& state, std::string mesh, int width, int height, int msaa,
-               std::string outputs) {
+void BM_Render(benchmark::State& state, std::string mesh, int width, int height,
+               RendererOptions options, std::string outputs) {
   if (mesh != "procedural" && grop::testing::SharedDataDir().empty()) {
     state.SkipWithError("../shared/data absent");
     for (auto _ : state) {
     }
     return;
   }
-  auto r = CreateRenderer(Backend::kOsMesa, {.msaa_samples = msaa, .max_size = 8192});
+  auto r = CreateRenderer(Backend::kOsMesa, options);
   RenderRequest rq;
   rq.mesh = r->Add(MeshFor(mesh));
   rq.width = width;
@@ -88,17 +90,39 @@ void Register(const std::string& phase) {
     const char* mesh;
     int w, h, msaa;
     const char* outputs = "";
+    AntiAliasing aa = AntiAliasing::kSupersample;
+    bool full_frame = false;
   };
-  const Case cases[] = {{"duck", 256, 256, 4},          {"duck", 640, 480, 4},
-                        {"duck", 640, 480, 4, "color"}, {"duck", 640, 480, 4, "depth"},
-                        {"duck", 640, 480, 1},          {"duck", 640, 480, 1, "color"},
-                        {"can", 256, 256, 4},           {"can", 640, 480, 4},
-                        {"procedural", 256, 256, 4},    {"procedural", 640, 480, 4}};
+  const AntiAliasing gl = AntiAliasing::kMultisample;
+  const Case cases[] = {{"duck", 256, 256, 4},
+                        {"duck", 256, 256, 4, "", gl},
+                        {"duck", 640, 480, 4},
+                        {"duck", 640, 480, 4, "", gl},
+                        {"duck", 640, 480, 4, "", gl, true},
+                        {"duck", 640, 480, 4, "color"},
+                        {"duck", 640, 480, 4, "depth"},
+                        {"duck", 640, 480, 9},
+                        {"duck", 640, 480, 1},
+                        {"duck", 640, 480, 1, "", {}, true},
+                        {"duck", 640, 480, 1, "color"},
+                        {"can", 256, 256, 4},
+                        {"can", 640, 480, 4},
+                        {"can", 640, 480, 4, "", gl},
+                        {"procedural", 256, 256, 4},
+                        {"procedural", 256, 256, 4, "", gl},
+                        {"procedural", 640, 480, 4},
+                        {"procedural", 640, 480, 4, "", gl}};
   for (const Case& c : cases) {
     std::string name = phase + "/" + c.mesh + "/" + std::to_string(c.w) + "x" +
                        std::to_string(c.h) + "/msaa:" + std::to_string(c.msaa);
+    if (c.aa == gl) name += "/aa:multisample";
+    if (c.full_frame) name += "/full-frame";
     if (*c.outputs) name += std::string("/only:") + c.outputs;
-    benchmark::RegisterBenchmark(name.c_str(), BM_Render, c.mesh, c.w, c.h, c.msaa,
+    const RendererOptions options{.msaa_samples = c.msaa,
+                                  .max_size = 8192,
+                                  .antialiasing = c.aa,
+                                  .restrict_to_object = !c.full_frame};
+    benchmark::RegisterBenchmark(name.c_str(), BM_Render, c.mesh, c.w, c.h, options,
                                  std::string(c.outputs))
         ->Threads(1)
         ->Threads(2)
