@@ -512,7 +512,7 @@ class OsMesaRenderer final : public Renderer {
     }
     // Depth first, read back before the colour pass is drawn. Drawing both before either read
     // back (so that llvmpipe rasterises one while this thread bins the other) was not faster:
-    // 0.9-1.0x on the LM-O duck and can and a procedural object (alternating runs).
+    // 0.8-1.0x on the LM-O duck and can and a procedural object (alternating runs).
     if (depth) {
       EnsureTarget(&lo_, w, h, 1, "single-sample depth");
       BindTarget(lo_, w, h, box);
