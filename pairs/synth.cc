@@ -32,7 +32,9 @@ fs::path EnsureSynthRenders(const SynthOptions& o) {
                       {"views", o.views},
                       {"size", o.size},
                       {"seed", o.seed},
-                      {"msaa", job.renderer.msaa_samples}};
+                      {"msaa", job.renderer.msaa_samples},
+                      // Renders of the other anti-aliasing differ along silhouettes: not reused.
+                      {"antialiasing", render::AntiAliasingName(job.renderer.antialiasing)}};
   const fs::path stamp_file = dir / "render.json";
   std::error_code ec;
   if (fs::exists(stamp_file, ec)) {

@@ -5,6 +5,10 @@
 
 namespace grop::render {
 
+const char* AntiAliasingName(AntiAliasing a) {
+  return a == AntiAliasing::kMultisample ? "multisample" : "supersample";
+}
+
 void RendererOptions::Check() const {
   if (msaa_samples < 1 || msaa_samples > 16)
     throw UsageError("renderer: msaa_samples must be in 1..16, got " +

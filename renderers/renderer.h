@@ -80,6 +80,8 @@ enum class AntiAliasing {
   // by alpha, so RGB is off by a few levels where alpha is small.
   kMultisample,
 };
+// "supersample" or "multisample" (views.json, render caches, `grop render --antialias`).
+const char* AntiAliasingName(AntiAliasing a);
 
 struct RendererOptions {
   // Colour samples per pixel (1 = no anti-aliasing; see AntiAliasing). Depth and mask are always

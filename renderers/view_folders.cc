@@ -322,6 +322,7 @@ int RenderViewFolder(Renderer& renderer, const ObjectSpec& object, const RenderJ
        {{"backend", "osmesa"},
         {"description", renderer.Description()},
         {"msaa_samples", job.renderer.msaa_samples},
+        {"antialiasing", AntiAliasingName(job.renderer.antialiasing)},
         {"shading", "base colour * (ambient + diffuse * max(0, n.l)), point light"}}},
       {"background", job.background.ToJson()},
       {"views", views}};

@@ -23,6 +23,7 @@ struct RenderArgs {
   std::string meshes, out, split = "test", poses, background = "transparent", save_mesh;
   int64_t procedural = 0;
   int views = 12, size = 256, threads = 1, msaa = 4;
+  std::string antialias = "supersample";
   uint64_t seed = 0;
   double depth_scale = 0;
   bool normalize = false, no_normalize = false, quiet = false, keep_going = false;
@@ -143,6 +144,8 @@ int RunRender(const RenderArgs& a) {
   job.stop_on_error = !a.keep_going;
   job.background = render::BackgroundOptions::Parse(a.background);
   job.renderer.msaa_samples = a.msaa;
+  job.renderer.antialiasing = a.antialias == "multisample" ? render::AntiAliasing::kMultisample
+                                                           : render::AntiAliasing::kSupersample;
   ProgressBar bar(a.quiet);
   job.progress = [&](const render::RenderProgress& p) { bar.Update(p); };
   const render::RenderSummary s = render::RenderViewFolders(job);
@@ -188,6 +191,12 @@ Command AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--msaa", args->msaa, "Colour samples per pixel (depth and mask stay exact)")
       ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  sub->add_option("--antialias", args->antialias,
+                  "How the colour samples are taken: supersample (f x f sub-pixels, f^2 >= msaa; "
+                  "faster for dense meshes) or multisample (OpenGL MSAA; faster for objects of "
+                  "few triangles filling the image)")
+      ->check(CLI::IsMember({"supersample", "multisample"}))
       ->capture_default_str();
   sub->add_option("--depth-scale", args->depth_scale,
                   "Object units per depth PNG step; 0 = smallest power of ten >= 1e-4 that fits")

@@ -45,6 +45,27 @@ TEST(RenderCli, MeshesWithGivenPoses) {
   EXPECT_EQ(doc["source"]["path"], (tmp / "in" / "cube" / "cube.obj").string());
 }
 
+// --antialias picks how colour samples are taken; views.json records it, and depth and mask do
+// not depend on it (only colour is anti-aliased).
+TEST(RenderCli, AntialiasIsRecordedAndLeavesDepthAndMaskAlone) {
+  TempDir tmp;
+  for (const char* aa : {"supersample", "multisample"}) {
+    const auto r = RunGrop({"render", "--procedural", "1", "--views", "1", "--size", "48",
+                            "--antialias", aa, "--quiet", "--out", (tmp / aa).string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto doc = nlohmann::json::parse(ReadFile(tmp / aa / "test-000000" / "views.json"));
+    EXPECT_EQ(doc["renderer"]["antialiasing"], aa);
+  }
+  for (const char* f : {"000_depth.png", "000_mask.png"})
+    EXPECT_EQ(ReadFile(tmp / "supersample" / "test-000000" / f),
+              ReadFile(tmp / "multisample" / "test-000000" / f))
+        << f;
+  EXPECT_EQ(
+      RunGrop({"render", "--procedural", "1", "--antialias", "fxaa", "--out", tmp.path().string()})
+          .exit_code,
+      2);
+}
+
 TEST(RenderCli, UsageErrors) {
   TempDir tmp;
   auto r = RunGrop({"render", "--out", tmp.path().string()});
