@@ -54,6 +54,42 @@ learn::Batch TinyBatch(const fs::path& root, std::vector<size_t> idx, bool augme
   return learn::PairData(list, d).Make(idx, 0);
 }
 
+// Three box objects split into training and validation (one held-out object), as PairData at
+// the tiny crop sizes, with the first validation pair as a method input: what the tests that
+// train through learn::Train and then run the weights as a method share.
+struct TinySplit {
+  explicit TinySplit(const fs::path& root)
+      : lists(learn::SplitByObject(testing::BoxPairs(root, 3), 1)),
+        train(lists.first, Data(true)),
+        val(lists.second, Data(false)) {
+    const PairList& v = lists.second;
+    first_val.pair_id = v.pairs[0].id;
+    const fs::path data_root = DatasetRoot(v);
+    first_val.reference = MakeViewInput(data_root, v.pairs[0].reference, 64, false);
+    first_val.query = MakeViewInput(data_root, v.pairs[0].query, 64, false);
+  }
+  static learn::DataOptions Data(bool augment) {
+    learn::DataOptions d;
+    d.crop_size = 64;
+    d.input_size = 32;
+    d.augment = augment;
+    return d;
+  }
+  // One epoch of `steps` batches of `batch` pairs, validated on `batch` pairs, into `out`.
+  static learn::TrainOptions Options(int batch, int steps, const fs::path& out) {
+    learn::TrainOptions o;
+    o.epochs = 1;
+    o.batch_size = batch;
+    o.steps_per_epoch = steps;
+    o.val_pairs = batch;
+    o.out = out;
+    return o;
+  }
+  std::pair<PairList, PairList> lists;
+  learn::PairData train, val;
+  PairInput first_val;
+};
+
 TEST(RelPoseEncoding, EqualsAHandComputation) {
   const Mat3 r = RotZ(0.3) * RotX(-1.1);
   const torch::Tensor pe = RotationPositionalEncoding(learn::RotationsToTensor({r}), 3)[0];
@@ -199,28 +235,11 @@ TEST(LearnedBaselines, SaveLoadGivesIdenticalOutputs) {
 
 TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   testing::TempDir tmp;
-  const PairList list = testing::BoxPairs(tmp / "data", 3);
-  auto [train_list, val_list] = learn::SplitByObject(list, 1);
-  learn::DataOptions d;
-  d.crop_size = 64;
-  d.input_size = 32;
-  learn::PairData train(train_list, d);
-  d.augment = false;
-  learn::PairData val(val_list, d);
-  learn::TrainOptions o;
-  o.epochs = 1;
-  o.batch_size = 4;
-  o.steps_per_epoch = 2;
-  o.val_pairs = 4;
-  PairInput in;
-  in.pair_id = val_list.pairs[0].id;
-  const fs::path root = DatasetRoot(val_list);
-  in.reference = MakeViewInput(root, val_list.pairs[0].reference, 64, false);
-  in.query = MakeViewInput(root, val_list.pairs[0].query, 64, false);
-
-  o.out = tmp / "relpose";
+  TinySplit data(tmp / "data");
+  const PairInput& in = data.first_val;
+  learn::TrainOptions o = TinySplit::Options(4, 2, tmp / "relpose");
   RelPoseLearned relpose(TinyRelPose());
-  learn::Train(relpose, train, val, o);
+  learn::Train(relpose, data.train, data.val, o);
   Options ro("relpose", RelPoseMethodInfo().options);
   ro.Set("weights", (o.out / "weights.pt").string());
   ro.Set("rotations", 2000);
@@ -232,7 +251,7 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
 
   o.out = tmp / "regress";
   RegressLearned regress(TinyRegress());
-  learn::Train(regress, train, val, o);
+  learn::Train(regress, data.train, data.val, o);
   Options go("regress", RegressMethodInfo().options);
   go.Set("weights", (o.out / "weights.pt").string());
   const Prediction g = CreateRegressMethod(go)->Predict(in);
@@ -254,31 +273,12 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
 // relpose predicts with those weights, and plain RelPose weights (encoder=cnn) are refused.
 TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
   testing::TempDir tmp;
-  const PairList list = testing::BoxPairs(tmp / "data", 3);
-  auto [train_list, val_list] = learn::SplitByObject(list, 1);
-  learn::DataOptions d;
-  d.crop_size = 64;
-  d.input_size = 32;
-  learn::PairData train(train_list, d);
-  d.augment = false;
-  learn::PairData val(val_list, d);
-  learn::TrainOptions o;
-  o.epochs = 1;
-  o.batch_size = 2;
-  o.steps_per_epoch = 1;
-  o.val_pairs = 2;
-  o.out = tmp / "relpose-star";
+  TinySplit data(tmp / "data");
+  const PairInput& in = data.first_val;
   RelPoseLearned star(TinyRelPose("ours"));
-  learn::Train(star, train, val, o);
-  o.out = tmp / "relpose";
+  learn::Train(star, data.train, data.val, TinySplit::Options(2, 1, tmp / "relpose-star"));
   RelPoseLearned plain(TinyRelPose());
-  learn::Train(plain, train, val, o);
-
-  PairInput in;
-  in.pair_id = val_list.pairs[0].id;
-  const fs::path root = DatasetRoot(val_list);
-  in.reference = MakeViewInput(root, val_list.pairs[0].reference, 64, false);
-  in.query = MakeViewInput(root, val_list.pairs[0].query, 64, false);
+  learn::Train(plain, data.train, data.val, TinySplit::Options(2, 1, tmp / "relpose"));
 
   MethodRegistry registry;
   RegisterBuiltinMethods(registry);
