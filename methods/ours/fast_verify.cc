@@ -136,16 +136,89 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) void
   }
 }
 
+// The ablation without the aggregation module (aggregation=false): the cosine of the raw
+// volumes, per voxel over the KD channels, averaged over the S^3 voxels (OursNet::Embed
+// normalises each voxel's channel vector; a voxel that samples only padding is 0 and adds 0).
+// u: the reference volume [S^3][KD]; query: the normalised query volume [S^3][KD]. The whole
+// volume is 32 KiB at the paper's sizes, so one hypothesis at a time stays in L1.
+template <int KD>
+__attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) float RawScore(
+    const float* r, int s, const float* __restrict__ u, const float* __restrict__ query) {
+  constexpr int kd = KD, nv = KD / 16;
+  auto coord = [s](int i) { return (2.0f * i + 1.0f) / s - 1.0f; };
+  float total = 0;
+  for (int d = 0; d < s; ++d) {
+    const float z = coord(d);
+    for (int h = 0; h < s; ++h) {
+      const float y = coord(h);
+      for (int w = 0; w < s; ++w) {
+        const float x = coord(w);
+        const float qx = r[0] * x + r[3] * y + r[6] * z;
+        const float qy = r[1] * x + r[4] * y + r[7] * z;
+        const float qz = r[2] * x + r[5] * y + r[8] * z;
+        const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
+        const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
+        const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
+        const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
+                  z0 = static_cast<int>(std::floor(fz));
+        const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
+        V16 a[nv] = {};
+        for (int cz = 0; cz < 2; ++cz) {
+          const int zi = z0 + cz;
+          if (zi < 0 || zi >= s) continue;
+          const float wz = cz ? tz : 1.0f - tz;
+          for (int cy = 0; cy < 2; ++cy) {
+            const int yi = y0 + cy;
+            if (yi < 0 || yi >= s) continue;
+            const float wzy = wz * (cy ? ty : 1.0f - ty);
+            for (int cx = 0; cx < 2; ++cx) {
+              const int xi = x0 + cx;
+              if (xi < 0 || xi >= s) continue;
+              const float wt = wzy * (cx ? tx : 1.0f - tx);
+              const float* src = u + ((zi * s + yi) * s + xi) * kd;
+#pragma GCC unroll 4
+              for (int j = 0; j < nv; ++j) {
+                V16 v;
+                std::memcpy(&v, src + 16 * j, sizeof(V16));
+                a[j] += wt * v;
+              }
+            }
+          }
+        }
+        const float* qv = query + ((d * s + h) * s + w) * kd;
+        float nn = 0, dot = 0;
+        for (int j = 0; j < nv; ++j)
+          for (int k = 0; k < 16; ++k) {
+            nn += a[j][k] * a[j][k];
+            dot += a[j][k] * qv[16 * j + k];
+          }
+        total += dot / std::max(std::sqrt(nn), 1e-12f);
+      }
+    }
+  }
+  return total / (s * s * s);
+}
+
 }  // namespace
 
 FastVerifier::FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r) {
   const OursConfig& c = net->config;
-  if (!c.aggregation) throw std::invalid_argument("FastVerifier needs the aggregation module");
+  if (!Supports(c))
+    throw std::invalid_argument(
+        "FastVerifier: needs agg_dim 16, 32 or 64, or without aggregation c3d_out 16 or 32");
   torch::NoGradGuard ng;
   s_ = c.feature_size;
+  if (!c.aggregation) {
+    raw_ = true;
+    k_ = c.c3d_out;
+    const int64_t s3 = static_cast<int64_t>(s_) * s_ * s_;
+    const torch::Tensor vr = vol_r.detach()[0].reshape({k_, s3}).transpose(0, 1).contiguous();
+    u_.assign(vr.data_ptr<float>(), vr.data_ptr<float>() + vr.numel());
+    const torch::Tensor q = net->Embed(vol_q)[0].transpose(0, 1).contiguous();  // [S^3, C]
+    query_.assign(q.data_ptr<float>(), q.data_ptr<float>() + q.numel());
+    return;
+  }
   k_ = c.agg_dim;
-  if (k_ != 16 && k_ != 32 && k_ != 64)
-    throw std::invalid_argument("FastVerifier: agg_dim must be 16, 32 or 64");
   const int64_t ch = vol_r.size(1), s = s_;
   // W1 [K, 3*C*S] with channel index axis*C*S + c*S + slice -> [3, S, C, K].
   const torch::Tensor w1 = net->agg1->weight.detach()
@@ -172,6 +245,12 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
   const float* rp = r.data_ptr<float>();
   float* op = out.data_ptr<float>();
   auto score = [&](int64_t begin, int64_t end) {
+    if (raw_) {
+      for (int64_t i = begin; i < end; ++i)
+        op[i] = k_ == 16 ? RawScore<16>(rp + 9 * i, s_, u_.data(), query_.data())
+                         : RawScore<32>(rp + 9 * i, s_, u_.data(), query_.data());
+      return;
+    }
     std::vector<float> accs(static_cast<size_t>(kBatch) * s_ * s_ * k_);
     for (int64_t i = begin; i < end; i += kBatch) {
       const int nb = static_cast<int>(std::min<int64_t>(kBatch, end - i));

@@ -22,12 +22,13 @@ namespace grop::ours {
 
 class FastVerifier {
  public:
-  // Whether the configuration has what the fast path needs (aggregation, agg_dim 16, 32 or 64).
+  // Whether the configuration has what the fast path needs: agg_dim 16, 32 or 64, or, for the
+  // ablation without the aggregation module (cosine on the raw volumes), c3d_out 16 or 32.
   static bool Supports(const OursConfig& c) {
-    return c.aggregation && (c.agg_dim == 16 || c.agg_dim == 32 || c.agg_dim == 64);
+    return c.aggregation ? (c.agg_dim == 16 || c.agg_dim == 32 || c.agg_dim == 64)
+                         : (c.c3d_out == 16 || c.c3d_out == 32);
   }
-  // Precomputes the per-pair tables. Requires config.aggregation (the ablation without it uses
-  // OursNet::Score). vol_q, vol_r: [1, C, S, S, S].
+  // Precomputes the per-pair tables. vol_q, vol_r: [1, C, S, S, S].
   FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r);
   // Scores [M] of rotations rots [M, 3, 3] (query from reference), parallel over hypotheses with
   // LibTorch's intra-op threads.
@@ -35,11 +36,12 @@ class FastVerifier {
 
  private:
   int s_ = 8, k_ = 32;
+  bool raw_ = false;          // aggregation=false: u_ is the reference volume [S^3][C]
   std::vector<float> u_;      // [3][S][S^3][K]: axis, slice, reference voxel, channel
   std::vector<float> b1_;     // [K]
   std::vector<float> w2_;     // [K][K]
   std::vector<float> b2_;     // [K]
-  std::vector<float> query_;  // [S*S][K], L2-normalised query embedding
+  std::vector<float> query_;  // [S*S][K] (raw: [S^3][C]), L2-normalised query embedding
 };
 
 }  // namespace grop::ours

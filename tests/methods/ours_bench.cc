@@ -27,10 +27,13 @@ BENCHMARK(BM_OursVolumes)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // Hypotheses scored per second; range(0) hypotheses per call, range(1) threads. `fast`: with the
 // precomputed first aggregation layer (fast_verify.h), its per-pair precomputation included.
-void ScoreBenchmark(benchmark::State& state, bool fast) {
+// `aggregation` false: the ablation scoring the cosine of the raw volumes.
+void ScoreBenchmark(benchmark::State& state, bool fast, bool aggregation = true) {
   torch::manual_seed(0);
   torch::set_num_threads(static_cast<int>(state.range(1)));
-  OursNet net{OursConfig{}};
+  OursConfig config;
+  config.aggregation = aggregation;
+  OursNet net{config};
   net->eval();
   torch::NoGradGuard ng;
   const torch::Tensor vq = torch::randn({1, 16, 8, 8, 8}), vr = torch::randn({1, 16, 8, 8, 8});
@@ -52,6 +55,12 @@ void BM_OursScore(benchmark::State& state) {
 void BM_OursFastScore(benchmark::State& state) {
   ScoreBenchmark(state, true);
 }
+void BM_OursRawScore(benchmark::State& state) {
+  ScoreBenchmark(state, false, false);
+}
+void BM_OursFastRawScore(benchmark::State& state) {
+  ScoreBenchmark(state, true, false);
+}
 
 BENCHMARK(BM_OursFastScore)
     ->Args({4096, 1})
@@ -65,6 +74,10 @@ BENCHMARK(BM_OursScore)
     ->Args({4096, 2})
     ->Args({50000, 2})
     ->Unit(benchmark::kMillisecond);
+
+// aggregation=false, naive (rotate + normalise + cosine) and fast.
+BENCHMARK(BM_OursRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_OursFastRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

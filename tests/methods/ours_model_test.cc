@@ -190,6 +190,31 @@ TEST(OursFastVerifier, EqualsTheNaivePathForEveryEmbeddingSize) {
   }
 }
 
+// The ablation without the aggregation module scores the cosine of the raw volumes; its fast
+// path (one hypothesis at a time, no tables) equals the naive rotate-then-normalise path.
+TEST(OursFastVerifier, WithoutAggregationEqualsTheNaiveRawCosine) {
+  for (int channels : {16, 32}) {
+    torch::manual_seed(channels);
+    OursConfig c;
+    c.aggregation = false;
+    c.c3d_out = channels;
+    OursNet net(c);
+    net->eval();
+    torch::NoGradGuard ng;
+    const torch::Tensor vq = torch::randn({1, channels, 8, 8, 8});
+    const torch::Tensor vr = torch::randn({1, channels, 8, 8, 8});
+    Rng rng(channels);
+    std::vector<Mat3> hyps = RandomRotations(600, rng);
+    hyps[5] = Mat3::Identity();
+    const torch::Tensor rots = learn::RotationsToTensor(hyps);
+    ASSERT_TRUE(FastVerifier::Supports(c));
+    const torch::Tensor naive = net->Score(vq, vr, rots, 128);
+    const torch::Tensor fast = FastVerifier(net, vq, vr).Score(rots);
+    EXPECT_LT((naive - fast).abs().max().item<double>(), 1e-5) << "channels " << channels;
+    EXPECT_EQ(naive.argmax().item<int64_t>(), fast.argmax().item<int64_t>());
+  }
+}
+
 TEST(OursFastVerifier, ScoresAreBitIdenticalWhateverTheThreadCount) {
   torch::manual_seed(6);
   OursNet net(OursConfig{});
