@@ -56,10 +56,26 @@ render::Mesh Object(int64_t test_index, bool fine_detail) {
   return mesh;
 }
 
+// The renderer settings the matching tests' thresholds were measured on (GL multisampling, 4
+// samples), fixed here so that a change of the renderer's default does not move the fixtures.
+// Measured when the default became 2 x 2 supersampling: on these views dense stays within 5
+// degrees at 20 degrees apart on 9-12 of the 24 sampled pairs whatever the anti-aliasing
+// (multisample 4: 12, supersample 2x2: 10, 3x3: 11, none: 9; sparse 16-20), but which pairs
+// those are moves, and test object 4 went from 1.8 to 8.3 degrees at 2 x 2 (1.2 at 3 x 3, 1.1
+// without anti-aliasing): the estimator's known fragility (matching_test.cc), not a bias of the
+// renders (renderer_test.cc checks that every anti-aliasing mode is centred on the pixel grid).
+render::RendererOptions FixtureRenderer() {
+  render::RendererOptions o;
+  o.msaa_samples = 4;
+  o.antialiasing = render::AntiAliasing::kMultisample;
+  return o;
+}
+
 }  // namespace
 
 RenderedObject::RenderedObject(int64_t test_index, bool fine_detail)
-    : renderer_(render::CreateRenderer()), mesh_(renderer_->Add(Object(test_index, fine_detail))) {}
+    : renderer_(render::CreateRenderer(render::Backend::kOsMesa, FixtureRenderer())),
+      mesh_(renderer_->Add(Object(test_index, fine_detail))) {}
 
 RenderedObject::~RenderedObject() = default;
 

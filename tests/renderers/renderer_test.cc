@@ -245,6 +245,32 @@ TEST_P(AntiAliasingModes, AntiAliasedEdgeHasIntermediateCoverage) {
   EXPECT_EQ(off_colour, 0);
 }
 
+TEST_P(AntiAliasingModes, ColourIsCentredOnThePixelGrid) {
+  // The same square (turned about the optical axis) centred on an off-centre principal point:
+  // the alpha-weighted centroid of the colour image is the principal point, in the pixel-centre
+  // convention of K, whatever the sub-pixel pattern. A sub-pixel grid shifted by half a
+  // sub-pixel (a quarter pixel at 2 x 2) would move it by that much.
+  const AaCase c = GetParam();
+  auto r = CreateRenderer(Backend::kOsMesa, {.msaa_samples = c.samples, .antialiasing = c.aa});
+  RenderRequest rq = FrontView(r->Add(UnitCube()));
+  rq.R = RotZ(0.3);
+  rq.K(0, 2) = 60.3;
+  rq.K(1, 2) = 66.8;
+  const RenderOutput out = r->Render(rq);
+  double w = 0, sx = 0, sy = 0;
+  for (int y = 0; y < out.color.rows; ++y)
+    for (int x = 0; x < out.color.cols; ++x) {
+      const double a = out.color.at<cv::Vec4b>(y, x)[3] / 255.0;
+      w += a;
+      sx += a * x;
+      sy += a * y;
+    }
+  // Without anti-aliasing the centroid is that of the pixel centres inside: within 0.05 px here.
+  const double tol = c.samples == 1 ? 0.05 : 0.02;
+  EXPECT_NEAR(sx / w, 60.3, tol);
+  EXPECT_NEAR(sy / w, 66.8, tol);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Modes, AntiAliasingModes,
     ::testing::Values(AaCase{1, AntiAliasing::kSupersample}, AaCase{4, AntiAliasing::kSupersample},
