@@ -1,6 +1,7 @@
 #include "methods/ours/method.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <thread>
@@ -238,7 +239,8 @@ std::vector<torch::Tensor> OursLearned::OtherParameters() {
 torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   const int64_t b = batch.ref.size(0), m = train_.train_hypotheses;
   auto [vr, vq] = net_->Volumes(batch.ref, batch.qry, true);
-  // Hypotheses: the ground truth first, then uniform random rotations.
+  // Hypotheses: the ground truth first, then (hard negatives, if asked) rotations near it, then
+  // uniform random rotations.
   std::vector<Mat3> hyps;
   hyps.reserve(b * m);
   std::vector<float> keep(b, 1.0f);
@@ -246,8 +248,8 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
     const Mat3 gt = learn::TensorToRotation(batch.R_gt[i]);
     if (DegFromRad(RotationAngle(gt)) >= train_.max_gt_deg) keep[i] = 0;
     Rng rng(train_.seed, "ours/train/" + std::to_string(step_) + "/" + batch.pair_ids[i]);
-    hyps.push_back(gt);
-    for (int64_t k = 1; k < m; ++k) hyps.push_back(RandomRotation(rng));
+    const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m), train_, rng);
+    hyps.insert(hyps.end(), h.begin(), h.end());
   }
   ++step_;
   const torch::Tensor rots = learn::RotationsToTensor(hyps).view({b, m, 3, 3});
@@ -275,12 +277,27 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
   return out;
 }
 
+std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng) {
+  std::vector<Mat3> h;
+  h.reserve(m);
+  h.push_back(gt);
+  const int near = static_cast<int>(std::lround(t.near_fraction * (m - 1)));
+  if (near > 0) {
+    const std::vector<Mat3> n = RotationsNear(gt, near, t.near_deg, rng);
+    h.insert(h.end(), n.begin(), n.end());
+  }
+  while (static_cast<int>(h.size()) < m) h.push_back(RandomRotation(rng));
+  return h;
+}
+
 Json OursTrainConfig::ToJson() const {
   return {{"train_hypotheses", train_hypotheses},
           {"val_hypotheses", val_hypotheses},
           {"temperature", temperature},
           {"positive_deg", positive_deg},
           {"max_gt_deg", max_gt_deg},
+          {"near_fraction", near_fraction},
+          {"near_deg", near_deg},
           {"seed", seed}};
 }
 
@@ -298,6 +315,10 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
       o.positive_deg = it->get<double>();
     else if (k == "max_gt_deg")
       o.max_gt_deg = it->get<double>();
+    else if (k == "near_fraction")
+      o.near_fraction = it->get<double>();
+    else if (k == "near_deg")
+      o.near_deg = it->get<double>();
     else if (k == "seed")
       o.seed = it->get<uint64_t>();
     else
@@ -305,6 +326,10 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
   }
   if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
   if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
+  if (!(o.near_fraction >= 0 && o.near_fraction <= 1))
+    throw std::invalid_argument("near_fraction must be in [0, 1]");
+  if (!(o.near_deg > 0 && o.near_deg <= 180))
+    throw std::invalid_argument("near_deg must be in (0, 180]");
   return o;
 }
 

@@ -61,10 +61,24 @@ struct OursTrainConfig {
   double temperature = 0.1;
   double positive_deg = 15.0;
   double max_gt_deg = 90.0;
+  // Hard negatives, an option beside the paper (default off): this share of a pair's training
+  // hypotheses (after the ground truth) is drawn within near_deg of the ground truth
+  // (RotationsNear), the rest uniformly. With few hypotheses per pair (256 here against the
+  // paper's 9,000) uniform negatives are nearly all far from the identity while the ground
+  // truths are within max_gt_deg of it, which an identity prior can exploit (README, "Learned
+  // methods"); negatives near the ground truth take that shortcut away. Those within
+  // positive_deg count as positives, as any hypothesis does.
+  double near_fraction = 0.0;
+  double near_deg = 45.0;
   uint64_t seed = 0;
   Json ToJson() const;
   static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
 };
+
+// The m training hypotheses of one pair: the ground truth first, then round(near_fraction *
+// (m - 1)) within near_deg of it, then uniform random rotations. With near_fraction 0 this is the
+// ground truth and m - 1 uniform draws from rng, as the shipped weights were trained.
+std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng);
 
 // config.json's "model" for `ours`: {"method": "ours", "net": ..., "objective": ...}.
 Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective);

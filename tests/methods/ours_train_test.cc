@@ -214,6 +214,44 @@ TEST(OursMethod, MissingWeightsIsAClearError) {
 namespace grop::ours {
 namespace {
 
+// The training hypotheses: the ground truth, then the hard negatives within near_deg of it, then
+// uniform ones; with near_fraction 0 exactly the ground truth and uniform draws (the sequence the
+// shipped weights were trained with), and a bad share or radius is refused by name.
+TEST(OursObjective, HardNegativesLieNearTheGroundTruth) {
+  const Mat3 gt = RotX(0.4) * RotZ(-1.1);
+  OursTrainConfig t;
+  Rng a(3, "pair"), b(3, "pair");
+  const std::vector<Mat3> plain = TrainingHypotheses(gt, 64, t, a);
+  ASSERT_EQ(plain.size(), 64u);
+  EXPECT_EQ(plain[0], gt);
+  for (int k = 1; k < 64; ++k) EXPECT_EQ(plain[k], RandomRotation(b)) << k;
+
+  t.near_fraction = 0.5;
+  t.near_deg = 30;
+  Rng c(3, "pair");
+  const std::vector<Mat3> hard = TrainingHypotheses(gt, 65, t, c);
+  ASSERT_EQ(hard.size(), 65u);
+  int far = 0;
+  for (int k = 1; k < 65; ++k) {
+    const double deg = DegFromRad(RotationAngle(hard[k].transpose() * gt));
+    if (k <= 32)
+      EXPECT_LE(deg, 30.0 + 1e-9) << k;
+    else
+      far += deg > 30.0;
+  }
+  EXPECT_GT(far, 24);  // uniform rotations are within 30 degrees of a given one 3% of the time
+
+  for (const char* bad : {R"({"near_fraction": 1.5})", R"({"near_deg": 0})"}) {
+    try {
+      OursTrainConfig::FromJson(Json::parse(bad));
+      FAIL() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("near_"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(OursTrainConfig::FromJson(t.ToJson()).near_fraction, 0.5);
+}
+
 TEST(OursObjective, InfoNceEqualsAHandComputation) {
   // One positive: -log(e^(1/0.1) / (e^(1/0.1) + e^(0.5/0.1) + e^(-0.2/0.1))).
   // Two positives: -log((e^5 + e^3) / (e^5 + e^3 + e^-1)). The third sample is left out.
