@@ -117,7 +117,7 @@ torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
   const int64_t b = batch.ref.size(0);
   // One set of random queries per step, shared by the batch; each pair's ground truth is its
   // own entry 0.
-  Rng rng(config_.seed, "relpose/train/" + std::to_string(step_++));
+  Rng rng(config_.seed, "relpose/train/" + std::to_string(batch.step));
   const torch::Tensor shared =
       learn::RotationsToTensor(RandomRotations(config_.train_queries - 1, rng));
   const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - 1, E]

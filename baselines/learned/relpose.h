@@ -70,7 +70,6 @@ class RelPoseLearned : public PairLearned<RelPoseNet, RelPoseConfig> {
 
  private:
   torch::Tensor val_grid_;
-  uint64_t step_ = 0;
 };
 
 std::string RelPoseDefaultWeightsPath();

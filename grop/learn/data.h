@@ -35,6 +35,10 @@ struct Batch {
   torch::Tensor ref, qry;  // [B, 3, S, S], normalised (tensor.h)
   torch::Tensor R_gt;      // [B, 3, 3] float, query from reference (after augmentation)
   std::vector<std::string> pair_ids;
+  // The global training step (epoch x steps per epoch + step), set by Train: what seeds a
+  // model's per-step randomness (hypotheses, queries), so that a resumed run draws what an
+  // uninterrupted one would.
+  int64_t step = 0;
 };
 
 class PairData {

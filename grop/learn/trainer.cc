@@ -9,7 +9,10 @@
 #include <fstream>
 #include <future>
 #include <iostream>
+#include <mutex>
 #include <thread>
+
+#include <ATen/CPUGeneratorImpl.h>
 
 #include "grop/allocator.h"
 #include "grop/error.h"
@@ -156,6 +159,13 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     torch::serialize::InputArchive oar;
     ar.read("optimizer", oar);
     opt.load(oar);
+    // LibTorch's default generator (3D masking, dropout) continues where it stopped.
+    torch::Tensor rng_state;
+    if (ar.try_read("torch_rng", rng_state)) {
+      at::Generator gen = at::detail::getDefaultCPUGenerator();  // a handle on the global one
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(rng_state);
+    }
     c10::IValue meta;
     ar.read("meta", meta);
     state = Json::parse(meta.toStringRef());
@@ -198,6 +208,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     net.train();
     for (size_t step = 0; step < steps; ++step) {
       Batch b = next.get();
+      b.step = static_cast<int64_t>(epoch * steps + step);
       if (step + 1 < steps)
         next = std::async(std::launch::async,
                           [&, step] { return train.Make(batch_at(step + 1), epoch); });
@@ -239,6 +250,11 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     torch::serialize::OutputArchive oar;
     opt.save(oar);
     ar.write("optimizer", oar);
+    {
+      at::Generator gen = at::detail::getDefaultCPUGenerator();
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      ar.write("torch_rng", gen.get_state());
+    }
     ar.write("meta", c10::IValue(Json({{"epoch", epoch + 1},
                                        {"best_val_acc30", s.best_val_acc30},
                                        {"best_epoch", s.best_epoch}})

@@ -247,11 +247,10 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   for (int64_t i = 0; i < b; ++i) {
     const Mat3 gt = learn::TensorToRotation(batch.R_gt[i]);
     if (DegFromRad(RotationAngle(gt)) >= train_.max_gt_deg) keep[i] = 0;
-    Rng rng(train_.seed, "ours/train/" + std::to_string(step_) + "/" + batch.pair_ids[i]);
+    Rng rng(train_.seed, "ours/train/" + std::to_string(batch.step) + "/" + batch.pair_ids[i]);
     const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m), train_, rng);
     hyps.insert(hyps.end(), h.begin(), h.end());
   }
-  ++step_;
   const torch::Tensor rots = learn::RotationsToTensor(hyps).view({b, m, 3, 3});
   const torch::Tensor gt = batch.R_gt.unsqueeze(1);
   // Geodesic distance to the ground truth: positives within positive_deg.

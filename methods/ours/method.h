@@ -99,7 +99,6 @@ class OursLearned : public learn::LearnedModel {
   OursConfig config_;
   OursTrainConfig train_;
   OursNet net_;
-  uint64_t step_ = 0;
 };
 
 }  // namespace grop::ours

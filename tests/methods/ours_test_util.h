@@ -119,8 +119,10 @@ inline std::vector<torch::Tensor> WeightsAfterThreeSteps(learn::LearnedModel& mo
   model.module().train();
   torch::optim::AdamW opt(model.module().parameters(), torch::optim::AdamWOptions(1e-3));
   for (int step = 0; step < 3; ++step) {
+    learn::Batch bs = b;
+    bs.step = step;  // as learn::Train numbers its batches
     opt.zero_grad();
-    model.Loss(b).backward();
+    model.Loss(bs).backward();
     opt.step();
   }
   std::vector<torch::Tensor> w;

@@ -179,6 +179,55 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
   EXPECT_EQ(p1.R, p2.R);
 }
 
+// A run killed after its first epoch and resumed from checkpoint.pt ends with the same weights,
+// bit for bit, as one that ran both epochs: the hypotheses are keyed by the global step and the
+// checkpoint carries LibTorch's generator (3D masking) with the optimiser.
+TEST(OursTraining, AResumedRunEqualsAnUninterruptedOne) {
+  testing::TempDir tmp;
+  const PairList list = BoxPairs(tmp / "data", 3);
+  auto [train_list, val_list] = learn::SplitByObject(list, 1);
+  learn::DataOptions d = Data(32);
+  learn::PairData train(train_list, d);
+  d.augment = false;
+  learn::PairData val(val_list, d);
+  OursTrainConfig tc;
+  tc.train_hypotheses = 32;
+  tc.val_hypotheses = 64;
+  OursConfig net = Tiny();
+  net.mask_prob = 1.0;  // masking on every sample: it draws from LibTorch's generator
+  learn::TrainOptions o;
+  o.epochs = 2;
+  o.batch_size = 2;
+  o.steps_per_epoch = 2;
+  o.val_pairs = 2;
+  auto weights = [](OursLearned& m) {
+    std::vector<torch::Tensor> w;
+    for (const auto& p : m.module().parameters()) w.push_back(p.detach().clone());
+    return w;
+  };
+  const int threads = torch::get_num_threads();
+  torch::set_num_threads(1);  // bit-identical for a fixed thread count (float reduction order)
+  torch::manual_seed(0);
+  o.out = tmp / "whole";
+  OursLearned whole(net, tc);
+  learn::Train(whole, train, val, o);
+
+  torch::manual_seed(0);
+  o.out = tmp / "resumed";
+  o.epochs = 1;
+  {
+    OursLearned first(net, tc);
+    learn::Train(first, train, val, o);
+  }
+  torch::manual_seed(123);  // whatever the generator did in between
+  o.epochs = 2;
+  o.resume = true;
+  OursLearned resumed(net, tc);
+  learn::Train(resumed, train, val, o);
+  torch::set_num_threads(threads);
+  testing::ExpectSameTensors(weights(whole), weights(resumed));
+}
+
 TEST(OursWeights, Float16RoundTripKeepsTheNetwork) {
   testing::TempDir tmp;
   torch::manual_seed(3);
