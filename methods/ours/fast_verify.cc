@@ -20,6 +20,45 @@ constexpr int kBatch = 16;
 // operators for whichever clone it compiles. Loads and stores go through memcpy (unaligned).
 typedef float V16 __attribute__((vector_size(64)));
 
+// Trilinear sampling of an S^3 grid at the output voxel whose normalised centre is (x, y, z),
+// rotated by r (row-major 3x3): calls corner(voxel index, weight) for each of the eight corners
+// around the sample point q = R^T (x, y, z) that lies inside the grid (zero padding: the others
+// contribute nothing, as in grid_sample). Index space (align_corners = false): ((q + 1) s - 1) / 2.
+template <typename Corner>
+__attribute__((always_inline)) inline void ForEachCorner(const float* r, int s, float x, float y,
+                                                         float z, Corner&& corner) {
+  // R^T x: rows of R^T are the columns of R.
+  const float qx = r[0] * x + r[3] * y + r[6] * z;
+  const float qy = r[1] * x + r[4] * y + r[7] * z;
+  const float qz = r[2] * x + r[5] * y + r[8] * z;
+  const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
+  const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
+  const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
+  const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
+            z0 = static_cast<int>(std::floor(fz));
+  const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
+  for (int cz = 0; cz < 2; ++cz) {
+    const int zi = z0 + cz;
+    if (zi < 0 || zi >= s) continue;
+    const float wz = cz ? tz : 1.0f - tz;
+    for (int cy = 0; cy < 2; ++cy) {
+      const int yi = y0 + cy;
+      if (yi < 0 || yi >= s) continue;
+      const float wzy = wz * (cy ? ty : 1.0f - ty);
+      for (int cx = 0; cx < 2; ++cx) {
+        const int xi = x0 + cx;
+        if (xi < 0 || xi >= s) continue;
+        corner((zi * s + yi) * s + xi, wzy * (cx ? tx : 1.0f - tx));
+      }
+    }
+  }
+}
+
+// Normalised coordinate of grid index i (align_corners = false).
+inline float Coord(int i, int s) {
+  return (2.0f * i + 1.0f) / s - 1.0f;
+}
+
 // Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out. Compiled for
 // AVX-512, AVX2+FMA and the baseline, chosen at load time (GCC function multi-versioning), so the
 // binary stays portable.
@@ -44,58 +83,31 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) void
   for (int b = 0; b < nb; ++b)
     for (int p = 0; p < planes; ++p)
       for (int k = 0; k < kd; ++k) accs[(b * planes + p) * kd + k] = b1[k];
-  // Normalised coordinate of index i (align_corners = false): (2 i + 1) / s - 1; sample point
-  // q = R^T x with x = (x_w, y_h, z_d); back to index space: ((q + 1) s - 1) / 2.
-  auto coord = [s](int i) { return (2.0f * i + 1.0f) / s - 1.0f; };
   for (int d = 0; d < s; ++d) {
-    const float z = coord(d);
+    const float z = Coord(d, s);
     const float* ud = u + static_cast<size_t>(0 * s + d) * s3 * kd;
     for (int h = 0; h < s; ++h) {
-      const float y = coord(h);
+      const float y = Coord(h, s);
       const float* uh = u + static_cast<size_t>(1 * s + h) * s3 * kd;
       for (int w = 0; w < s; ++w) {
-        const float x = coord(w);
+        const float x = Coord(w, s);
         const float* uw = u + static_cast<size_t>(2 * s + w) * s3 * kd;
         for (int b = 0; b < nb; ++b) {
-          // R^T x: rows of R^T are the columns of R.
-          const float* r = rs + 9 * b;
-          const float qx = r[0] * x + r[3] * y + r[6] * z;
-          const float qy = r[1] * x + r[4] * y + r[7] * z;
-          const float qz = r[2] * x + r[5] * y + r[8] * z;
-          const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
-          const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
-          const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
-          const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
-                    z0 = static_cast<int>(std::floor(fz));
-          const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
           // Blends for the plane positions (h, w) of the D projection, (d, w) of H, (d, h) of W.
           V16 ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
-          for (int cz = 0; cz < 2; ++cz) {
-            const int zi = z0 + cz;
-            if (zi < 0 || zi >= s) continue;
-            const float wz = cz ? tz : 1.0f - tz;
-            for (int cy = 0; cy < 2; ++cy) {
-              const int yi = y0 + cy;
-              if (yi < 0 || yi >= s) continue;
-              const float wzy = wz * (cy ? ty : 1.0f - ty);
-              for (int cx = 0; cx < 2; ++cx) {
-                const int xi = x0 + cx;
-                if (xi < 0 || xi >= s) continue;
-                const float wt = wzy * (cx ? tx : 1.0f - tx);
-                const int vi = ((zi * s + yi) * s + xi) * kd;
+          ForEachCorner(rs + 9 * b, s, x, y, z, [&](int voxel, float wt) {
+            const int vi = voxel * kd;
 #pragma GCC unroll 4
-                for (int j = 0; j < nv; ++j) {
-                  V16 vd, vh, vw;
-                  std::memcpy(&vd, ud + vi + 16 * j, sizeof(V16));
-                  std::memcpy(&vh, uh + vi + 16 * j, sizeof(V16));
-                  std::memcpy(&vw, uw + vi + 16 * j, sizeof(V16));
-                  ad[j] += wt * vd;
-                  ah[j] += wt * vh;
-                  aw[j] += wt * vw;
-                }
-              }
+            for (int j = 0; j < nv; ++j) {
+              V16 vd, vh, vw;
+              std::memcpy(&vd, ud + vi + 16 * j, sizeof(V16));
+              std::memcpy(&vh, uh + vi + 16 * j, sizeof(V16));
+              std::memcpy(&vw, uw + vi + 16 * j, sizeof(V16));
+              ad[j] += wt * vd;
+              ah[j] += wt * vh;
+              aw[j] += wt * vw;
             }
-          }
+          });
           // The three positions can coincide (h == d, ...): added one after the other.
           float* acc = accs + static_cast<size_t>(b) * planes * kd;
           const V16* blends[3] = {ad, ah, aw};
@@ -145,46 +157,23 @@ template <int KD>
 __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) float RawScore(
     const float* r, int s, const float* __restrict__ u, const float* __restrict__ query) {
   constexpr int kd = KD, nv = KD / 16;
-  auto coord = [s](int i) { return (2.0f * i + 1.0f) / s - 1.0f; };
   float total = 0;
   for (int d = 0; d < s; ++d) {
-    const float z = coord(d);
+    const float z = Coord(d, s);
     for (int h = 0; h < s; ++h) {
-      const float y = coord(h);
+      const float y = Coord(h, s);
       for (int w = 0; w < s; ++w) {
-        const float x = coord(w);
-        const float qx = r[0] * x + r[3] * y + r[6] * z;
-        const float qy = r[1] * x + r[4] * y + r[7] * z;
-        const float qz = r[2] * x + r[5] * y + r[8] * z;
-        const float fx = ((qx + 1.0f) * s - 1.0f) * 0.5f;
-        const float fy = ((qy + 1.0f) * s - 1.0f) * 0.5f;
-        const float fz = ((qz + 1.0f) * s - 1.0f) * 0.5f;
-        const int x0 = static_cast<int>(std::floor(fx)), y0 = static_cast<int>(std::floor(fy)),
-                  z0 = static_cast<int>(std::floor(fz));
-        const float tx = fx - x0, ty = fy - y0, tz = fz - z0;
+        const float x = Coord(w, s);
         V16 a[nv] = {};
-        for (int cz = 0; cz < 2; ++cz) {
-          const int zi = z0 + cz;
-          if (zi < 0 || zi >= s) continue;
-          const float wz = cz ? tz : 1.0f - tz;
-          for (int cy = 0; cy < 2; ++cy) {
-            const int yi = y0 + cy;
-            if (yi < 0 || yi >= s) continue;
-            const float wzy = wz * (cy ? ty : 1.0f - ty);
-            for (int cx = 0; cx < 2; ++cx) {
-              const int xi = x0 + cx;
-              if (xi < 0 || xi >= s) continue;
-              const float wt = wzy * (cx ? tx : 1.0f - tx);
-              const float* src = u + ((zi * s + yi) * s + xi) * kd;
+        ForEachCorner(r, s, x, y, z, [&](int voxel, float wt) {
+          const float* src = u + voxel * kd;
 #pragma GCC unroll 4
-              for (int j = 0; j < nv; ++j) {
-                V16 v;
-                std::memcpy(&v, src + 16 * j, sizeof(V16));
-                a[j] += wt * v;
-              }
-            }
+          for (int j = 0; j < nv; ++j) {
+            V16 v;
+            std::memcpy(&v, src + 16 * j, sizeof(V16));
+            a[j] += wt * v;
           }
-        }
+        });
         const float* qv = query + ((d * s + h) * s + w) * kd;
         float nn = 0, dot = 0;
         for (int j = 0; j < nv; ++j)
