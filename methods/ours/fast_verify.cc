@@ -63,7 +63,7 @@ inline float Coord(int i, int s) {
 // AVX-512, AVX2+FMA and the baseline, chosen at load time (GCC function multi-versioning), so the
 // binary stays portable.
 //
-// Loop order and accumulation are what make it fast (about 2 times the straightforward loop of
+// Loop order and accumulation are what make it fast (2.8 to 3 times the straightforward loop of
 // one hypothesis at a time that blended each corner straight into the plane accumulator; see
 // BM_OursFastScore):
 // - the output voxel (d, h, w) is the outer loop and the batch the inner one, so the table slices

@@ -54,42 +54,6 @@ learn::Batch TinyBatch(const fs::path& root, std::vector<size_t> idx, bool augme
   return learn::PairData(list, d).Make(idx, 0);
 }
 
-// Three box objects split into training and validation (one held-out object), as PairData at
-// the tiny crop sizes, with the first validation pair as a method input: what the tests that
-// train through learn::Train and then run the weights as a method share.
-struct TinySplit {
-  explicit TinySplit(const fs::path& root)
-      : lists(learn::SplitByObject(testing::BoxPairs(root, 3), 1)),
-        train(lists.first, Data(true)),
-        val(lists.second, Data(false)) {
-    const PairList& v = lists.second;
-    first_val.pair_id = v.pairs[0].id;
-    const fs::path data_root = DatasetRoot(v);
-    first_val.reference = MakeViewInput(data_root, v.pairs[0].reference, 64, false);
-    first_val.query = MakeViewInput(data_root, v.pairs[0].query, 64, false);
-  }
-  static learn::DataOptions Data(bool augment) {
-    learn::DataOptions d;
-    d.crop_size = 64;
-    d.input_size = 32;
-    d.augment = augment;
-    return d;
-  }
-  // One epoch of `steps` batches of `batch` pairs, validated on `batch` pairs, into `out`.
-  static learn::TrainOptions Options(int batch, int steps, const fs::path& out) {
-    learn::TrainOptions o;
-    o.epochs = 1;
-    o.batch_size = batch;
-    o.steps_per_epoch = steps;
-    o.val_pairs = batch;
-    o.out = out;
-    return o;
-  }
-  std::pair<PairList, PairList> lists;
-  learn::PairData train, val;
-  PairInput first_val;
-};
-
 TEST(RelPoseEncoding, EqualsAHandComputation) {
   const Mat3 r = RotZ(0.3) * RotX(-1.1);
   const torch::Tensor pe = RotationPositionalEncoding(learn::RotationsToTensor({r}), 3)[0];
@@ -235,9 +199,9 @@ TEST(LearnedBaselines, SaveLoadGivesIdenticalOutputs) {
 
 TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   testing::TempDir tmp;
-  TinySplit data(tmp / "data");
+  testing::TinySplit data(tmp / "data");
   const PairInput& in = data.first_val;
-  learn::TrainOptions o = TinySplit::Options(4, 2, tmp / "relpose");
+  learn::TrainOptions o = testing::TinySplit::Options(4, 2, tmp / "relpose");
   RelPoseLearned relpose(TinyRelPose());
   learn::Train(relpose, data.train, data.val, o);
   Options ro("relpose", RelPoseMethodInfo().options);
@@ -273,12 +237,12 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
 // relpose predicts with those weights, and plain RelPose weights (encoder=cnn) are refused.
 TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
   testing::TempDir tmp;
-  TinySplit data(tmp / "data");
+  testing::TinySplit data(tmp / "data");
   const PairInput& in = data.first_val;
   RelPoseLearned star(TinyRelPose("ours"));
-  learn::Train(star, data.train, data.val, TinySplit::Options(2, 1, tmp / "relpose-star"));
+  learn::Train(star, data.train, data.val, testing::TinySplit::Options(2, 1, tmp / "relpose-star"));
   RelPoseLearned plain(TinyRelPose());
-  learn::Train(plain, data.train, data.val, TinySplit::Options(2, 1, tmp / "relpose"));
+  learn::Train(plain, data.train, data.val, testing::TinySplit::Options(2, 1, tmp / "relpose"));
 
   MethodRegistry registry;
   RegisterBuiltinMethods(registry);

@@ -1,5 +1,5 @@
 // Shared by the tests of the learned methods: a tiny 3D-aware configuration (32 px input, one
-// reasoning block) and a training set of coloured boxes drawn by the test itself.
+// reasoning block), a training set of coloured boxes drawn by the test itself, and its split.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -16,9 +16,12 @@
 
 #include "grop/datasets.h"
 #include "grop/json_fields.h"
+#include "grop/learn/data.h"
 #include "grop/learn/trainer.h"
+#include "grop/method.h"
 #include "grop/pair_list.h"
 #include "grop/random.h"
+#include "grop/view_loader.h"
 #include "methods/ours/model.h"
 #include "pairs/protocols.h"
 #include "test_util.h"
@@ -135,5 +138,41 @@ inline void ExpectSameTensors(const std::vector<torch::Tensor>& a,
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << i;
 }
+
+// Three box objects split into training and validation (one held-out object), as PairData at
+// the tiny crop sizes, with the first validation pair as a method input: what the tests that
+// train through learn::Train and then run the weights as a method share.
+struct TinySplit {
+  explicit TinySplit(const std::filesystem::path& root)
+      : lists(learn::SplitByObject(BoxPairs(root, 3), 1)),
+        train(lists.first, Data(true)),
+        val(lists.second, Data(false)) {
+    const PairList& v = lists.second;
+    first_val.pair_id = v.pairs[0].id;
+    const std::filesystem::path data_root = DatasetRoot(v);
+    first_val.reference = MakeViewInput(data_root, v.pairs[0].reference, 64, false);
+    first_val.query = MakeViewInput(data_root, v.pairs[0].query, 64, false);
+  }
+  static learn::DataOptions Data(bool augment) {
+    learn::DataOptions d;
+    d.crop_size = 64;
+    d.input_size = 32;
+    d.augment = augment;
+    return d;
+  }
+  // One epoch of `steps` batches of `batch` pairs, validated on `batch` pairs, into `out`.
+  static learn::TrainOptions Options(int batch, int steps, const std::filesystem::path& out) {
+    learn::TrainOptions o;
+    o.epochs = 1;
+    o.batch_size = batch;
+    o.steps_per_epoch = steps;
+    o.val_pairs = batch;
+    o.out = out;
+    return o;
+  }
+  std::pair<PairList, PairList> lists;
+  learn::PairData train, val;
+  PairInput first_val;
+};
 
 }  // namespace grop::testing

@@ -127,22 +127,14 @@ TEST(OursMethod, AblationOptionsMustMatchTheWeights) {
 
 TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
   testing::TempDir tmp;
-  const PairList list = BoxPairs(tmp / "data", 3);
-  auto [train_list, val_list] = learn::SplitByObject(list, 1);
-  EXPECT_EQ(val_list.Objects(), (std::vector<std::string>{"box2"}));
-  learn::DataOptions d = Data(32);
-  learn::PairData train(train_list, d);
-  d.augment = false;
-  learn::PairData val(val_list, d);
+  testing::TinySplit data(tmp / "data");
+  EXPECT_EQ(data.lists.second.Objects(), (std::vector<std::string>{"box2"}));
+  learn::PairData &train = data.train, &val = data.val;
   OursTrainConfig tc;
   tc.train_hypotheses = 64;
   tc.val_hypotheses = 256;
-  learn::TrainOptions o;
-  o.epochs = 1;
-  o.batch_size = 4;
-  o.steps_per_epoch = 3;
+  learn::TrainOptions o = testing::TinySplit::Options(4, 3, tmp / "run");
   o.val_pairs = 8;
-  o.out = tmp / "run";
   torch::manual_seed(0);
   {
     OursLearned model(Tiny(), tc);
@@ -168,11 +160,7 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
   opts.Set("weights", (o.out / "weights.pt").string());
   opts.Set("hypotheses", 500);
   auto method = CreateOursMethod(opts);
-  PairInput in;
-  in.pair_id = val_list.pairs[0].id;
-  const fs::path root = DatasetRoot(val_list);
-  in.reference = MakeViewInput(root, val_list.pairs[0].reference, 64, false);
-  in.query = MakeViewInput(root, val_list.pairs[0].query, 64, false);
+  const PairInput& in = data.first_val;
   const Prediction p1 = method->Predict(in), p2 = method->Predict(in);
   EXPECT_TRUE(IsRotation(p1.R, 1e-5));
   EXPECT_TRUE(std::isfinite(p1.score));
@@ -184,22 +172,15 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
 // checkpoint carries LibTorch's generator (3D masking) with the optimiser.
 TEST(OursTraining, AResumedRunEqualsAnUninterruptedOne) {
   testing::TempDir tmp;
-  const PairList list = BoxPairs(tmp / "data", 3);
-  auto [train_list, val_list] = learn::SplitByObject(list, 1);
-  learn::DataOptions d = Data(32);
-  learn::PairData train(train_list, d);
-  d.augment = false;
-  learn::PairData val(val_list, d);
+  testing::TinySplit data(tmp / "data");
+  learn::PairData &train = data.train, &val = data.val;
   OursTrainConfig tc;
   tc.train_hypotheses = 32;
   tc.val_hypotheses = 64;
   OursConfig net = Tiny();
   net.mask_prob = 1.0;  // masking on every sample: it draws from LibTorch's generator
-  learn::TrainOptions o;
+  learn::TrainOptions o = testing::TinySplit::Options(2, 2, tmp / "whole");
   o.epochs = 2;
-  o.batch_size = 2;
-  o.steps_per_epoch = 2;
-  o.val_pairs = 2;
   auto weights = [](OursLearned& m) {
     std::vector<torch::Tensor> w;
     for (const auto& p : m.module().parameters()) w.push_back(p.detach().clone());
@@ -208,7 +189,6 @@ TEST(OursTraining, AResumedRunEqualsAnUninterruptedOne) {
   const int threads = torch::get_num_threads();
   torch::set_num_threads(1);  // bit-identical for a fixed thread count (float reduction order)
   torch::manual_seed(0);
-  o.out = tmp / "whole";
   OursLearned whole(net, tc);
   learn::Train(whole, train, val, o);
 
