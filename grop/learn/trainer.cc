@@ -127,6 +127,36 @@ double Acc30(LearnedModel& model, PairData& val, int max_pairs, int batch_size) 
   return 100.0 * good / n;
 }
 
+// What must be the same for --resume to continue a run as if it had never stopped: the model
+// and objective, the optimiser's schedule and the data (the list's bytes, the held-out objects,
+// seed, augmentation). Left out: threads and wall-time limits, the list's path (a moved list is
+// the same list), and the epoch count (raising it continues a finished run; the step decay then
+// follows the new count, which the caller is told).
+Json ResumeKey(const Json& model, const Json& train, const Json& data) {
+  Json key = {{"model", model}, {"train", train}, {"data", data}};
+  for (const char* k : {"threads", "max_hours", "epochs"}) key["train"].erase(k);
+  for (const char* k : {"pairs", "loader_threads"}) key["data"].erase(k);
+  return key;
+}
+
+// The differences between the run in OUT and the one asked for, one "path: was A, now B" per
+// line (nlohmann's JSON Patch diff gives the paths); empty when --resume may continue.
+std::string ResumeMismatch(Json before, Json now) {
+  // Checkpoints of runs that predate the "data" record (the shipped weights) compare the rest.
+  if (before["data"].is_null() || before["data"].empty()) {
+    before.erase("data");
+    now.erase("data");
+  }
+  std::string out;
+  for (const Json& op : Json::diff(before, now)) {
+    const Json::json_pointer at(op.at("path").get<std::string>());
+    const std::string was = before.contains(at) ? before.at(at).dump() : "(absent)";
+    const std::string is = now.contains(at) ? now.at(at).dump() : "(absent)";
+    out += "\n  " + at.to_string().substr(1) + ": checkpoint " + was + ", now " + is;
+  }
+  return out;
+}
+
 }  // namespace
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o) {
@@ -152,6 +182,12 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
   int start_epoch = 0;
   const fs::path ckpt = o.out / "checkpoint.pt";
   Json state = Json::object();
+  const Json run_key = ResumeKey(model.Config(), o.ToJson(), o.data);
+  if (!o.resume && fs::exists(ckpt))
+    throw UsageError(o.out.string() + " holds a run (checkpoint.pt): pass --resume to continue " +
+                     "it, or choose another --out (or remove " + ckpt.string() + ")");
+  if (o.resume && !fs::exists(ckpt))
+    std::fprintf(stderr, "--resume: no %s, starting a new run\n", ckpt.string().c_str());
   if (o.resume && fs::exists(ckpt)) {
     torch::serialize::InputArchive ar;
     ar.load_from(ckpt.string());
@@ -169,6 +205,22 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     c10::IValue meta;
     ar.read("meta", meta);
     state = Json::parse(meta.toStringRef());
+    // Checkpoints written before the key was stored in them compare with the config.json the
+    // run wrote when it started (same content).
+    Json before = state.value("run", Json());
+    if (before.is_null() && fs::exists(o.out / "config.json")) {
+      JsonIn in((o.out / "config.json").string());
+      const Json c = in.Parse(ReadFile(o.out / "config.json"));
+      before = ResumeKey(c.value("model", Json()), c.value("train", Json()),
+                         c.value("data", Json::object()));
+    }
+    if (!before.is_null()) {
+      const std::string diff = ResumeMismatch(before, run_key);
+      if (!diff.empty())
+        throw UsageError("--resume: " + ckpt.string() +
+                         " was trained with other options; run the same command, or start a " +
+                         "new run in another --out:" + diff);
+    }
     start_epoch = state.value("epoch", 0);
     s.best_val_acc30 = state.value("best_val_acc30", -1.0);
     s.best_epoch = state.value("best_epoch", -1);
@@ -255,7 +307,8 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
       std::lock_guard<std::mutex> lock(gen.mutex());
       ar.write("torch_rng", gen.get_state());
     }
-    ar.write("meta", c10::IValue(Json({{"epoch", epoch + 1},
+    ar.write("meta", c10::IValue(Json({{"run", run_key},
+                                       {"epoch", epoch + 1},
                                        {"best_val_acc30", s.best_val_acc30},
                                        {"best_epoch", s.best_epoch}})
                                      .dump()));

@@ -90,6 +90,39 @@ TEST_F(TrainCli, EveryLearnedMethodTrainsAndItsWeightsRun) {
   }
 }
 
+// A folder that holds a run is continued only by --resume, and only with the options it was
+// trained with (a resumed run must equal an uninterrupted one); raising --epochs continues it.
+TEST_F(TrainCli, ResumeContinuesOnlyTheSameRun) {
+  const std::vector<std::string> first = Train("regress", "r");
+  ASSERT_EQ(RunGrop(first).exit_code, 0);
+  const std::string weights = ReadFile(tmp / "r" / "weights.pt");
+
+  const auto again = RunGrop(first);  // no --resume: the run is not overwritten
+  EXPECT_EQ(again.exit_code, 2) << again.err;
+  EXPECT_NE(again.err.find("--resume"), std::string::npos) << again.err;
+  EXPECT_EQ(ReadFile(tmp / "r" / "weights.pt"), weights);
+
+  std::vector<std::string> other = first;
+  other.insert(other.end(), {"--resume", "--lr", "0.5", "--set", "hidden=64"});
+  const auto r = RunGrop(other);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("train/lr: checkpoint 0.0001, now 0.5"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("model/net/hidden:"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadFile(tmp / "r" / "weights.pt"), weights);
+
+  std::vector<std::string> longer = first;
+  for (size_t i = 0; i + 1 < longer.size(); ++i) {
+    if (longer[i] == "--epochs") longer[i + 1] = "2";
+    if (longer[i] == "--threads") longer[i + 1] = "2";  // threads may differ
+  }
+  longer.push_back("--resume");
+  const auto l = RunGrop(longer);
+  ASSERT_EQ(l.exit_code, 0) << l.err;
+  const std::string log = ReadFile(tmp / "r" / "train.log");
+  EXPECT_NE(log.find("epoch 2 val_acc30"), std::string::npos) << log;
+  EXPECT_EQ(log.find("epoch 1 val_acc30"), log.rfind("epoch 1 val_acc30")) << log;
+}
+
 TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
   struct Case {
     std::string method, set, says;
