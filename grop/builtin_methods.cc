@@ -20,9 +20,8 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
   registry.Register(ours::OursMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
     if (o.String("head") != "energy") return ours::CreateOursMethod(o);
-    const std::string weights = o.String("weights").empty()
-                                    ? baselines::RelPoseStarDefaultWeightsPath()
-                                    : o.String("weights");
+    const std::string given = learn::WeightsPath("ours", o);
+    const std::string weights = given.empty() ? baselines::RelPoseStarDefaultWeightsPath() : given;
     // RelPose* is relpose on the 3D-aware backbone: weights of plain RelPose (encoder=cnn) would
     // run another model under this name.
     const learn::TrainedWeights w = learn::LocateWeights("relpose", weights, weights);

@@ -31,7 +31,8 @@ target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
-grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc)
+grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
+  grop/learn/data_test.cc)
 target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)
 grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
 target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines grop_builtin_methods

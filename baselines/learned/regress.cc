@@ -92,7 +92,7 @@ class RegressMethod : public Method {
  public:
   explicit RegressMethod(const Options& o) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
-        "regress", o.String("weights"), RegressDefaultWeightsPath(), o.Int("threads"));
+        "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
   }
 
   Prediction Predict(const PairInput& pair) override {
@@ -119,7 +119,8 @@ MethodInfo RegressMethodInfo() {
   info.description =
       "Direct regression of the 6D rotation representation from the pair's features (the "
       "paper's Regress baseline)";
-  info.options = {learn::WeightsOptionSpec(), learn::ThreadsOptionSpec()};
+  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
+                  learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

@@ -156,7 +156,7 @@ class RelPoseMethod : public Method {
         refine_deg_(o.Double("refine_deg")),
         seed_(static_cast<uint64_t>(o.Int("seed"))) {
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
-        "relpose", o.String("weights"), RelPoseDefaultWeightsPath(), o.Int("threads"));
+        "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
     torch::NoGradGuard ng;
     grid_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("rotations"))));
@@ -212,6 +212,7 @@ MethodInfo RelPoseMethodInfo() {
       "grid from the pair's features; argmax";
   info.options = {
       learn::WeightsOptionSpec(),
+      learn::CheckpointOptionSpec(),
       OptionSpec::Int("rotations", 50000, "equivolumetric (super-Fibonacci) grid size", 1,
                       10000000),
       OptionSpec::Int("refine", 0, "rotations rescored near the grid's best (0: off)", 0, 10000000),

@@ -23,7 +23,17 @@ struct TrainArgs {
   int val_objects = -1;
   int loader_threads = 1;
   uint64_t seed = 0;
+  std::string val_inplane = "auto";
 };
+
+// Whether validation turns each query in-plane (DataOptions::inplane_all): "auto" follows the
+// family of the training list, whose test lists turn their queries by U(-180, 180) for the
+// Objaverse protocol and GROP-Synth (which uses it), and not for LINEMOD.
+bool ValidationTurnsQueries(const std::string& setting, const PairList& list) {
+  if (setting != "auto") return setting == "on";
+  const Json& name = list.protocol.contains("name") ? list.protocol["name"] : Json();
+  return name == "synth" || name == "objaverse";
+}
 
 // The leaves of a nested configuration by key ("net.backbone.input_size" is found as
 // "input_size"), for --set.
@@ -135,6 +145,7 @@ int RunTrain(TrainArgs a) {
   d.threads = a.loader_threads;
   learn::PairData train(train_list, d);
   d.augment = false;
+  d.inplane_all = ValidationTurnsQueries(a.val_inplane, list);
   learn::PairData val(val_list, d);
   a.train.out = a.out;
   a.train.data = {{"pairs", a.pairs},
@@ -144,11 +155,13 @@ int RunTrain(TrainArgs a) {
                   {"crop_size", d.crop_size},
                   {"inplane_prob", d.inplane_prob},
                   {"background_prob", d.background_prob},
+                  {"val_inplane", d.inplane_all},
                   {"backgrounds", a.backgrounds.empty() ? "procedural noise" : a.backgrounds},
                   {"loader_threads", a.loader_threads}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
-            << val_objects << " held-out training objects\n";
+            << val_objects << " held-out training objects"
+            << (d.inplane_all ? " (each query turned in-plane, as in the test lists)" : "") << "\n";
   const auto s = learn::Train(*model, train, val, a.train);
   std::cout << "trained " << s.epochs_done << " epochs; best validation Acc@30 " << s.best_val_acc30
             << "% at epoch " << s.best_epoch << "; weights in "
@@ -199,6 +212,11 @@ Command AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--seed", a->seed, "Seed of initialisation, order, augmentation, hypotheses")
       ->capture_default_str();
+  sub->add_option("--val-inplane", a->val_inplane,
+                  "Turn each validation query in-plane by a seeded U(-180, 180), as the test "
+                  "lists of GROP-Synth and Objaverse do (auto: for those lists)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   sub->add_flag("--resume", a->train.resume, "Continue from OUT/checkpoint.pt");
   return {sub, [a] { return RunTrain(*a); }};
 }

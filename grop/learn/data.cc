@@ -142,7 +142,9 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     if (v.inplane_deg != 0) {  // the list's own in-plane rotation (test-style lists)
       img = RotateInplane(img, v.K, v.inplane_deg, cv::INTER_LINEAR);
     }
-    if (role == 1 && o_.augment && rng.Uniform() < o_.inplane_prob) {
+    // (The draw for the reference is skipped: training draws stay as they always were.)
+    const bool turn = role == 1 && (o_.augment ? rng.Uniform() < o_.inplane_prob : o_.inplane_all);
+    if (turn) {
       const double theta = rng.Uniform(-180.0, 180.0);
       img = RotateInplane(img, v.K, theta, cv::INTER_LINEAR);
       std::optional<Box> mb;

@@ -28,7 +28,11 @@ struct DataOptions {
   std::string backgrounds;  // folder of images, or "" for procedural noise
   uint64_t seed = 0;
   bool augment = true;  // false for validation
-  int threads = 1;      // loader threads making one batch
+  // Without augmentation: turn every query by its own seeded angle U(-180, 180) as above, so
+  // that validation pairs look like a test list that turns its queries (GROP-Synth and
+  // Objaverse test lists do; training lists never do).
+  bool inplane_all = false;
+  int threads = 1;  // loader threads making one batch
 };
 
 struct Batch {

@@ -50,6 +50,21 @@ void SaveWeights(torch::nn::Module& m, const fs::path& path, bool half) {
   fs::rename(tmp, path);
 }
 
+namespace {
+
+// A tensor "a.b.w" of a checkpoint written by Module::save, which nests one archive per
+// submodule ("a", then "b") instead of SaveWeights' flat dotted names. Read through our own walk
+// rather than Module::load, which replaces a tensor of another shape without a word.
+bool ReadNested(torch::serialize::InputArchive& ar, const std::string& name, torch::Tensor& v,
+                bool buffer) {
+  const size_t dot = name.find('.');
+  if (dot == std::string::npos) return ar.try_read(name, v, buffer);
+  torch::serialize::InputArchive sub;
+  return ar.try_read(name.substr(0, dot), sub) && ReadNested(sub, name.substr(dot + 1), v, buffer);
+}
+
+}  // namespace
+
 void LoadWeights(torch::nn::Module& m, const fs::path& path) {
   if (!fs::exists(path)) throw IoError(path.string() + ": no such weights file");
   torch::serialize::InputArchive ar;
@@ -59,9 +74,11 @@ void LoadWeights(torch::nn::Module& m, const fs::path& path) {
     throw FormatError(path.string(), "", "not a GROP weights file");
   }
   torch::NoGradGuard ng;
+  c10::IValue meta;
+  const bool checkpoint = ar.try_read("meta", meta);  // written by Train, not SaveWeights
   auto load = [&](const std::string& name, torch::Tensor& t, bool buffer) {
     torch::Tensor v;
-    if (!ar.try_read(name, v, buffer))
+    if (!(checkpoint ? ReadNested(ar, name, v, buffer) : ar.try_read(name, v, buffer)))
       throw FormatError(path.string(), name, "missing (weights of another configuration?)");
     if (v.sizes() != t.sizes())
       throw FormatError(path.string(), name,
@@ -96,6 +113,18 @@ OptionSpec WeightsOptionSpec() {
   return OptionSpec::String("weights", "", "weights file (config.json beside it); empty: shipped");
 }
 
+OptionSpec CheckpointOptionSpec() {
+  return OptionSpec::String("checkpoint", "",
+                            "a training's checkpoint.pt (its last epoch; config.json beside it) "
+                            "instead of weights");
+}
+
+std::string WeightsPath(const std::string& method, const Options& o) {
+  const std::string w = o.String("weights"), c = o.String("checkpoint");
+  if (!w.empty() && !c.empty()) throw UsageError(method + ": set weights or checkpoint, not both");
+  return c.empty() ? w : c;
+}
+
 OptionSpec ThreadsOptionSpec() {
   return OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024);
 }
@@ -110,17 +139,20 @@ int SetMethodThreads(int64_t threads_option) {
 
 namespace {
 
-double Acc30(LearnedModel& model, PairData& val, int max_pairs, int batch_size) {
+// Acc@30 (percent) on the first `max_pairs` validation pairs of `model`, or of the identity
+// rotation when `model` is null: the floor a model must beat (validation pairs are under 90
+// degrees before any in-plane turn, so the identity is far from chance on them).
+double Acc30(LearnedModel* model, PairData& val, int max_pairs, int batch_size) {
   const size_t n = std::min<size_t>(val.size(), static_cast<size_t>(std::max(0, max_pairs)));
   if (n == 0) return -1;
-  model.module().eval();
+  if (model) model->module().eval();
   torch::NoGradGuard ng;
   int good = 0;
   for (size_t i = 0; i < n; i += batch_size) {
     std::vector<size_t> idx;
     for (size_t j = i; j < std::min(n, i + batch_size); ++j) idx.push_back(j);
     const Batch b = val.Make(idx, 0);
-    const auto pred = model.Predict(b);
+    const auto pred = model ? model->Predict(b) : std::vector<Mat3>(idx.size(), Mat3::Identity());
     for (size_t k = 0; k < pred.size(); ++k)
       good += GeodesicAngleDeg(pred[k], TensorToRotation(b.R_gt[k])) < 30.0;
   }
@@ -234,6 +266,12 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
                           .dump(2) +
                       "\n");
   std::ofstream log(o.out / "train.log", std::ios::app);
+  if (start_epoch == 0) {
+    const double floor = Acc30(nullptr, val, o.val_pairs, o.batch_size);
+    s.identity_val_acc30 = floor;
+    log << "validation floor: identity val_acc30 " << floor << "\n";
+    std::fprintf(stderr, "validation floor: the identity rotation has Acc@30 %.1f%%\n", floor);
+  }
   const bool tty = ::isatty(2);
   const auto t0 = std::chrono::steady_clock::now();
   auto hours = [&] {
@@ -284,7 +322,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
       }
       if (o.max_hours > 0 && hours() > o.max_hours) break;
     }
-    const double acc = Acc30(model, val, o.val_pairs, o.batch_size);
+    const double acc = Acc30(&model, val, o.val_pairs, o.batch_size);
     const bool best = acc > s.best_val_acc30;
     if (best) {
       s.best_val_acc30 = acc;

@@ -61,6 +61,7 @@ struct TrainSummary {
   int epochs_done = 0;
   double best_val_acc30 = -1;
   int best_epoch = -1;
+  double identity_val_acc30 = -1;  // the identity rotation on the same pairs (not on resume)
 };
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);
@@ -75,16 +76,23 @@ struct TrainedWeights {
 TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
                              const std::string& default_path);
 
-// The `weights` and `threads` options every learned method declares (read back with
-// LocateWeights and SetMethodThreads).
+// The `weights`, `checkpoint` and `threads` options every learned method declares (read back
+// with WeightsPath, LocateWeights and SetMethodThreads).
 OptionSpec WeightsOptionSpec();
+OptionSpec CheckpointOptionSpec();
 OptionSpec ThreadsOptionSpec();
+
+// The weights file a learned method's options name: `checkpoint` (a training's checkpoint.pt, to
+// evaluate its last epoch rather than its best) or `weights` (weights.pt); "" when neither is
+// set (the shipped weights). Both set is a usage error.
+std::string WeightsPath(const std::string& method, const Options& o);
 
 // The LibTorch thread count of a learned method's `threads` option (0: every core), set and
 // returned. Debian's LibTorch starts with one intra-op thread.
 int SetMethodThreads(int64_t threads_option);
 
 // Weights as float16 (or float32) tensors by parameter/buffer name, loaded back as float32.
+// LoadWeights also reads a training's checkpoint.pt (float32, one archive per submodule).
 void SaveWeights(torch::nn::Module& m, const std::filesystem::path& path, bool half);
 void LoadWeights(torch::nn::Module& m, const std::filesystem::path& path);
 

@@ -62,7 +62,7 @@ class OursMethod : public Method {
       throw UsageError("ours: head=" + o.String("head") +
                        " is RelPose* (grop's builtin registry runs it through relpose)");
     const learn::TrainedWeights w =
-        learn::LocateWeights("ours", o.String("weights"), VariantWeightsPath(o));
+        learn::LocateWeights("ours", learn::WeightsPath("ours", o), VariantWeightsPath(o));
     try {
       config_ = OursConfig::FromJson(w.model.at("net"));
     } catch (const std::exception& e) {
@@ -173,7 +173,7 @@ MethodInfo OursMethodInfo() {
       "3D-aware hypothesis and verification (Zhao et al., ICLR 2024): verifier scores random "
       "rotation hypotheses by rotating a learned 3D volume; argmax";
   info.options = {
-      learn::WeightsOptionSpec(),
+      learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
       OptionSpec::Int("hypotheses", 50000, "rotation hypotheses per pair (paper: 50,000)", 1,
                       10000000),
       OptionSpec::String("search", "random",

@@ -165,6 +165,42 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
   EXPECT_TRUE(IsRotation(p1.R, 1e-5));
   EXPECT_TRUE(std::isfinite(p1.score));
   EXPECT_EQ(p1.R, p2.R);
+
+  // checkpoint= runs the training's last epoch from checkpoint.pt (float32, nested archives);
+  // both options at once is refused.
+  Options last("ours", OursMethodInfo().options);
+  last.Set("checkpoint", (o.out / "checkpoint.pt").string());
+  last.Set("hypotheses", 500);
+  const Prediction c = CreateOursMethod(last)->Predict(in);
+  EXPECT_TRUE(IsRotation(c.R, 1e-5));
+  EXPECT_TRUE(std::isfinite(c.score));
+  last.Set("weights", (o.out / "weights.pt").string());
+  EXPECT_THROW(CreateOursMethod(last), UsageError);
+}
+
+// The checkpoint's tensors are the trained network's: loaded into a fresh one, every parameter
+// equals the trained model's (float32, no rounding), and a checkpoint of another size is refused.
+TEST(OursTraining, ACheckpointLoadsTheLastEpochsWeights) {
+  testing::TempDir tmp;
+  testing::TinySplit data(tmp / "data");
+  OursTrainConfig tc;
+  tc.train_hypotheses = 16;
+  tc.val_hypotheses = 16;
+  learn::TrainOptions o = testing::TinySplit::Options(1, 2, tmp / "run");
+  o.val_pairs = 2;
+  torch::manual_seed(0);
+  OursLearned trained(Tiny(), tc);
+  learn::Train(trained, data.train, data.val, o);
+  OursNet fresh(Tiny());
+  learn::LoadWeights(*fresh, o.out / "checkpoint.pt");
+  std::vector<torch::Tensor> a, b;
+  for (const auto& p : trained.module().parameters()) a.push_back(p.detach());
+  for (const auto& p : fresh->parameters()) b.push_back(p.detach());
+  testing::ExpectSameTensors(a, b);
+  OursConfig wider = Tiny();
+  wider.agg_dim *= 2;
+  OursNet other(wider);
+  EXPECT_THROW(learn::LoadWeights(*other, o.out / "checkpoint.pt"), FormatError);
 }
 
 // A run killed after its first epoch and resumed from checkpoint.pt ends with the same weights,

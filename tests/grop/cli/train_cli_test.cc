@@ -71,6 +71,11 @@ TEST_F(TrainCli, EveryLearnedMethodTrainsAndItsWeightsRun) {
     EXPECT_EQ(config["model"]["method"], method);
     EXPECT_EQ(config["data"]["sha256"], sha256);
     EXPECT_EQ(config["data"]["val_objects"], 1);
+    // An Objaverse-protocol list: validation turns its queries as that protocol's test lists do,
+    // and the log starts with the identity's figure on the same pairs.
+    EXPECT_EQ(config["data"]["val_inplane"], true);
+    EXPECT_EQ(
+        ReadFile(tmp / method / "train.log").rfind("validation floor: identity val_acc30 ", 0), 0u);
     std::vector<std::string> run = {"run",
                                     "--method",
                                     method,

@@ -1,0 +1,49 @@
+// Training data (grop/learn/data.h): validation pairs can be turned in-plane like a test list.
+#include <gtest/gtest.h>
+
+#include "grop/learn/data.h"
+#include "grop/learn/tensor.h"
+#include "grop/rotation.h"
+#include "methods/ours_test_util.h"
+#include "test_util.h"
+
+namespace grop {
+namespace {
+
+learn::Batch Validation(const PairList& list, bool turn) {
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  d.augment = false;
+  d.inplane_all = turn;
+  std::vector<size_t> all(list.pairs.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return learn::PairData(list, d).Make(all, 0);
+}
+
+// With inplane_all every query is turned about the camera axis by its own fixed angle, the
+// ground truth composed with that turn (R_gt' = Rz(theta) R_gt), and the reference untouched.
+TEST(LearnData, ValidationTurnsEveryQueryByAFixedAngle) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  const learn::Batch plain = Validation(list, false), turned = Validation(list, true);
+  const learn::Batch again = Validation(list, true);
+  EXPECT_TRUE(torch::equal(turned.qry, again.qry));  // the angle is the pair's, not a fresh draw
+  EXPECT_TRUE(torch::equal(turned.ref, plain.ref));
+  int turned_pairs = 0;
+  for (size_t i = 0; i < list.pairs.size(); ++i) {
+    // (R_gt travels as float32.)
+    EXPECT_LT((learn::TensorToRotation(plain.R_gt[i]) - list.pairs[i].R_gt).norm(), 1e-6) << i;
+    const Mat3 z = learn::TensorToRotation(turned.R_gt[i]) * list.pairs[i].R_gt.transpose();
+    EXPECT_NEAR(z(2, 2), 1.0, 1e-5) << i;  // a rotation about the camera's z axis
+    const double theta = DegFromRad(std::atan2(z(1, 0), z(0, 0)));
+    if (std::abs(theta) > 1.0) {
+      ++turned_pairs;
+      EXPECT_FALSE(torch::equal(turned.qry[i], plain.qry[i])) << i;
+    }
+  }
+  EXPECT_GT(turned_pairs, static_cast<int>(list.pairs.size()) * 9 / 10);
+}
+
+}  // namespace
+}  // namespace grop
