@@ -273,6 +273,10 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
                     " jobs have no complete results, and this build cannot run methods (grop "
                     "run, issue 5); see `grop sweep --plan`");
   }
+  // A job that cannot run (a variant's weights not trained, a bad option) does not stop the
+  // others: each failure is kept with its reason and reported once every other job has run.
+  std::string failed;
+  int failures = 0;
   for (const SweepJob& job : plan) {
     if (job.state == JobState::kDone) {
       ++summary.done_before;
@@ -285,9 +289,24 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
       if (fs::exists(prov, ec)) fs::rename(prov, prov.string() + ".stale");
     }
     fs::create_directories(job.results.parent_path());
-    run_one(job, spec.run);
-    ++summary.ran;
+    try {
+      run_one(job, spec.run);
+      ++summary.ran;
+    } catch (const SweepInterrupted&) {
+      throw;
+    } catch (const std::exception& e) {
+      ++failures;
+      failed += "\n  " + job.method.name +
+                (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") + " on " +
+                job.pairs_name + ": " + e.what();
+    }
   }
+  if (failures)
+    throw UsageError(spec.name + ": " + std::to_string(failures) + " of " +
+                     std::to_string(plan.size()) +
+                     " jobs could not run (the others ran; the report is written once every job "
+                     "is done, see `grop sweep --plan`):" +
+                     failed);
   std::vector<fs::path> results;
   for (const SweepJob& job : PlanSweep(spec)) {
     if (job.state != JobState::kDone)

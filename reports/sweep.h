@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "grop/error.h"
 #include "grop/json_fields.h"
 #include "reports/report.h"
 
@@ -81,6 +82,13 @@ std::vector<SweepJob> PlanSweep(const SweepSpec& spec);
 // file). Filled by `grop run`.
 using RunOneFn = std::function<void(const SweepJob& job, const Json& run_options)>;
 
+// Thrown by a RunOneFn when the user stopped the sweep (Ctrl-C): RunSweep stops at once instead
+// of going on with the next job.
+class SweepInterrupted : public UsageError {
+ public:
+  using UsageError::UsageError;
+};
+
 struct SweepSummary {
   int done_before = 0, ran = 0;
   std::vector<std::string> report_files;  // relative to out/report
@@ -89,7 +97,8 @@ struct SweepSummary {
 // Runs every job that is not done (moving stale files aside), re-plans to check that every job is
 // now done, then writes one report of all the sweep's results into out/report. With an empty
 // run_one, a sweep whose jobs are all done only writes the report; otherwise it throws before
-// touching anything.
+// touching anything. A job whose run_one throws is skipped and the others run; then one
+// UsageError lists every failed job with its reason (no report). SweepInterrupted stops at once.
 SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one);
 
 }  // namespace grop::reports

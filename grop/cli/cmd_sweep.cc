@@ -40,7 +40,8 @@ reports::RunOneFn RunOne() {
               << (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") << " on "
               << job.pairs_name << "\n";
     RunPairs(list, RunMethodFromRegistry(*registry, job.method.name, o), ro);
-    if (StopRequested()) throw UsageError("sweep interrupted; run it again to continue");
+    if (StopRequested())
+      throw reports::SweepInterrupted("sweep interrupted; run it again to continue");
   };
 }
 

@@ -158,5 +158,48 @@ TEST(Sweep, RunsWhatIsMissingSkipsWhatIsDoneAndReports) {
   EXPECT_TRUE(fs::exists(stale.string() + ".stale"));
 }
 
+// A job that cannot run (here: its weights are missing) does not stop the others; the sweep then
+// fails naming it and its reason, without a report. An interruption stops the sweep at once.
+TEST(Sweep, AFailedJobDoesNotStopTheOthers) {
+  TempDir dir;
+  PairList l = MakeSyntheticPairList(4, {"a"}, 1);
+  l.name = "l";
+  WritePairList(dir / "l.json", l);
+  const Json spec_json = {
+      {"format", "grop-sweep"},
+      {"version", 1},
+      {"name", "t"},
+      {"out", (dir / "out").string()},
+      {"pairs", {(dir / "l.json").string()}},
+      {"methods", {{{"name", "m"}, {"grid", {{"hypotheses", {100, 200, 300}}}}}}},
+      {"report", {{"bootstrap", 20}}}};
+  SweepSpec spec = ParseSweepSpec(spec_json.dump(), "t.json");
+  spec.report.plots = false;
+  int calls = 0;
+  const RunOneFn run = [&](const SweepJob& j, const Json& r) {
+    if (j.method.options.at("hypotheses") == 100) throw UsageError("m: no weights at w.pt");
+    FakeRun(j, r, &calls);
+  };
+  try {
+    RunSweep(spec, run);
+    ADD_FAILURE() << "no error";
+  } catch (const UsageError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("1 of 3 jobs could not run"), std::string::npos) << what;
+    EXPECT_NE(what.find("hypotheses=100"), std::string::npos) << what;
+    EXPECT_NE(what.find("m: no weights at w.pt"), std::string::npos) << what;
+  }
+  EXPECT_EQ(calls, 2);  // the jobs after the failed one ran
+  EXPECT_FALSE(fs::exists(dir / "out" / "report" / "leaderboard.csv"));
+
+  int interrupted = 0;
+  const RunOneFn stop = [&](const SweepJob&, const Json&) {
+    ++interrupted;
+    throw SweepInterrupted("sweep interrupted");
+  };
+  EXPECT_THROW(RunSweep(spec, stop), SweepInterrupted);
+  EXPECT_EQ(interrupted, 1);
+}
+
 }  // namespace
 }  // namespace grop::reports
