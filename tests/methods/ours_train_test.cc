@@ -28,6 +28,14 @@ OursConfig Tiny() {
   return grop::testing::TinyOursConfig();
 }
 
+// The objective with few hypotheses per pair (training, validation), for speed.
+OursTrainConfig Hypotheses(int train, int val) {
+  OursTrainConfig tc;
+  tc.train_hypotheses = train;
+  tc.val_hypotheses = val;
+  return tc;
+}
+
 learn::DataOptions Data(int input) {
   learn::DataOptions d;
   d.crop_size = 64;
@@ -100,9 +108,7 @@ TEST(OursMethod, AblationOptionsMustMatchTheWeights) {
   o.steps_per_epoch = 1;
   o.val_pairs = 2;
   o.out = tmp / "run";
-  OursTrainConfig tc;
-  tc.train_hypotheses = 16;
-  tc.val_hypotheses = 16;
+  const OursTrainConfig tc = Hypotheses(16, 16);
   OursConfig c = Tiny();
   c.mask = "none";
   OursLearned model(c, tc);
@@ -130,9 +136,7 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
   testing::TinySplit data(tmp / "data");
   EXPECT_EQ(data.lists.second.Objects(), (std::vector<std::string>{"box2"}));
   learn::PairData &train = data.train, &val = data.val;
-  OursTrainConfig tc;
-  tc.train_hypotheses = 64;
-  tc.val_hypotheses = 256;
+  const OursTrainConfig tc = Hypotheses(64, 256);
   learn::TrainOptions o = testing::TinySplit::Options(4, 3, tmp / "run");
   o.val_pairs = 8;
   torch::manual_seed(0);
@@ -183,9 +187,7 @@ TEST(OursTraining, TrainsResumesAndShipsWeightsTheMethodLoads) {
 TEST(OursTraining, ACheckpointLoadsTheLastEpochsWeights) {
   testing::TempDir tmp;
   testing::TinySplit data(tmp / "data");
-  OursTrainConfig tc;
-  tc.train_hypotheses = 16;
-  tc.val_hypotheses = 16;
+  const OursTrainConfig tc = Hypotheses(16, 16);
   learn::TrainOptions o = testing::TinySplit::Options(1, 2, tmp / "run");
   o.val_pairs = 2;
   torch::manual_seed(0);
@@ -210,9 +212,7 @@ TEST(OursTraining, AResumedRunEqualsAnUninterruptedOne) {
   testing::TempDir tmp;
   testing::TinySplit data(tmp / "data");
   learn::PairData &train = data.train, &val = data.val;
-  OursTrainConfig tc;
-  tc.train_hypotheses = 32;
-  tc.val_hypotheses = 64;
+  const OursTrainConfig tc = Hypotheses(32, 64);
   OursConfig net = Tiny();
   net.mask_prob = 1.0;  // masking on every sample: it draws from LibTorch's generator
   learn::TrainOptions o = testing::TinySplit::Options(2, 2, tmp / "whole");
