@@ -11,6 +11,7 @@
 #include "grop/learn/trainer.h"
 #include "grop/pair_list.h"
 #include "methods/ours/method.h"
+#include "torch/cuda.h"
 
 namespace grop::cli {
 
@@ -24,6 +25,7 @@ struct TrainArgs {
   int loader_threads = 1;
   uint64_t seed = 0;
   std::string val_inplane = "auto";
+  std::string device = "cpu";
 };
 
 // Whether validation turns each query in-plane (DataOptions::inplane_all): "auto" follows the
@@ -122,6 +124,15 @@ Trainable TrainableMethod(const std::string& method) {
 }
 
 int RunTrain(TrainArgs a) {
+  // The training loop, the data and the fast verifier are CPU code; no GPU build of GROP has been
+  // run, so CUDA is refused with the reason rather than tried.
+  if (a.device == "cuda")
+    throw UsageError(
+        torch::cuda::is_available()
+            ? "--device cuda: this LibTorch sees a GPU, but GROP's training loop runs on the CPU "
+              "only (not yet ported or tested on CUDA)"
+            : "--device cuda: this LibTorch has no CUDA (Debian's libtorch-dev is built for the "
+              "CPU only) or sees no GPU; train with --device cpu");
   Trainable t = TrainableMethod(a.method);
   Json config = t.defaults;
   if (config.contains("objective") && config["objective"].contains("seed"))
@@ -217,6 +228,9 @@ Command AddTrainCommand(CLI::App& app) {
                   "lists of GROP-Synth and Objaverse do (auto: for those lists)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "on", "off"}));
+  sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"cpu", "cuda"}));
   sub->add_flag("--resume", a->train.resume, "Continue from OUT/checkpoint.pt");
   return {sub, [a] { return RunTrain(*a); }};
 }

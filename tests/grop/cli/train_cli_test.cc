@@ -144,6 +144,13 @@ TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
     EXPECT_EQ(Lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
   }
+  // CUDA: this build's LibTorch has none (or GROP's loop is CPU-only): a clear refusal.
+  std::vector<std::string> cuda = Train("regress", "cuda");
+  cuda.insert(cuda.end(), {"--device", "cuda"});
+  const auto g = RunGrop(cuda);
+  EXPECT_EQ(g.exit_code, 2) << g.err;
+  EXPECT_NE(g.err.find("--device cuda: "), std::string::npos) << g.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "cuda"));
   const auto r = RunGrop({"train", "--method", "identity", "--pairs",
                           (tmp / "data" / "list.json").string(), "--out", (tmp / "x").string()});
   EXPECT_EQ(r.exit_code, 2) << r.err;
