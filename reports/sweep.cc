@@ -1,8 +1,11 @@
 #include "reports/sweep.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
+#include <tuple>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -308,13 +311,24 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
                      "is done, see `grop sweep --plan`):" +
                      failed);
   std::vector<fs::path> results;
+  std::map<fs::path, std::string> labels;  // the spec's names for its variants
   for (const SweepJob& job : PlanSweep(spec)) {
     if (job.state != JobState::kDone)
       throw IoError(job.results.string() + ": still " + JobStateName(job.state) +
                     (job.why.empty() ? "" : " (" + job.why + ")") + " after running it");
     results.push_back(job.results);
+    if (!job.method.variant.empty())
+      labels[job.results] = job.method.name + " (" + job.method.variant + ")";
   }
-  const Report report = BuildReport(LoadInputs(results, spec.pairs), spec.report);
+  // Rows are named as the spec names its variants ("ours (w/o attention)") rather than by the
+  // options that differ; the options stay in the CSV's key and the provenance.
+  Inputs inputs = LoadInputs(results, spec.pairs);
+  for (Run& r : inputs.runs)
+    if (auto it = labels.find(r.results_path); it != labels.end()) r.label = it->second;
+  std::stable_sort(inputs.runs.begin(), inputs.runs.end(), [](const Run& a, const Run& b) {
+    return std::tie(a.list, a.label) < std::tie(b.list, b.label);
+  });
+  const Report report = BuildReport(inputs, spec.report);
   summary.report_files = WriteReport(report, spec.out / "report");
   return summary;
 }

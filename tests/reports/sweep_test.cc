@@ -158,6 +158,34 @@ TEST(Sweep, RunsWhatIsMissingSkipsWhatIsDoneAndReports) {
   EXPECT_TRUE(fs::exists(stale.string() + ".stale"));
 }
 
+// The report names each row as the spec names its variant (an ablation table reads "w/o
+// attention", not the options that differ).
+TEST(Sweep, RowsCarryTheSpecsVariantLabels) {
+  TempDir dir;
+  PairList l = MakeSyntheticPairList(4, {"a"}, 1);
+  l.name = "l";
+  WritePairList(dir / "l.json", l);
+  const Json spec_json = {
+      {"format", "grop-sweep"},
+      {"version", 1},
+      {"name", "t"},
+      {"out", (dir / "out").string()},
+      {"pairs", {(dir / "l.json").string()}},
+      {"methods",
+       {{{"name", "m"},
+         {"variants",
+          {{{"label", "full"}, {"options", Json::object()}},
+           {{"label", "w/o attention"}, {"options", {{"attention", false}}}}}}}}},
+      {"report", {{"bootstrap", 20}}}};
+  SweepSpec spec = ParseSweepSpec(spec_json.dump(), "t.json");
+  spec.report.plots = false;
+  int calls = 0;
+  RunSweep(spec, [&](const SweepJob& j, const Json& r) { FakeRun(j, r, &calls); });
+  const std::string md = ReadFile(dir / "out" / "report" / "leaderboard.md");
+  EXPECT_NE(md.find("| m (full) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| m (w/o attention) |"), std::string::npos) << md;
+}
+
 // A job that cannot run (here: its weights are missing) does not stop the others; the sweep then
 // fails naming it and its reason, without a report. An interruption stops the sweep at once.
 TEST(Sweep, AFailedJobDoesNotStopTheOthers) {
