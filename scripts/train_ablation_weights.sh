@@ -11,6 +11,8 @@
 # A variant whose weights.pt exists and whose train.log ends its last epoch is skipped; one with
 # a checkpoint.pt (an interrupted run) is resumed with --resume. About 40 minutes each on 2 idle
 # cores. --max-hours is generous on purpose: the budget is the step count, not the wall time.
+# --val-inplane off: the shipped weights were chosen on unturned validation pairs (they predate
+# the option), and the variants must be chosen the same way to compare with them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=${GROP:-build/bin/grop}
@@ -38,5 +40,5 @@ for v in "${variants[@]}"; do
   echo "== $v -> $out ${resume[*]}"
   "$grop" train --method ours --pairs "$list" --out "$out" --epochs 6 --steps-per-epoch 200 \
     --batch 8 --lr 3e-4 --val-pairs 128 --set blocks=2 --set train_hypotheses=256 \
-    --set val_hypotheses=4096 "${set_opt[@]}" --max-hours 6 "${resume[@]}"
+    --set val_hypotheses=4096 "${set_opt[@]}" --max-hours 6 --val-inplane off "${resume[@]}"
 done
