@@ -18,8 +18,7 @@ void OursConfig::Check() const {
   if (heads < 1 || dim % heads) bad("dim must be divisible by heads");
   if (enc_channels < 1 || c3d_out < 1 || agg_dim < 1 || blocks < 0 || ffn_mult < 1)
     bad("sizes must be positive");
-  if (mask != "3d" && mask != "2d" && mask != "none")
-    bad("mask must be 3d, 2d or none");
+  if (mask != "3d" && mask != "2d" && mask != "none") bad("mask must be 3d, 2d or none");
   if (mask_ratio < 0 || mask_ratio >= 1 || mask_prob < 0 || mask_prob > 1)
     bad("mask_ratio in [0, 1) and mask_prob in [0, 1]");
 }

@@ -30,21 +30,21 @@
 namespace grop::ours {
 
 struct OursConfig {
-  int input_size = 128;        // encoder input side, px (crops are resized to it; paper: 256)
-  int feature_size = 8;        // H_f = W_f = D_f of the feature map and volume
-  int enc_channels = 256;      // encoder output channels (paper: 768 from MiDaS DPT)
-  int dim = 256;               // token dimension C = c3d * feature_size
-  int heads = 4;               // attention heads (dim / heads per head; paper: 4 x 64)
-  int blocks = 4;              // 3D reasoning blocks
-  int ffn_mult = 2;            // GEGLU hidden size = ffn_mult * dim
-  int c3d = 32;                // C3d after the reshape
-  int c3d_out = 16;            // channels after the 3D residual block
-  int agg_dim = 32;            // C2d of the aggregation module
-  bool attention = true;       // ablation "without attention layers": false
-  bool aggregation = true;     // ablation "without aggregation": cosine on the raw volumes
-  std::string mask = "3d";       // "3d" (paper), "2d" (mask RGB patches), "none"
-  double mask_ratio = 0.25;    // fraction of voxels (or 2D patches) zeroed
-  double mask_prob = 0.5;      // fraction of training samples that are masked
+  int input_size = 128;      // encoder input side, px (crops are resized to it; paper: 256)
+  int feature_size = 8;      // H_f = W_f = D_f of the feature map and volume
+  int enc_channels = 256;    // encoder output channels (paper: 768 from MiDaS DPT)
+  int dim = 256;             // token dimension C = c3d * feature_size
+  int heads = 4;             // attention heads (dim / heads per head; paper: 4 x 64)
+  int blocks = 4;            // 3D reasoning blocks
+  int ffn_mult = 2;          // GEGLU hidden size = ffn_mult * dim
+  int c3d = 32;              // C3d after the reshape
+  int c3d_out = 16;          // channels after the 3D residual block
+  int agg_dim = 32;          // C2d of the aggregation module
+  bool attention = true;     // ablation "without attention layers": false
+  bool aggregation = true;   // ablation "without aggregation": cosine on the raw volumes
+  std::string mask = "3d";   // "3d" (paper), "2d" (mask RGB patches), "none"
+  double mask_ratio = 0.25;  // fraction of voxels (or 2D patches) zeroed
+  double mask_prob = 0.5;    // fraction of training samples that are masked
 
   void Check() const;  // throws std::invalid_argument with the field
   Json ToJson() const;
