@@ -158,27 +158,33 @@ TEST(Sweep, RunsWhatIsMissingSkipsWhatIsDoneAndReports) {
   EXPECT_TRUE(fs::exists(stale.string() + ".stale"));
 }
 
+// A sweep of one method `m` (its spec entry: `method`) on one 4-pair list written into `dir`,
+// reporting without plots.
+SweepSpec OneListSweep(const TempDir& dir, const Json& method) {
+  PairList l = MakeSyntheticPairList(4, {"a"}, 1);
+  l.name = "l";
+  WritePairList(dir / "l.json", l);
+  const Json spec_json = {{"format", "grop-sweep"},
+                          {"version", 1},
+                          {"name", "t"},
+                          {"out", (dir / "out").string()},
+                          {"pairs", {(dir / "l.json").string()}},
+                          {"methods", {method}},
+                          {"report", {{"bootstrap", 20}}}};
+  SweepSpec spec = ParseSweepSpec(spec_json.dump(), "t.json");
+  spec.report.plots = false;
+  return spec;
+}
+
 // The report names each row as the spec names its variant (an ablation table reads "w/o
 // attention", not the options that differ).
 TEST(Sweep, RowsCarryTheSpecsVariantLabels) {
   TempDir dir;
-  PairList l = MakeSyntheticPairList(4, {"a"}, 1);
-  l.name = "l";
-  WritePairList(dir / "l.json", l);
-  const Json spec_json = {
-      {"format", "grop-sweep"},
-      {"version", 1},
-      {"name", "t"},
-      {"out", (dir / "out").string()},
-      {"pairs", {(dir / "l.json").string()}},
-      {"methods",
-       {{{"name", "m"},
-         {"variants",
-          {{{"label", "full"}, {"options", Json::object()}},
-           {{"label", "w/o attention"}, {"options", {{"attention", false}}}}}}}}},
-      {"report", {{"bootstrap", 20}}}};
-  SweepSpec spec = ParseSweepSpec(spec_json.dump(), "t.json");
-  spec.report.plots = false;
+  const SweepSpec spec =
+      OneListSweep(dir, {{"name", "m"},
+                         {"variants",
+                          {{{"label", "full"}, {"options", Json::object()}},
+                           {{"label", "w/o attention"}, {"options", {{"attention", false}}}}}}});
   int calls = 0;
   RunSweep(spec, [&](const SweepJob& j, const Json& r) { FakeRun(j, r, &calls); });
   const std::string md = ReadFile(dir / "out" / "report" / "leaderboard.md");
@@ -190,19 +196,8 @@ TEST(Sweep, RowsCarryTheSpecsVariantLabels) {
 // fails naming it and its reason, without a report. An interruption stops the sweep at once.
 TEST(Sweep, AFailedJobDoesNotStopTheOthers) {
   TempDir dir;
-  PairList l = MakeSyntheticPairList(4, {"a"}, 1);
-  l.name = "l";
-  WritePairList(dir / "l.json", l);
-  const Json spec_json = {
-      {"format", "grop-sweep"},
-      {"version", 1},
-      {"name", "t"},
-      {"out", (dir / "out").string()},
-      {"pairs", {(dir / "l.json").string()}},
-      {"methods", {{{"name", "m"}, {"grid", {{"hypotheses", {100, 200, 300}}}}}}},
-      {"report", {{"bootstrap", 20}}}};
-  SweepSpec spec = ParseSweepSpec(spec_json.dump(), "t.json");
-  spec.report.plots = false;
+  const SweepSpec spec =
+      OneListSweep(dir, {{"name", "m"}, {"grid", {{"hypotheses", {100, 200, 300}}}}});
   int calls = 0;
   const RunOneFn run = [&](const SweepJob& j, const Json& r) {
     if (j.method.options.at("hypotheses") == 100) throw UsageError("m: no weights at w.pt");
