@@ -163,7 +163,7 @@ double Acc30(LearnedModel* model, PairData& val, int max_pairs, int batch_size) 
 // and objective, the optimiser's schedule and the data (the list's bytes, the held-out objects,
 // seed, augmentation). Left out: threads and wall-time limits, the list's path (a moved list is
 // the same list), and the epoch count (raising it continues a finished run; the step decay then
-// follows the new count, which the caller is told).
+// follows the new count, which the run says on stderr).
 Json ResumeKey(const Json& model, const Json& train, const Json& data) {
   Json key = {{"model", model}, {"train", train}, {"data", data}};
   for (const char* k : {"threads", "max_hours", "epochs"}) key["train"].erase(k);
@@ -222,23 +222,19 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     std::fprintf(stderr, "--resume: no %s, starting a new run\n", ckpt.string().c_str());
   if (o.resume && fs::exists(ckpt)) {
     torch::serialize::InputArchive ar;
-    ar.load_from(ckpt.string());
-    net.load(ar);
-    torch::serialize::InputArchive oar;
-    ar.read("optimizer", oar);
-    opt.load(oar);
-    // LibTorch's default generator (3D masking, dropout) continues where it stopped.
-    torch::Tensor rng_state;
-    if (ar.try_read("torch_rng", rng_state)) {
-      at::Generator gen = at::detail::getDefaultCPUGenerator();  // a handle on the global one
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      gen.set_state(rng_state);
-    }
     c10::IValue meta;
-    ar.read("meta", meta);
+    try {
+      ar.load_from(ckpt.string());
+      ar.read("meta", meta);
+    } catch (const c10::Error&) {
+      throw FormatError(ckpt.string(), "",
+                        "not a complete training checkpoint (truncated?); remove it to start "
+                        "the run again");
+    }
     state = Json::parse(meta.toStringRef());
-    // Checkpoints written before the key was stored in them compare with the config.json the
-    // run wrote when it started (same content).
+    // The options are compared before any tensor is loaded: Module::load would put tensors of
+    // another model's shapes in place without a word. Checkpoints written before the key was
+    // stored in them compare with the config.json the run wrote when it started (same content).
     Json before = state.value("run", Json());
     if (before.is_null() && fs::exists(o.out / "config.json")) {
       JsonIn in((o.out / "config.json").string());
@@ -253,6 +249,27 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
                          " was trained with other options; run the same command, or start a " +
                          "new run in another --out:" + diff);
     }
+    try {
+      net.load(ar);
+      torch::serialize::InputArchive oar;
+      ar.read("optimizer", oar);
+      opt.load(oar);
+    } catch (const c10::Error&) {
+      throw FormatError(ckpt.string(), "", "its weights or optimiser state do not load");
+    }
+    // LibTorch's default generator (3D masking, dropout) continues where it stopped.
+    torch::Tensor rng_state;
+    if (ar.try_read("torch_rng", rng_state)) {
+      at::Generator gen = at::detail::getDefaultCPUGenerator();  // a handle on the global one
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(rng_state);
+    }
+    const int epochs_before = state.value("epochs", 0);
+    if (epochs_before > 0 && epochs_before != o.epochs)
+      std::fprintf(stderr,
+                   "--resume: %d epochs instead of %d; the learning rate now drops after epoch "
+                   "%d\n",
+                   o.epochs, epochs_before, static_cast<int>(std::ceil(o.decay_at * o.epochs)));
     start_epoch = state.value("epoch", 0);
     s.best_val_acc30 = state.value("best_val_acc30", -1.0);
     s.best_epoch = state.value("best_epoch", -1);
@@ -268,7 +285,6 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
   std::ofstream log(o.out / "train.log", std::ios::app);
   if (start_epoch == 0) {
     const double floor = Acc30(nullptr, val, o.val_pairs, o.batch_size);
-    s.identity_val_acc30 = floor;
     log << "validation floor: identity val_acc30 " << floor << "\n";
     std::fprintf(stderr, "validation floor: the identity rotation has Acc@30 %.1f%%\n", floor);
   }
@@ -346,6 +362,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
       ar.write("torch_rng", gen.get_state());
     }
     ar.write("meta", c10::IValue(Json({{"run", run_key},
+                                       {"epochs", o.epochs},
                                        {"epoch", epoch + 1},
                                        {"best_val_acc30", s.best_val_acc30},
                                        {"best_epoch", s.best_epoch}})

@@ -61,7 +61,6 @@ struct TrainSummary {
   int epochs_done = 0;
   double best_val_acc30 = -1;
   int best_epoch = -1;
-  double identity_val_acc30 = -1;  // the identity rotation on the same pairs (not on resume)
 };
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);

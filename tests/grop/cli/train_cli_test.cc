@@ -126,6 +126,15 @@ TEST_F(TrainCli, ResumeContinuesOnlyTheSameRun) {
   const std::string log = ReadFile(tmp / "r" / "train.log");
   EXPECT_NE(log.find("epoch 2 val_acc30"), std::string::npos) << log;
   EXPECT_EQ(log.find("epoch 1 val_acc30"), log.rfind("epoch 1 val_acc30")) << log;
+  EXPECT_NE(l.err.find("2 epochs instead of 1"), std::string::npos) << l.err;
+
+  // A truncated checkpoint is named, not a LibTorch trace.
+  const std::string ckpt = ReadFile(tmp / "r" / "checkpoint.pt");
+  WriteFileAtomic(tmp / "r" / "checkpoint.pt", ckpt.substr(0, ckpt.size() / 2));
+  const auto t = RunGrop(longer);
+  EXPECT_EQ(t.exit_code, 1) << t.err;
+  EXPECT_NE(t.err.find("checkpoint.pt: not a complete training checkpoint"), std::string::npos)
+      << t.err;
 }
 
 TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
