@@ -264,6 +264,11 @@ std::vector<SweepJob> PlanSweep(const SweepSpec& spec) {
   return jobs;
 }
 
+std::string JobName(const SweepJob& job) {
+  return job.method.name + (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") +
+         " on " + job.pairs_name;
+}
+
 SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
   SweepSummary summary;
   const std::vector<SweepJob> plan = PlanSweep(spec);
@@ -299,9 +304,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
       throw;
     } catch (const std::exception& e) {
       ++failures;
-      failed += "\n  " + job.method.name +
-                (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") + " on " +
-                job.pairs_name + ": " + e.what();
+      failed += "\n  " + JobName(job) + ": " + e.what();
     }
   }
   if (failures)

@@ -82,6 +82,9 @@ std::vector<SweepJob> PlanSweep(const SweepSpec& spec);
 // file). Filled by `grop run`.
 using RunOneFn = std::function<void(const SweepJob& job, const Json& run_options)>;
 
+// "method [variant] on list", how a job is named to people (progress, --plan, failures).
+std::string JobName(const SweepJob& job);
+
 // Thrown by a RunOneFn when the user stopped the sweep (Ctrl-C): RunSweep stops at once instead
 // of going on with the next job.
 class SweepInterrupted : public UsageError {

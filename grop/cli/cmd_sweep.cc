@@ -36,9 +36,7 @@ reports::RunOneFn RunOne() {
         run.value("threads", static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
     ro.time_limit_s = run.value("time_limit_s", 0.0);
     ro.progress = &std::cerr;
-    std::cerr << "sweep: " << job.method.name
-              << (job.method.variant.empty() ? "" : " [" + job.method.variant + "]") << " on "
-              << job.pairs_name << "\n";
+    std::cerr << "sweep: " << reports::JobName(job) << "\n";
     RunPairs(list, RunMethodFromRegistry(*registry, job.method.name, o), ro);
     if (StopRequested())
       throw reports::SweepInterrupted("sweep interrupted; run it again to continue");
@@ -53,8 +51,7 @@ int RunSweepCommand(const SweepArgs& a) {
     for (const auto& j : jobs) {
       done += j.state == reports::JobState::kDone;
       std::cout << std::left << std::setw(8) << reports::JobStateName(j.state) << " "
-                << j.method.name << (j.method.variant.empty() ? "" : " [" + j.method.variant + "]")
-                << " on " << j.pairs_name << " -> " << j.results.string()
+                << reports::JobName(j) << " -> " << j.results.string()
                 << (j.why.empty() ? "" : " (" + j.why + ")") << "\n";
     }
     std::cout << done << " of " << jobs.size() << " jobs done\n";
