@@ -1,11 +1,13 @@
 # grop_baselines: the feature-matching baselines (`sparse`, `dense`) and their shared two-view
-# geometry. Depends on grop_core only. Debian's OpenCV 4.6 build ships no xfeatures2d (no DAISY,
-# BEBLID or SURF), so the detectors and descriptors come from features2d, the flow from video.
+# geometry, and the in-plane rotation search (`inplane`). Depends on grop_core only. Debian's
+# OpenCV 4.6 build ships no xfeatures2d (no DAISY, BEBLID or SURF), so the detectors and
+# descriptors come from features2d, the flow from video.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc features2d flann calib3d video)
 
 add_library(grop_baselines
   dense.cc
   image_mask.cc
+  inplane.cc
   register.cc
   relative_pose.cc
   sparse.cc

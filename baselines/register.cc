@@ -1,6 +1,7 @@
 #include "baselines/register.h"
 
 #include "baselines/dense.h"
+#include "baselines/inplane.h"
 #include "baselines/sparse.h"
 
 namespace grop::baselines {
@@ -12,6 +13,9 @@ std::vector<std::pair<MethodInfo, MethodFactory>> FeatureMatchingMethods() {
   });
   out.emplace_back(DenseMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
     return std::make_unique<DenseMethod>(o);
+  });
+  out.emplace_back(InplaneMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
+    return std::make_unique<InplaneMethod>(o);
   });
   return out;
 }

@@ -14,7 +14,7 @@ namespace grop {
 void RegisterBuiltinMethods(MethodRegistry& registry) {
   RegisterTrivialMethods(registry);  // identity, random
   RegisterExecMethod(registry);      // exec: external-process plugins
-  for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense
+  for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense, inplane
     registry.Register(std::move(info), std::move(factory));
   // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.

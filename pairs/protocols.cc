@@ -215,6 +215,8 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
                    {"box", "from the mask (after in-plane rotation), squared, clipped"},
                    {"jitter", o.jitter},
                    {"crop_size", o.crop_size}};
+  // Only when set, so that the lists made without it keep their bytes.
+  if (o.self_pairs_only) list.protocol["self_pairs_only"] = true;
   const double max_rad = RadFromDeg(o.max_angle_deg);
   int skipped_empty = 0;
   for (const auto& object : objects) {
@@ -225,6 +227,7 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
     for (const auto* v : views) masks.push_back(LoadMask(d.root, *v));
     for (size_t i = 0; i < views.size(); ++i) {
       for (size_t j = 0; j < views.size(); ++j) {
+        if (o.self_pairs_only && j != i) continue;
         const DatasetView &r = *views[i], &q = *views[j];
         if (GeodesicAngle(r.R, q.R) >= max_rad) continue;
         const std::string id = object + ":" + r.key + ":" + q.key;

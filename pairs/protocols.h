@@ -56,6 +56,10 @@ struct ObjaverseOptions {
   double jitter = 0.0;
   int crop_size = 256;
   std::string name;
+  // Only the pairs of a view with itself (the sanity lists: the query is the reference view
+  // turned in-plane, R_gt = RotZ(inplane_deg)); the header records `self_pairs_only: true`. The
+  // pairs, angles and boxes are those of the same pairs in the full list (same seed and ids).
+  bool self_pairs_only = false;
 };
 PairList MakeObjaversePairs(const Dataset& dataset, const ObjaverseOptions& options);
 

@@ -41,6 +41,7 @@ grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
 target_link_libraries(grop_reports_test PRIVATE grop_reports)
 add_dependencies(grop_reports_test grop)
 grop_add_test(grop_baselines_test
+  baselines/inplane_test.cc
   baselines/matching_test.cc
   baselines/relative_pose_test.cc
   baselines/rendered_views.cc
@@ -90,6 +91,10 @@ if(GROP_BUILD_BENCHMARKS)
   target_include_directories(grop_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(grop_matching_bench PRIVATE grop_baselines grop_renderers
                                                     benchmark::benchmark)
+  add_executable(grop_inplane_bench baselines/inplane_bench.cc baselines/rendered_views.cc)
+  target_include_directories(grop_inplane_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(grop_inplane_bench PRIVATE grop_baselines grop_renderers
+                                                   benchmark::benchmark)
   add_executable(grop_ours_bench methods/ours_bench.cc)
   target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
   add_executable(grop_learned_bench baselines/learned_bench.cc)

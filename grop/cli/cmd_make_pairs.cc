@@ -25,7 +25,7 @@ struct MakePairsArgs {
   int pairs_per_object = 1000, min_visib_px = 25, test_objects = 128, max_pairs = 0;
   std::vector<std::string> objects;
   std::vector<int> scenes;
-  bool no_inplane = false;
+  bool no_inplane = false, self_pairs_only = false;
   // GROP-Synth
   std::string cache = "data/grop-synth";
   int synth_objects = 0;  // 0: 128 test objects, 512 training objects
@@ -35,6 +35,8 @@ struct MakePairsArgs {
 constexpr const char* kDefaultLists = "pairs/lists";
 constexpr double kDefaultLevels[] = {0.05, 0.1, 0.15, 0.2, 0.25, 0.3};
 constexpr int kMiniPerObject = 4;
+// The published sanity list: every test view paired with itself, the query turned in-plane.
+constexpr const char* kSanityName = "grop-synth-inplane";
 
 std::vector<double> ParseLevels(const std::string& s) {
   std::vector<double> out;
@@ -85,8 +87,8 @@ void WriteRequested(const PairList& list, const MakePairsArgs& a) {
 }
 
 // GROP-Synth: renders (or reuses) the split, then the Objaverse rules. With no --out (the
-// default benchmark), writes the test list, its jitter variants, the mini list and its variants
-// into pairs/lists/.
+// default benchmark), writes the test list, its jitter variants, the mini list and its variants,
+// and the sanity list (self pairs only) into pairs/lists/.
 int RunSynth(const MakePairsArgs& a) {
   pairs::SynthOptions so;
   so.cache = a.cache;
@@ -97,30 +99,44 @@ int RunSynth(const MakePairsArgs& a) {
   so.seed = a.seed;
   so.threads = a.threads;
   const fs::path root = pairs::EnsureSynthRenders(so);
-  pairs::ObjaverseOptions o;
-  o.protocol = "synth";
-  o.split = a.split;
-  o.test_objects = -1;  // the folder holds one family
-  o.seed = a.seed;
-  o.max_angle_deg = a.max_angle;
-  o.inplane = !a.no_inplane;
-  o.backgrounds = a.backgrounds;
-  o.max_pairs = a.max_pairs;
-  o.name = a.name.empty() ? "grop-synth-" + a.split : a.name;
-  PairList list = pairs::MakeObjaversePairs(LoadRenderFolders(root), o);
-  list.protocol["renders"] = {
-      {"family", a.split}, {"objects", so.objects},
-      {"views", so.views}, {"size", so.size},
-      {"seed", so.seed},   {"command", "grop make-pairs (GROP-Synth, pairs/README.md)"}};
+  const Dataset dataset = LoadRenderFolders(root);
+  auto make = [&](bool self_pairs_only, const std::string& name) {
+    pairs::ObjaverseOptions o;
+    o.protocol = "synth";
+    o.split = a.split;
+    o.test_objects = -1;  // the folder holds one family
+    o.seed = a.seed;
+    o.max_angle_deg = a.max_angle;
+    o.inplane = !a.no_inplane;
+    o.self_pairs_only = self_pairs_only;
+    o.backgrounds = a.backgrounds;
+    o.max_pairs = a.max_pairs;
+    o.name = name;
+    PairList list = pairs::MakeObjaversePairs(dataset, o);
+    list.protocol["renders"] = {
+        {"family", a.split}, {"objects", so.objects},
+        {"views", so.views}, {"size", so.size},
+        {"seed", so.seed},   {"command", "grop make-pairs (GROP-Synth, pairs/README.md)"}};
+    return list;
+  };
+  const std::string default_name =
+      a.self_pairs_only ? std::string(kSanityName) + (a.split == "test" ? "" : "-" + a.split)
+                        : "grop-synth-" + a.split;
+  const PairList list = make(a.self_pairs_only, a.name.empty() ? default_name : a.name);
   if (!a.out.empty()) {
     WriteRequested(list, a);
     return 0;
   }
   if (a.split == "train") {
-    Write(list, fs::path(a.cache) / "grop-synth-train.json");
+    Write(list, fs::path(a.cache) / (default_name + ".json"));
     return 0;
   }
   const fs::path dir = kDefaultLists;
+  const fs::path sanity = dir / (std::string(kSanityName) + ".json");
+  if (a.self_pairs_only) {
+    Write(list, sanity);
+    return 0;
+  }
   const fs::path full = dir / "grop-synth-test.json", mini = dir / "grop-synth-mini.json";
   const PairList mini_list =
       pairs::SubsetPerObject(list, kMiniPerObject, a.seed, "grop-synth-mini");
@@ -130,6 +146,7 @@ int RunSynth(const MakePairsArgs& a) {
     for (double level : kDefaultLevels)
       Write(pairs::JitterVariant(*base, level), LevelPath(path, level));
   }
+  Write(make(true, kSanityName), sanity);
   return 0;
 }
 
@@ -139,6 +156,8 @@ int RunMakePairs(const MakePairsArgs& a) {
   if (a.root.empty()) throw UsageError("--root is required for protocol " + a.protocol);
   PairList list;
   if (a.protocol == "linemod" || a.protocol == "lmo") {
+    if (a.self_pairs_only)
+      throw UsageError("--self-pairs-only: the LINEMOD protocols pair two different images");
     if (DetectDatasetKind(a.root) != "bop")
       throw UsageError("--root " + a.root + " is not a BOP dataset (no camera.json)");
     BopLoadOptions lo;
@@ -172,6 +191,7 @@ int RunMakePairs(const MakePairsArgs& a) {
     o.seed = a.seed;
     o.max_angle_deg = a.max_angle;
     o.inplane = !a.no_inplane;
+    o.self_pairs_only = a.self_pairs_only;
     o.backgrounds = a.backgrounds;
     o.max_pairs = a.max_pairs;
     o.name = a.name;
@@ -226,6 +246,9 @@ Command AddMakePairsCommand(CLI::App& app) {
   sub->add_option("--backgrounds", a->backgrounds,
                   "Objaverse: folder of images for a seeded background per view");
   sub->add_flag("--no-inplane", a->no_inplane, "Objaverse: no random in-plane rotation of queries");
+  sub->add_flag("--self-pairs-only", a->self_pairs_only,
+                "Objaverse, synth: only each view with itself, the query turned in-plane (the "
+                "sanity list; synth default name grop-synth-inplane)");
   sub->add_option("--pairs", a->max_pairs,
                   "Objaverse, synth: draw this many pairs (training lists)")
       ->check(CLI::NonNegativeNumber);

@@ -220,6 +220,81 @@ TEST(ObjaverseProtocol, BackgroundsAreSeededPerPair) {
   EXPECT_GT(used.size(), 2u);
 }
 
+// The sanity lists' rule (self_pairs_only): each view with itself, the query turned in-plane, so
+// the ground truth is the turn itself.
+void ExpectTurnedSelfPairs(const PairList& list) {
+  for (const auto& p : list.pairs) {
+    EXPECT_EQ(p.reference.image, p.query.image) << p.id;
+    const Mat3 q_before = RotZ(RadFromDeg(p.query.inplane_deg)).transpose() * p.query.R;
+    EXPECT_LT((q_before - p.reference.R).cwiseAbs().maxCoeff(), 1e-9) << p.id;
+    EXPECT_LT((p.R_gt - RotZ(RadFromDeg(p.query.inplane_deg))).cwiseAbs().maxCoeff(), 1e-9) << p.id;
+    EXPECT_NEAR(p.angle_deg, std::abs(p.query.inplane_deg), 1e-9) << p.id;
+    EXPECT_EQ(p.reference.inplane_deg, 0.0);
+    EXPECT_GE(p.query.inplane_deg, -180);
+    EXPECT_LT(p.query.inplane_deg, 180);
+  }
+}
+
+TEST(ObjaverseProtocol, SelfPairsOnlyPairsEachViewWithItselfTurnedInPlane) {
+  TempDir tmp;
+  for (int o = 0; o < 3; ++o) WriteRenderFolder(tmp / ("obj" + std::to_string(o)), 6, 20 + o);
+  const Dataset d = LoadRenderFolders(tmp.path());
+  ObjaverseOptions o;
+  o.test_objects = -1;
+  const PairList full = MakeObjaversePairs(d, o);
+  o.self_pairs_only = true;
+  const PairList sanity = MakeObjaversePairs(d, o);
+  ASSERT_EQ(sanity.pairs.size(), 18u);  // 3 objects x 6 views
+  ExpectTurnedSelfPairs(sanity);
+  EXPECT_EQ(sanity.protocol.at("self_pairs_only"), true);
+  // Lists made without the option do not carry the field (their bytes are unchanged).
+  EXPECT_FALSE(full.protocol.contains("self_pairs_only"));
+  // The same pairs as the full list's self pairs: same angles, boxes and views.
+  int turned = 0;
+  for (const auto& p : sanity.pairs) {
+    const int i = full.IndexOf(p.id);
+    ASSERT_GE(i, 0) << p.id;
+    EXPECT_EQ(PairsToJson({p}), PairsToJson({full.pairs[i]})) << p.id;
+    turned += std::abs(p.query.inplane_deg) > 1;
+  }
+  EXPECT_GE(turned, 16);
+}
+
+TEST(ObjaverseProtocol, SelfPairsOnlyIsSeeded) {
+  TempDir tmp;
+  for (int o = 0; o < 2; ++o) WriteRenderFolder(tmp / ("obj" + std::to_string(o)), 5, 30 + o);
+  const Dataset d = LoadRenderFolders(tmp.path());
+  ObjaverseOptions o;
+  o.test_objects = -1;
+  o.self_pairs_only = true;
+  PairList a = MakeObjaversePairs(d, o), b = MakeObjaversePairs(d, o);
+  const std::string text = SerializePairList(a);
+  EXPECT_EQ(text, SerializePairList(b));
+  EXPECT_EQ(a.sha256, b.sha256);
+  o.seed = 1;
+  PairList c = MakeObjaversePairs(d, o);
+  EXPECT_NE(SerializePairList(c), text);
+  EXPECT_NE(c.sha256, a.sha256);
+  ASSERT_EQ(c.pairs.size(), a.pairs.size());
+  int differ = 0;
+  for (size_t i = 0; i < a.pairs.size(); ++i)
+    differ += a.pairs[i].query.inplane_deg != c.pairs[i].query.inplane_deg;
+  EXPECT_EQ(differ, static_cast<int>(a.pairs.size()));
+  ExpectTurnedSelfPairs(c);
+}
+
+// The published sanity list (`grop make-pairs` writes it; pairs/README.md has its hash).
+TEST(ObjaverseProtocol, PublishedSanityListIsTurnedSelfPairsOfEveryTestView) {
+  const fs::path file = fs::path(GROP_SOURCE_DIR) / "pairs/lists/grop-synth-inplane.json";
+  if (!fs::exists(file)) GTEST_SKIP() << file << " is absent (grop make-pairs writes it)";
+  const PairList list = ReadPairList(file);
+  EXPECT_EQ(list.pairs.size(), 1536u);
+  EXPECT_EQ(list.Objects().size(), 128u);
+  EXPECT_EQ(list.protocol.at("self_pairs_only"), true);
+  EXPECT_EQ(list.protocol.at("seed"), 0);
+  ExpectTurnedSelfPairs(list);
+}
+
 TEST(Subset, KeepsEveryObjectAndIsSeeded) {
   const PairList base = testing::MakeSyntheticPairList(300, {"a", "b", "c"}, 1);
   const PairList s = SubsetPerObject(base, 4, 7, "mini");
