@@ -8,6 +8,7 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 #   grop_cli        grop/cli/      the `grop` program and its subcommands
 #   grop_reports    reports/       leaderboards, paper tables, paired tests, curves, HTML report
 #   grop_baselines  baselines/     feature-matching baselines (sparse, dense) and two-view geometry
+#   grop_nets       nets/          pretrained networks shared by several methods (XFeat, LighterGlue)
 # Later modules (renderers/, pairs/, baselines/, methods/, reports/) add their own targets.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -48,6 +49,7 @@ include(GNUInstallDirs)
 add_subdirectory(grop)
 add_subdirectory(pairs)
 add_subdirectory(methods)
+add_subdirectory(nets)
 add_subdirectory(reports)
 add_subdirectory(baselines)
 

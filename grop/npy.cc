@@ -53,24 +53,42 @@ NpyArray ParseNpy(const std::string& b, const std::string& file) {
     count *= a.shape.back();
   }
   size_t item = 0;
-  if (descr == "<f8" || descr == "float64")
+  bool integer = false;
+  if (descr == "<f8" || descr == "float64") {
     item = 8;
-  else if (descr == "<f4" || descr == "float32")
+  } else if (descr == "<f4" || descr == "float32") {
     item = 4;
-  else
-    return fail("descr", "unsupported dtype '" + descr + "' (need little-endian float32/64)");
+  } else if (descr == "<i8" || descr == "int64") {
+    item = 8;
+    integer = true;
+  } else if (descr == "<i4" || descr == "int32") {
+    item = 4;
+    integer = true;
+  } else {
+    return fail("descr",
+                "unsupported dtype '" + descr + "' (need little-endian float32/64 or int32/64)");
+  }
   const size_t data_off = offset + header_len;
   if (b.size() < data_off + count * item)
     return fail("", "data is truncated (expected " + std::to_string(count) + " values)");
   a.data.resize(count);
-  for (size_t i = 0; i < count; ++i) {
-    if (item == 8) {
+  const char* p = b.data() + data_off;
+  for (size_t i = 0; i < count; ++i, p += item) {
+    if (integer && item == 8) {
+      int64_t v;
+      std::memcpy(&v, p, 8);
+      a.data[i] = static_cast<double>(v);
+    } else if (integer) {
+      int32_t v;
+      std::memcpy(&v, p, 4);
+      a.data[i] = v;
+    } else if (item == 8) {
       double v;
-      std::memcpy(&v, b.data() + data_off + 8 * i, 8);
+      std::memcpy(&v, p, 8);
       a.data[i] = v;
     } else {
       float v;
-      std::memcpy(&v, b.data() + data_off + 4 * i, 4);
+      std::memcpy(&v, p, 4);
       a.data[i] = v;
     }
   }

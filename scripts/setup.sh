@@ -15,6 +15,9 @@ packages=(
   libbenchmark-dev
   libssl-dev
   libtorch-dev
+  # The pretrained networks' weights (nets/weights/*.onnx) are read through ONNX's protobuf
+  # classes (nets/onnx_weights.h); no ONNX runtime is packaged or needed.
+  libonnx-dev libprotobuf-dev
   # LibTorch links the reference BLAS unless an optimised one is present: OpenBLAS made the
   # attention layers 8x faster on these machines.
   libopenblas0-pthread libopenblas-dev

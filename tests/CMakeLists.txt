@@ -37,6 +37,10 @@ target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)
 grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
 target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines grop_builtin_methods
                       grop_pairs)
+# The pretrained networks against the reference outputs in ../shared/weights/reference.
+grop_add_test(grop_nets_test nets/xfeat_test.cc nets/lighterglue_test.cc)
+target_link_libraries(grop_nets_test PRIVATE grop_nets)
+
 grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
 target_link_libraries(grop_reports_test PRIVATE grop_reports)
 add_dependencies(grop_reports_test grop)
@@ -105,4 +109,6 @@ if(GROP_BUILD_BENCHMARKS)
                                                   benchmark::benchmark)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
+  add_executable(grop_nets_bench nets/nets_bench.cc)
+  target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
 endif()

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 using testing::TempDir;
 using testing::WriteText;
 
-// A .npy file (version 1.0) with a 3x4 float64 (or float32) C-order array.
+// A .npy file (version 1.0) with a 3x4 float64 (or float32, int64, int32) C-order array.
 std::string NpyBytes(const std::vector<double>& v, const std::string& descr = "<f8",
                      const std::string& order = "False", const std::string& shape = "(3, 4)") {
   std::string header =
@@ -36,6 +36,12 @@ std::string NpyBytes(const std::vector<double>& v, const std::string& descr = "<
     if (descr == "<f4") {
       const float f = static_cast<float>(d);
       b.append(reinterpret_cast<const char*>(&f), 4);
+    } else if (descr == "<i8") {
+      const int64_t i = static_cast<int64_t>(d);
+      b.append(reinterpret_cast<const char*>(&i), 8);
+    } else if (descr == "<i4") {
+      const int32_t i = static_cast<int32_t>(d);
+      b.append(reinterpret_cast<const char*>(&i), 4);
     } else {
       b.append(reinterpret_cast<const char*>(&d), 8);
     }
@@ -52,6 +58,13 @@ TEST(Npy, ReadsFloat64AndFloat32) {
   EXPECT_EQ(a.data[11], 12.5);
 }
 
+TEST(Npy, ReadsInt64AndInt32IndicesExactly) {
+  const std::vector<double> v = {0, 1, -2, 3, 511, 4, 5, 6, 7, 8, 9, 9007199254740992.0};
+  EXPECT_EQ(ParseNpy(NpyBytes(v, "<i8"), "matches.npy").data, v);
+  const std::vector<double> w = {0, 1, -2, 3, 511, 4, 5, 6, 7, 8, 9, 2147483647.0};
+  EXPECT_EQ(ParseNpy(NpyBytes(w, "<i4"), "m.npy").data, w);
+}
+
 TEST(Npy, RejectsWhatItCannotReadNamingTheFile) {
   const std::vector<double> v(12, 0.0);
   auto expect = [](const std::string& bytes, const std::string& want) {
@@ -65,7 +78,7 @@ TEST(Npy, RejectsWhatItCannotReadNamingTheFile) {
     }
   };
   expect("hello world, not numpy", "bad magic");
-  expect(NpyBytes(v, "<i8"), "unsupported dtype");
+  expect(NpyBytes(v, "<u8"), "unsupported dtype");
   expect(NpyBytes(v, ">f8"), "unsupported dtype");
   expect(NpyBytes(v, "<f8", "True"), "Fortran");
   const std::string full = NpyBytes(v);
