@@ -27,3 +27,9 @@ add_library(grop_learned_baselines
 )
 target_compile_definitions(grop_learned_baselines PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(grop_learned_baselines PUBLIC grop_ours grop_learn)
+
+# grop_xfeat_baselines: the feature-matching baselines on pretrained networks (`xfeat-lg`,
+# `xfeat-dense`): XFeat and LighterGlue (grop_nets, LibTorch) with the geometry above.
+add_library(grop_xfeat_baselines xfeat_matching.cc)
+target_link_libraries(grop_xfeat_baselines PUBLIC grop_baselines grop_nets
+  PRIVATE opencv_video)

@@ -42,7 +42,7 @@ add_library(grop_builtin_methods STATIC
   trivial_methods.cc
 )
 target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines grop_ours
-  grop_learned_baselines)
+  grop_learned_baselines grop_xfeat_baselines)
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
 # library).

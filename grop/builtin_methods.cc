@@ -3,6 +3,7 @@
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
 #include "baselines/register.h"
+#include "baselines/xfeat_matching.h"
 #include "grop/error.h"
 #include "grop/exec_method.h"
 #include "grop/learn/trainer.h"
@@ -16,6 +17,15 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   RegisterExecMethod(registry);      // exec: external-process plugins
   for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense, inplane
     registry.Register(std::move(info), std::move(factory));
+  // The feature-matching baselines on pretrained networks (XFeat, LighterGlue; nets/).
+  registry.Register(baselines::XFeatLgMethodInfo(),
+                    [](const Options& o) -> std::unique_ptr<Method> {
+                      return std::make_unique<baselines::XFeatMatchMethod>(o, "lighterglue");
+                    });
+  registry.Register(baselines::XFeatDenseMethodInfo(),
+                    [](const Options& o) -> std::unique_ptr<Method> {
+                      return std::make_unique<baselines::XFeatMatchMethod>(o, "dense");
+                    });
   // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
   registry.Register(ours::OursMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {

@@ -18,7 +18,7 @@ list=pairs/lists/grop-synth-mini.json
 mkdir -p "$out"
 "$grop" make-pairs
 "$grop" pairs info "$list" > "$out/pairs-info.txt"
-methods=(identity random sparse dense inplane)
+methods=(identity random sparse dense inplane xfeat-lg xfeat-dense)
 # The learned methods whose shipped weights are present (methods/weights/<method>-grop-synth/).
 for m in ours relpose regress; do
   [[ -f methods/weights/$m-grop-synth/weights.pt ]] && methods+=("$m")

@@ -51,6 +51,8 @@ grop_add_test(grop_baselines_test
   baselines/rendered_views.cc
 )
 target_link_libraries(grop_baselines_test PRIVATE grop_baselines grop_renderers)
+grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc baselines/rendered_views.cc)
+target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
 
 # The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
 add_library(grop_run_fixture STATIC grop/run_fixture.cc)
