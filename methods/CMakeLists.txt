@@ -11,4 +11,4 @@ target_compile_options(grop_learn PUBLIC -Wno-unused-parameter)
 
 add_library(grop_ours ours/model.cc ours/method.cc ours/fast_verify.cc)
 target_compile_definitions(grop_ours PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(grop_ours PUBLIC grop_learn)
+target_link_libraries(grop_ours PUBLIC grop_learn grop_nets)

@@ -13,6 +13,12 @@
 //                     volume_pool = 2 (default) gives 2,048 numbers, the size of RelPose's pooled
 //                     ResNet-50 feature, and keeps RelPose*'s first layer at 0.5 M parameters
 //                     (unpooled: 16,384 inputs, 4.2 M, which took the weights over 20 MB).
+//   encoder = "xfeat": each crop through the pretrained XFeat (the backbone's image encoder with
+//                     encoder xfeat, ours/model.h: 64 channels pooled to feature_size), then a
+//                     learned 3x3 stride-2 conv to kXFeatAdapterChannels and ReLU, flattened
+//                     (8 x 8 cells: 128 x 4 x 4 = 2,048 per view, RelPose's feature size again):
+//                     [B, 2 * 128 * (feature_size / 2)^2]. Not globally pooled: XFeat's frozen
+//                     descriptors barely change under a rotation of the image, their layout does.
 #pragma once
 
 #include <torch/torch.h>
@@ -26,8 +32,10 @@
 
 namespace grop::baselines {
 
+inline constexpr int kXFeatAdapterChannels = 128;
+
 struct PairEncoderConfig {
-  std::string encoder = "cnn";  // "cnn" or "ours"
+  std::string encoder = "cnn";  // "cnn", "ours" or "xfeat"
   ours::OursConfig backbone;    // sizes of the shared backbone (ours' defaults)
   int volume_pool = 2;          // encoder "ours": average pooling of each volume (divides S)
 
@@ -51,6 +59,7 @@ struct PairEncoderImpl : torch::nn::Module {
 
   PairEncoderConfig config;
   ours::CnnEncoder cnn{nullptr};
+  torch::nn::Sequential adapter{nullptr};  // encoder "xfeat"
   ours::OursNet backbone{nullptr};
 };
 TORCH_MODULE(PairEncoder);

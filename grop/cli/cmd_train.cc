@@ -1,8 +1,10 @@
 // grop train --method ours|relpose|regress --pairs TRAIN.json --out DIR [...]
+#include <algorithm>
 #include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
@@ -26,6 +28,8 @@ struct TrainArgs {
   uint64_t seed = 0;
   std::string val_inplane = "auto";
   std::string device = "cpu";
+  double inplane_prob = 0.5;       // training queries turned in-plane (PROTOCOL.md: half of them)
+  double inplane_max_deg = 180.0;  // by U(-max, max) degrees
 };
 
 // Whether validation turns each query in-plane (DataOptions::inplane_all): "auto" follows the
@@ -37,41 +41,52 @@ bool ValidationTurnsQueries(const std::string& setting, const PairList& list) {
   return name == "synth" || name == "objaverse";
 }
 
-// The leaves of a nested configuration by key ("net.backbone.input_size" is found as
-// "input_size"), for --set.
-void CollectLeaves(Json& j, const std::string& path, std::map<std::string, std::vector<Json*>>& out,
-                   std::map<std::string, std::string>& where) {
+// The leaves of a nested configuration by full path ("net.backbone.input_size"), for --set.
+void CollectLeaves(Json& j, const std::string& path, std::map<std::string, Json*>& out) {
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string full = path.empty() ? it.key() : path + "." + it.key();
-    if (it->is_object()) {
-      CollectLeaves(*it, full, out, where);
-    } else if (full != "method") {
-      out[it.key()].push_back(&*it);
-      where[it.key()] = full;
-    }
+    if (it->is_object())
+      CollectLeaves(*it, full, out);
+    else if (full != "method")
+      out[full] = &*it;
   }
 }
 
 // --set key=value on a method's training configuration (model and objective), parsed by the
-// type of the default value.
+// type of the default value. `key` is a leaf's name ("input_size") or the end of its dotted path
+// ("backbone.encoder"); a name found at several depths sets the shallowest (relpose's
+// `encoder` is net.encoder, its backbone's is backbone.encoder), and two at the same depth are
+// ambiguous.
 void ApplySets(const std::vector<std::string>& sets, const std::string& method, Json& config) {
-  std::map<std::string, std::vector<Json*>> leaves;
-  std::map<std::string, std::string> where;
-  CollectLeaves(config, "", leaves, where);
+  std::map<std::string, Json*> leaves;
+  CollectLeaves(config, "", leaves);
   for (const auto& kv : sets) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw UsageError("--set expects key=value, got \"" + kv + "\"");
     const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-    const auto it = leaves.find(k);
-    if (it == leaves.end()) {
-      std::string known;
-      for (const auto& [name, full] : where) known += (known.empty() ? "" : " ") + name;
-      throw UsageError("train --method " + method + ": no option \"" + k + "\" (options: " + known +
+    std::vector<std::string> found;
+    size_t depth = std::string::npos;
+    for (const auto& [full, leaf] : leaves) {
+      const bool tail = full.size() > k.size() && full[full.size() - k.size() - 1] == '.' &&
+                        full.compare(full.size() - k.size(), k.size(), k) == 0;
+      if (full != k && !tail) continue;
+      const size_t d = std::count(full.begin(), full.end(), '.');
+      if (d < depth) found.clear(), depth = d;
+      if (d == depth) found.push_back(full);
+    }
+    if (found.empty()) {
+      std::set<std::string> known;
+      for (const auto& [full, leaf] : leaves) known.insert(full.substr(full.rfind('.') + 1));
+      std::string list;
+      for (const auto& name : known) list += (list.empty() ? "" : " ") + name;
+      throw UsageError("train --method " + method + ": no option \"" + k + "\" (options: " + list +
                        ")");
     }
-    if (it->second.size() > 1)
-      throw UsageError("train --method " + method + ": option \"" + k + "\" is ambiguous");
-    Json& target = *it->second.front();
+    if (found.size() > 1)
+      throw UsageError("train --method " + method + ": option \"" + k + "\" is ambiguous (" +
+                       found[0] + ", " + found[1] + ")");
+    const std::string& path = found.front();
+    Json& target = *leaves.at(path);
     try {
       size_t used = 0;
       if (target.is_boolean()) {
@@ -88,7 +103,7 @@ void ApplySets(const std::vector<std::string>& sets, const std::string& method, 
       }
       if (used != v.size()) throw std::invalid_argument("trailing characters");
     } catch (const std::logic_error&) {
-      throw UsageError("--set " + kv + ": bad value for " + where[k]);
+      throw UsageError("--set " + kv + ": bad value for " + path);
     }
   }
 }
@@ -154,6 +169,8 @@ int RunTrain(TrainArgs a) {
   d.backgrounds = a.backgrounds;
   d.seed = a.seed;
   d.threads = a.loader_threads;
+  d.inplane_prob = a.inplane_prob;
+  d.inplane_max_deg = a.inplane_max_deg;
   learn::PairData train(train_list, d);
   d.augment = false;
   d.inplane_all = ValidationTurnsQueries(a.val_inplane, list);
@@ -165,6 +182,7 @@ int RunTrain(TrainArgs a) {
                   {"seed", a.seed},
                   {"crop_size", d.crop_size},
                   {"inplane_prob", d.inplane_prob},
+                  {"inplane_max_deg", d.inplane_max_deg},
                   {"background_prob", d.background_prob},
                   {"val_inplane", d.inplane_all},
                   {"backgrounds", a.backgrounds.empty() ? "procedural noise" : a.backgrounds},
@@ -228,6 +246,16 @@ Command AddTrainCommand(CLI::App& app) {
                   "lists of GROP-Synth and Objaverse do (auto: for those lists)")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "on", "off"}));
+  sub->add_option("--inplane-prob", a->inplane_prob,
+                  "Share of training queries turned in-plane by U(-180, 180) (PROTOCOL.md: 0.5; "
+                  "1 matches the GROP-Synth and Objaverse test lists, which turn every query)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--inplane-max-deg", a->inplane_max_deg,
+                  "Training turns drawn from U(-max, max) degrees (validation always turns as "
+                  "the test lists do)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
   sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")
       ->capture_default_str()
       ->check(CLI::IsMember({"cpu", "cuda"}));

@@ -145,7 +145,9 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     // (The draw for the reference is skipped: training draws stay as they always were.)
     const bool turn = role == 1 && (o_.augment ? rng.Uniform() < o_.inplane_prob : o_.inplane_all);
     if (turn) {
-      const double theta = rng.Uniform(-180.0, 180.0);
+      // Validation (inplane_all) turns as the test lists do; training up to inplane_max_deg.
+      const double max_deg = o_.augment ? o_.inplane_max_deg : 180.0;
+      const double theta = rng.Uniform(-max_deg, max_deg);
       img = RotateInplane(img, v.K, theta, cv::INTER_LINEAR);
       std::optional<Box> mb;
       if (!raw.mask.empty()) {

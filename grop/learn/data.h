@@ -3,8 +3,9 @@
 //
 // Augmentations (training only), each drawn per (epoch, pair) from Rng(seed, key):
 // - in-plane rotation, with probability `inplane_prob`: the query image (and its mask) turned by
-//   theta ~ U(-180, 180) degrees about the principal point, R_gt becoming RotZ(theta) R_gt; the box
-//   is taken from the rotated mask (or the rotated box when the view has no mask);
+//   theta ~ U(-inplane_max_deg, inplane_max_deg) (default 180) degrees about the principal point,
+//   R_gt becoming RotZ(theta) R_gt; the box is taken from the rotated mask (or the rotated box when
+//   the view has no mask);
 // - background, with probability `background_prob`, for views with an alpha channel: a random
 //   image from `backgrounds` (or, with no folder, seeded procedural noise) blended behind the
 //   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA).
@@ -24,6 +25,9 @@ struct DataOptions {
   int crop_size = 256;   // protocol crop, px (then resized to the model's input size)
   int input_size = 128;  // tensor side, px
   double inplane_prob = 0.5;
+  // Training turns are drawn from U(-inplane_max_deg, inplane_max_deg) (PROTOCOL.md: 180); a
+  // method that handles large turns at test time (`ours --set turns=4`) trains on +-45.
+  double inplane_max_deg = 180.0;
   double background_prob = 0.5;
   std::string backgrounds;  // folder of images, or "" for procedural noise
   uint64_t seed = 0;

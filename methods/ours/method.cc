@@ -79,6 +79,7 @@ class OursMethod : public Method {
     mismatch("attention", str(o.Bool("attention")), str(config_.attention));
     mismatch("aggregation", str(o.Bool("aggregation")), str(config_.aggregation));
     mismatch("mask", o.String("mask"), config_.mask);
+    turns_ = o.Int("turns") > 0 ? static_cast<int>(o.Int("turns")) : config_.turns;
     net_ = OursNet(config_);
     learn::LoadWeights(*net_, w.weights);
     net_->eval();
@@ -94,31 +95,45 @@ class OursMethod : public Method {
     const torch::Tensor ref =
         learn::CropToTensor(pair.reference.crop, config_.input_size).unsqueeze(0);
     const torch::Tensor qry = learn::CropToTensor(pair.query.crop, config_.input_size).unsqueeze(0);
-    auto [vr, vq] = net_->Volumes(ref, qry, false);
-    // The fast path (precomputed first aggregation layer) whenever the model has the module.
-    std::optional<FastVerifier> fast;
-    if (FastVerifier::Supports(config_)) fast.emplace(net_, vq, vr);
-    auto score = [&](const torch::Tensor& rots) {
-      return fast ? fast->Score(rots) : net_->Score(vq, vr, rots, chunk_);
-    };
-    Prediction p;
-    if (search_ == "coarse-to-fine") {
-      Rng rng(seed_, "ours/coarse-to-fine/" + pair.pair_id);
-      return SearchCoarseToFine(score, fixed_, c2f_, rng);
+    // Test-time turns (OursConfig::turns): every turned query against the reference in one batch;
+    // the hypotheses are shared out among the turns, so the cost of scoring stays the same.
+    const int turns = turns_;
+    auto [vr, vq] = net_->Volumes(ref.expand({turns, -1, -1, -1}), TurnQueries(qry, turns), false);
+    Prediction best;
+    for (int t = 0; t < turns; ++t) {
+      const torch::Tensor vqt = vq.slice(0, t, t + 1), vrt = vr.slice(0, t, t + 1);
+      // The fast path (precomputed first aggregation layer) whenever the model has the module.
+      std::optional<FastVerifier> fast;
+      if (FastVerifier::Supports(config_)) fast.emplace(net_, vqt, vrt);
+      auto score = [&](const torch::Tensor& rots) {
+        return fast ? fast->Score(rots) : net_->Score(vqt, vrt, rots, chunk_);
+      };
+      const std::string key = pair.pair_id + (t ? "/turn" + std::to_string(t) : "");
+      Prediction p;
+      if (search_ == "coarse-to-fine") {
+        Rng rng(seed_, "ours/coarse-to-fine/" + key);
+        p = SearchCoarseToFine(score, fixed_, c2f_, rng);
+      } else {
+        torch::Tensor rots = fixed_;
+        if (search_ == "random") {
+          Rng rng(seed_, "ours/hypotheses/" + key);
+          const int64_t n = std::max<int64_t>(1, hypotheses_ / turns);
+          rots = learn::RotationsToTensor(RandomRotations(static_cast<int>(n), rng));
+        }
+        const torch::Tensor s = score(rots);
+        const int64_t b = s.argmax().item<int64_t>();
+        p.R = learn::TensorToRotation(rots[b]);
+        p.score = s[b].item<double>();
+      }
+      // The turned query's rotation is RotZ(theta) R_query: undo the turn.
+      p.R = RotZ(-RadFromDeg(TurnDeg(t, turns))) * p.R;
+      if (t == 0 || p.score > best.score) best = p;
     }
-    torch::Tensor rots = fixed_;
-    if (search_ == "random") {
-      Rng rng(seed_, "ours/hypotheses/" + pair.pair_id);
-      rots = learn::RotationsToTensor(RandomRotations(static_cast<int>(hypotheses_), rng));
-    }
-    const torch::Tensor s = score(rots);
-    const int64_t best = s.argmax().item<int64_t>();
-    p.R = learn::TensorToRotation(rots[best]);
-    p.score = s[best].item<double>();
-    return p;
+    return best;
   }
 
  private:
+  int turns_ = 1;
   int64_t hypotheses_;
   uint64_t seed_;
   int64_t chunk_;
@@ -193,6 +208,10 @@ MethodInfo OursMethodInfo() {
                          "covering radius)",
                          0, 180),
       OptionSpec::Int("seed", 0, "seed of the hypotheses", 0, 1e15),
+      OptionSpec::Int("turns", 0,
+                      "test-time in-plane turns of the query, 360 / turns degrees apart, best "
+                      "score kept (0: the weights' own setting, config.json net.turns)",
+                      0, 36),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
       learn::ThreadsOptionSpec(),
       // Ablation variants (paper Table 4). Each is a model trained with that setting; the
@@ -261,17 +280,32 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
 }
 
 std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
-  auto [vr, vq] = net_->Volumes(batch.ref, batch.qry, false);
+  // As the method predicts (test-time turns included), with val_hypotheses shared by the turns.
+  const int64_t b = batch.ref.size(0), turns = config_.turns;
+  auto [vr, vq] = net_->Volumes(batch.ref.repeat({turns, 1, 1, 1}),
+                                TurnQueries(batch.qry, static_cast<int>(turns)), false);
   std::vector<Mat3> out;
-  for (int64_t i = 0; i < batch.ref.size(0); ++i) {
+  for (int64_t i = 0; i < b; ++i) {
     Rng rng(train_.seed, "ours/val/" + batch.pair_ids[i]);
-    const torch::Tensor rots =
-        learn::RotationsToTensor(RandomRotations(train_.val_hypotheses, rng));
-    const torch::Tensor qi = vq.slice(0, i, i + 1), ri = vr.slice(0, i, i + 1);
-    // The inference path: validation costs seconds per epoch instead of minutes.
-    const torch::Tensor s = FastVerifier::Supports(config_) ? FastVerifier(net_, qi, ri).Score(rots)
-                                                            : net_->Score(qi, ri, rots);
-    out.push_back(learn::TensorToRotation(rots[s.argmax().item<int64_t>()]));
+    const torch::Tensor rots = learn::RotationsToTensor(RandomRotations(
+        static_cast<int>(std::max<int64_t>(1, train_.val_hypotheses / turns)), rng));
+    double best_s = -1e30;
+    Mat3 best = Mat3::Identity();
+    for (int64_t t = 0; t < turns; ++t) {
+      const torch::Tensor qi = vq.slice(0, t * b + i, t * b + i + 1),
+                          ri = vr.slice(0, t * b + i, t * b + i + 1);
+      // The inference path: validation costs seconds per epoch instead of minutes.
+      const torch::Tensor s = FastVerifier::Supports(config_)
+                                  ? FastVerifier(net_, qi, ri).Score(rots)
+                                  : net_->Score(qi, ri, rots);
+      const int64_t j = s.argmax().item<int64_t>();
+      if (s[j].item<double>() > best_s) {
+        best_s = s[j].item<double>();
+        best = RotZ(-RadFromDeg(TurnDeg(static_cast<int>(t), static_cast<int>(turns)))) *
+               learn::TensorToRotation(rots[j]);
+      }
+    }
+    out.push_back(best);
   }
   return out;
 }

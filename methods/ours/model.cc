@@ -11,6 +11,14 @@ namespace F = torch::nn::functional;
 void OursConfig::Check() const {
   auto bad = [](const std::string& what) { throw std::invalid_argument("ours config: " + what); };
   if (feature_size < 1) bad("feature_size must be >= 1");
+  if (encoder != "cnn" && encoder != "xfeat") bad("encoder must be cnn or xfeat");
+  if (encoder == "xfeat") {
+    if (enc_channels != 64) bad("encoder xfeat gives 64 channels: enc_channels must be 64");
+    if (input_size % 32) bad("encoder xfeat needs input_size a multiple of 32");
+    const int cells = input_size / 8;
+    if (cells % feature_size || ((cells / feature_size) & (cells / feature_size - 1)))
+      bad("encoder xfeat: input_size / 8 must be a power-of-2 multiple of feature_size");
+  }
   if (input_size % feature_size) bad("input_size must be a multiple of feature_size");
   const int stride = input_size / feature_size;
   if (stride < 1 || (stride & (stride - 1))) bad("input_size / feature_size must be a power of 2");
@@ -19,12 +27,15 @@ void OursConfig::Check() const {
   if (enc_channels < 1 || c3d_out < 1 || agg_dim < 1 || blocks < 0 || ffn_mult < 1)
     bad("sizes must be positive");
   if (mask != "3d" && mask != "2d" && mask != "none") bad("mask must be 3d, 2d or none");
+  if (turns < 1 || turns > 36) bad("turns must be in [1, 36]");
   if (mask_ratio < 0 || mask_ratio >= 1 || mask_prob < 0 || mask_prob > 1)
     bad("mask_ratio in [0, 1) and mask_prob in [0, 1]");
 }
 
 Json OursConfig::ToJson() const {
-  return {{"input_size", input_size},
+  return {{"encoder", encoder},
+          {"freeze_encoder", freeze_encoder},
+          {"input_size", input_size},
           {"feature_size", feature_size},
           {"enc_channels", enc_channels},
           {"dim", dim},
@@ -38,7 +49,8 @@ Json OursConfig::ToJson() const {
           {"aggregation", aggregation},
           {"mask", mask},
           {"mask_ratio", mask_ratio},
-          {"mask_prob", mask_prob}};
+          {"mask_prob", mask_prob},
+          {"turns", turns}};
 }
 
 OursConfig OursConfig::FromJson(const Json& j) {
@@ -46,7 +58,11 @@ OursConfig OursConfig::FromJson(const Json& j) {
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
     const Json& v = it.value();
-    if (k == "input_size")
+    if (k == "encoder")
+      c.encoder = v.get<std::string>();
+    else if (k == "freeze_encoder")
+      c.freeze_encoder = v.get<bool>();
+    else if (k == "input_size")
       c.input_size = v.get<int>();
     else if (k == "feature_size")
       c.feature_size = v.get<int>();
@@ -76,11 +92,42 @@ OursConfig OursConfig::FromJson(const Json& j) {
       c.mask_ratio = v.get<double>();
     else if (k == "mask_prob")
       c.mask_prob = v.get<double>();
+    else if (k == "turns")
+      c.turns = v.get<int>();
     else
       throw std::invalid_argument("ours config: unknown key \"" + k + "\"");
   }
   c.Check();
   return c;
+}
+
+torch::Tensor TurnQueries(const torch::Tensor& qry, int turns) {
+  std::vector<torch::Tensor> out;
+  for (int t = 0; t < turns; ++t) {
+    const double deg = TurnDeg(t, turns), q = deg / 90.0;
+    if (q == std::round(q)) {
+      // Clockwise on screen is torch.rot90 from the W axis towards the H axis.
+      out.push_back(torch::rot90(qry, static_cast<int64_t>(q) % 4, {3, 2}).contiguous());
+      continue;
+    }
+    // affine_grid maps output to input coordinates: the inverse turn, RotZ(-theta) in (x, y);
+    // normalised coordinates of a square tensor are isotropic.
+    const double th = deg * M_PI / 180.0, c = std::cos(th), s = std::sin(th);
+    const torch::Tensor theta = torch::tensor({c, s, 0.0, -s, c, 0.0}, qry.options())
+                                    .view({1, 2, 3})
+                                    .expand({qry.size(0), 2, 3});
+    const torch::Tensor grid =
+        F::affine_grid(theta, {qry.size(0), qry.size(1), qry.size(2), qry.size(3)}, false);
+    // Sampled with the crop's own padding value outside: normalised crops (learn/tensor.h) map
+    // the zero padding to -1.
+    out.push_back(F::grid_sample(qry + 1.0, grid,
+                                 F::GridSampleFuncOptions()
+                                     .mode(torch::kBilinear)
+                                     .padding_mode(torch::kZeros)
+                                     .align_corners(false)) -
+                  1.0);
+  }
+  return torch::cat(out, 0);
 }
 
 torch::Tensor SineCosinePositionalEncoding(int dim, int h, int w) {
@@ -99,7 +146,13 @@ torch::Tensor SineCosinePositionalEncoding(int dim, int h, int w) {
   return pe.unsqueeze(0);
 }
 
-CnnEncoderImpl::CnnEncoderImpl(const OursConfig& c) {
+CnnEncoderImpl::CnnEncoderImpl(const OursConfig& c) : frozen(c.freeze_encoder) {
+  if (c.encoder == "xfeat") {
+    xfeat = register_module("xfeat", nets::LoadXFeat());
+    xfeat_pool = c.input_size / 8 / c.feature_size;
+    for (auto& p : xfeat->parameters()) p.set_requires_grad(!frozen);
+    return;
+  }
   body = nn::Sequential();
   int in = 3, ch = 32;
   for (int size = c.input_size; size > c.feature_size; size /= 2) {
@@ -117,7 +170,22 @@ CnnEncoderImpl::CnnEncoderImpl(const OursConfig& c) {
 }
 
 torch::Tensor CnnEncoderImpl::forward(torch::Tensor x) {
-  return body->forward(x);
+  if (!xfeat) {
+    if (frozen) {
+      torch::NoGradGuard no_grad;
+      return body->forward(x);
+    }
+    return body->forward(x);
+  }
+  torch::Tensor d;
+  if (frozen) {
+    torch::NoGradGuard no_grad;
+    d = xfeat->Descriptors(x);
+  } else {
+    d = xfeat->Descriptors(x);
+  }
+  if (xfeat_pool > 1) d = F::avg_pool2d(d, F::AvgPool2dFuncOptions(xfeat_pool));
+  return F::normalize(d, F::NormalizeFuncOptions().dim(1)) * 8.0;
 }
 
 AttentionLayerImpl::AttentionLayerImpl(int dim, int h, int ffn_mult) : heads(h) {

@@ -26,37 +26,60 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "nets/xfeat.h"
 
 namespace grop::ours {
 
 struct OursConfig {
-  int input_size = 128;      // encoder input side, px (crops are resized to it; paper: 256)
-  int feature_size = 8;      // H_f = W_f = D_f of the feature map and volume
-  int enc_channels = 256;    // encoder output channels (paper: 768 from MiDaS DPT)
-  int dim = 256;             // token dimension C = c3d * feature_size
-  int heads = 4;             // attention heads (dim / heads per head; paper: 4 x 64)
-  int blocks = 4;            // 3D reasoning blocks
-  int ffn_mult = 2;          // GEGLU hidden size = ffn_mult * dim
-  int c3d = 32;              // C3d after the reshape
-  int c3d_out = 16;          // channels after the 3D residual block
-  int agg_dim = 32;          // C2d of the aggregation module
-  bool attention = true;     // ablation "without attention layers": false
-  bool aggregation = true;   // ablation "without aggregation": cosine on the raw volumes
-  std::string mask = "3d";   // "3d" (paper), "2d" (mask RGB patches), "none"
-  double mask_ratio = 0.25;  // fraction of voxels (or 2D patches) zeroed
-  double mask_prob = 0.5;    // fraction of training samples that are masked
+  // The image encoder: "cnn" (CnnEncoder's CNN, trained from scratch) or "xfeat" (the pretrained
+  // XFeat backbone of nets/xfeat.h with its published weights: its 64-channel descriptor map at
+  // 1/8 of input_size, average-pooled to feature_size and L2-normalised per cell; needs
+  // enc_channels = 64 and input_size a multiple of 32 with input_size / 8 a power-of-2 multiple
+  // of feature_size, e.g. 256 -> 32 x 32 cells -> 8 x 8).
+  std::string encoder = "cnn";
+  bool freeze_encoder = false;  // encoder weights fixed (no gradient through it)
+  int input_size = 128;         // encoder input side, px (crops are resized to it; paper: 256)
+  int feature_size = 8;         // H_f = W_f = D_f of the feature map and volume
+  int enc_channels = 256;       // encoder output channels (paper: 768 from MiDaS DPT)
+  int dim = 256;                // token dimension C = c3d * feature_size
+  int heads = 4;                // attention heads (dim / heads per head; paper: 4 x 64)
+  int blocks = 4;               // 3D reasoning blocks
+  int ffn_mult = 2;             // GEGLU hidden size = ffn_mult * dim
+  int c3d = 32;                 // C3d after the reshape
+  int c3d_out = 16;             // channels after the 3D residual block
+  int agg_dim = 32;             // C2d of the aggregation module
+  bool attention = true;        // ablation "without attention layers": false
+  bool aggregation = true;      // ablation "without aggregation": cosine on the raw volumes
+  std::string mask = "3d";      // "3d" (paper), "2d" (mask RGB patches), "none"
+  double mask_ratio = 0.25;     // fraction of voxels (or 2D patches) zeroed
+  double mask_prob = 0.5;       // fraction of training samples that are masked
+  // Test-time in-plane turns (inference and validation, not the training loss): the query is
+  // also verified turned about the crop's centre by 360 k / turns degrees, k < turns, each turn's
+  // best hypothesis composed back (R = RotZ(theta_k)^T R'_k) and the best-scoring turn kept, so
+  // that the verifier only has to cover in-plane turns of +-180 / turns degrees (a model trained
+  // with `grop train --inplane-max-deg 45` and turns = 4). 1: the query as it is (the paper).
+  int turns = 1;
 
   void Check() const;  // throws std::invalid_argument with the field
   Json ToJson() const;
   static OursConfig FromJson(const Json& j);  // unknown keys are an error
 };
 
-// Encoder: stride-2 stages of (3x3 conv, BN, ReLU, 3x3 conv, BN, ReLU) from 32 channels doubling
-// to enc_channels, as many as bring input_size down to feature_size.
+// The image encoder, [B, 3, S, S] (normalised crops) -> [B, enc_channels, feature_size,
+// feature_size]. encoder "cnn": stride-2 stages of (3x3 conv, BN, ReLU, 3x3 conv, BN, ReLU) from
+// 32 channels doubling to enc_channels, as many as bring input_size down to feature_size.
+// encoder "xfeat": XFeat's descriptors (nets/xfeat.h; XFeat turns the input grey and
+// instance-normalises it, so the crops' normalisation does not matter), average-pooled to
+// feature_size, L2-normalised per cell and scaled by sqrt(64) = 8 (unit variance per channel on
+// average). The weights come from the shipped ONNX file at construction; a trained model's
+// weights file holds them too (float16, as the rest).
 struct CnnEncoderImpl : torch::nn::Module {
   explicit CnnEncoderImpl(const OursConfig& c);
   torch::Tensor forward(torch::Tensor x);
   torch::nn::Sequential body{nullptr};
+  nets::XFeat xfeat{nullptr};
+  int xfeat_pool = 1;  // average pooling of XFeat's map down to feature_size
+  bool frozen = false;
 };
 TORCH_MODULE(CnnEncoder);
 
@@ -99,6 +122,16 @@ struct OursNetImpl : torch::nn::Module {
   torch::Tensor pos_enc;  // [1, dim, H, W] buffer
 };
 TORCH_MODULE(OursNet);
+
+// The queries [B, 3, S, S] turned in-plane for OursConfig::turns: [turns * B, 3, S, S], turn-major
+// (entry t * B + i is query i turned by TurnDeg(t, turns)). A turn by theta is RotZ(theta) in
+// OpenCV camera axes about the tensor's centre (clockwise on screen for theta > 0, as
+// view_loader.h's RotateInplane): quarter turns are exact permutations, others bilinear with
+// the normalised crops' padding value (-1) outside.
+torch::Tensor TurnQueries(const torch::Tensor& qry, int turns);
+inline double TurnDeg(int t, int turns) {
+  return 360.0 * t / turns;
+}
 
 // 2D sine-cosine positional encoding [1, dim, h, w] (Vaswani et al.; x and y halves).
 torch::Tensor SineCosinePositionalEncoding(int dim, int h, int w);

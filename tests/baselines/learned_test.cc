@@ -167,6 +167,28 @@ TEST(LearnedBaselines, RelPoseStarPoolsTheVolumesToTheDeclaredFeatureSize) {
   }
 }
 
+// encoder=xfeat: the pretrained XFeat of nets/ (its 64-channel cells pooled to feature_size)
+// through a learned stride-2 conv, flattened, not pooled away; XFeat frozen when asked, and the
+// backbone's image encoder is XFeat by implication (FromJson), so the two cannot disagree.
+TEST(LearnedBaselines, TheXFeatEncoderKeepsTheCellLayoutAndTrainsItsAdapter) {
+  PairEncoderConfig p;
+  p.encoder = "xfeat";
+  p.backbone.encoder = "xfeat";
+  p.backbone.input_size = 64;  // XFeat cells 8 x 8 = feature_size, no pooling
+  p.backbone.enc_channels = 64;
+  p.backbone.freeze_encoder = true;
+  EXPECT_EQ(p.FeatureDim(), 2 * kXFeatAdapterChannels * 4 * 4);
+  PairEncoder enc(p);
+  const torch::Tensor f = enc->forward(torch::randn({2, 3, 64, 64}), torch::randn({2, 3, 64, 64}));
+  EXPECT_EQ(f.sizes(), (std::vector<int64_t>{2, p.FeatureDim()}));
+  f.sum().backward();
+  for (const auto& w : enc->OtherParameters()) EXPECT_TRUE(w.grad().defined());
+  for (const auto& w : enc->EncoderParameters()) EXPECT_FALSE(w.grad().defined());
+  Json j = p.ToJson();
+  j["backbone"]["encoder"] = "cnn";
+  EXPECT_EQ(PairEncoderConfig::FromJson(j).backbone.encoder, "xfeat");
+}
+
 TEST(LearnedBaselines, SameSeedSameWeights) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);

@@ -235,3 +235,64 @@ TEST(OursFastVerifier, ScoresAreBitIdenticalWhateverTheThreadCount) {
 
 }  // namespace
 }  // namespace grop::ours
+
+namespace grop::ours {
+namespace {
+
+// TurnQueries' quarter turn is cv::rotate's clockwise quarter turn, and a general turn moves a
+// point as RotZ(theta) moves its camera ray about the tensor's centre (x right, y down).
+TEST(OursTurns, QuarterTurnsAreClockwisePermutationsAndOtherTurnsFollowRotZ) {
+  const torch::Tensor q = torch::randn({2, 3, 16, 16});
+  const torch::Tensor t4 = TurnQueries(q, 4);
+  ASSERT_EQ(t4.sizes(), (std::vector<int64_t>{8, 3, 16, 16}));
+  EXPECT_TRUE(t4.slice(0, 0, 2).equal(q));  // turn 0 is the query itself
+  // Clockwise on screen: the pixel right of the centre goes below it.
+  torch::Tensor dot = -torch::ones({1, 1, 32, 32});
+  dot[0][0][15][24] = 1.0;  // row 15, column 24: right of the centre (15.5, 15.5)
+  const torch::Tensor d4 = TurnQueries(dot, 4);
+  EXPECT_EQ(d4[1][0][24][16].item<float>(), 1.0f);  // quarter turn: (24, 15) -> (16, 24)
+  EXPECT_EQ(d4[2][0][16][7].item<float>(), 1.0f);   // half turn: (24, 15) -> (7, 16)
+  // An eighth turn by bilinear sampling: the brightest pixel is where RotZ(45) sends the dot.
+  const torch::Tensor d8 = TurnQueries(dot, 8)[1][0];
+  const int64_t at = d8.argmax().item<int64_t>();
+  const double th = M_PI / 4, dx = 24 - 15.5, dy = 15 - 15.5;
+  EXPECT_NEAR(at % 32, 15.5 + std::cos(th) * dx - std::sin(th) * dy, 1.0);
+  EXPECT_NEAR(at / 32, 15.5 + std::sin(th) * dx + std::cos(th) * dy, 1.0);
+  // Outside the turned square reads as the crops' padding (-1 in normalised units).
+  EXPECT_EQ(d8[0][0].item<float>(), -1.0f);
+  EXPECT_THROW(OursConfig::FromJson({{"turns", 0}}), std::invalid_argument);
+}
+
+// The pretrained encoder option: XFeat's map pooled to 8 x 8 cells of 64 channels, unit norm x 8
+// per cell; inconsistent sizes are refused by name.
+TEST(OursXFeatEncoder, GivesPooledUnitCellsAndRefusesInconsistentSizes) {
+  OursConfig c;
+  c.encoder = "xfeat";
+  c.input_size = 256;
+  c.enc_channels = 64;
+  c.freeze_encoder = true;
+  c.blocks = 1;
+  c.Check();
+  CnnEncoder enc(c);
+  const torch::Tensor f = enc(torch::randn({2, 3, 256, 256}));
+  EXPECT_EQ(f.sizes(), (std::vector<int64_t>{2, 64, 8, 8}));
+  EXPECT_NEAR(f.norm(2, 1).mean().item<double>(), 8.0, 1e-4);
+  EXPECT_FALSE(f.requires_grad());  // frozen: no graph through XFeat
+  for (const auto& p : enc->parameters()) EXPECT_FALSE(p.requires_grad());
+  OursNet net(c);
+  auto [vr, vq] =
+      net->Volumes(torch::randn({1, 3, 256, 256}), torch::randn({1, 3, 256, 256}), false);
+  EXPECT_EQ(vr.sizes(), (std::vector<int64_t>{1, 16, 8, 8, 8}));
+  OursConfig bad = c;
+  bad.enc_channels = 256;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+  bad = c;
+  bad.input_size = 200;
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+  bad = c;
+  bad.encoder = "midas";
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace grop::ours

@@ -145,7 +145,12 @@ TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
        std::vector<Case>{{"relpose", "nope=1", "no option \"nope\""},
                          {"regress", "hidden=abc", "bad value for net.hidden"},
                          {"ours", "attention=maybe", "bad value for net.attention"},
-                         {"ours", "dim=100", "dim must equal c3d * feature_size"}}) {
+                         {"ours", "dim=100", "dim must equal c3d * feature_size"},
+                         // relpose: `encoder` is net.encoder (the shallowest), so its backbone's
+                         // is reached by its dotted path.
+                         {"relpose", "encoder=midas", "encoder must be cnn, ours or xfeat"},
+                         {"relpose", "backbone.encoder=midas", "encoder must be cnn or xfeat"},
+                         {"ours", "encoder=xfeat", "enc_channels must be 64"}}) {
     std::vector<std::string> args = Train(c.method, "bad");
     args.insert(args.end(), {"--set", c.set});
     const auto r = RunGrop(args);

@@ -45,5 +45,39 @@ TEST(LearnData, ValidationTurnsEveryQueryByAFixedAngle) {
   EXPECT_GT(turned_pairs, static_cast<int>(list.pairs.size()) * 9 / 10);
 }
 
+// Training turns every query (inplane_prob 1) by at most inplane_max_deg; the turns spread over
+// that range, and validation still turns by U(-180, 180) whatever the training bound.
+TEST(LearnData, TrainingTurnsStayWithinTheirBound) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  d.inplane_prob = 1.0;
+  d.inplane_max_deg = 45.0;
+  d.background_prob = 0.0;
+  std::vector<size_t> all(list.pairs.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  double largest = 0;
+  for (int epoch = 0; epoch < 4; ++epoch) {
+    const learn::Batch b = learn::PairData(list, d).Make(all, epoch);
+    for (size_t i = 0; i < all.size(); ++i) {
+      const Mat3 z = learn::TensorToRotation(b.R_gt[i]) * list.pairs[i].R_gt.transpose();
+      EXPECT_NEAR(z(2, 2), 1.0, 1e-5) << i;
+      const double theta = std::abs(DegFromRad(std::atan2(z(1, 0), z(0, 0))));
+      EXPECT_LE(theta, 45.0 + 1e-3) << i;
+      largest = std::max(largest, theta);
+    }
+  }
+  EXPECT_GT(largest, 30.0);
+  const learn::Batch v = Validation(list, true);
+  double val_largest = 0;
+  for (size_t i = 0; i < list.pairs.size(); ++i) {
+    const Mat3 z = learn::TensorToRotation(v.R_gt[i]) * list.pairs[i].R_gt.transpose();
+    val_largest = std::max(val_largest, std::abs(DegFromRad(std::atan2(z(1, 0), z(0, 0)))));
+  }
+  EXPECT_GT(val_largest, 45.0);
+}
+
 }  // namespace
 }  // namespace grop
