@@ -111,6 +111,11 @@ if(GROP_BUILD_BENCHMARKS)
                                                   benchmark::benchmark)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
+  add_executable(grop_xfeat_matching_bench baselines/xfeat_matching_bench.cc
+                                           baselines/rendered_views.cc)
+  target_include_directories(grop_xfeat_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(grop_xfeat_matching_bench PRIVATE grop_xfeat_baselines grop_renderers
+                                                          benchmark::benchmark)
   add_executable(grop_nets_bench nets/nets_bench.cc)
   target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
 endif()

@@ -267,7 +267,11 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
     const Mat3 gt = learn::TensorToRotation(batch.R_gt[i]);
     if (DegFromRad(RotationAngle(gt)) >= train_.max_gt_deg) keep[i] = 0;
     Rng rng(train_.seed, "ours/train/" + std::to_string(batch.step) + "/" + batch.pair_ids[i]);
-    const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m), train_, rng);
+    std::vector<Mat3> peers;
+    if (train_.peer_fraction > 0)
+      for (int64_t j = 0; j < b; ++j)
+        if (j != i) peers.push_back(learn::TensorToRotation(batch.R_gt[j]));
+    const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m), train_, rng, peers);
     hyps.insert(hyps.end(), h.begin(), h.end());
   }
   const torch::Tensor rots = learn::RotationsToTensor(hyps).view({b, m, 3, 3});
@@ -310,7 +314,8 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
   return out;
 }
 
-std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng) {
+std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng,
+                                     const std::vector<Mat3>& peers) {
   std::vector<Mat3> h;
   h.reserve(m);
   h.push_back(gt);
@@ -318,6 +323,11 @@ std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfi
   if (near > 0) {
     const std::vector<Mat3> n = RotationsNear(gt, near, t.near_deg, rng);
     h.insert(h.end(), n.begin(), n.end());
+  }
+  const int peer = peers.empty() ? 0 : static_cast<int>(std::lround(t.peer_fraction * (m - 1)));
+  for (int i = 0; i < peer && static_cast<int>(h.size()) < m; ++i) {
+    const Mat3& p = peers[rng.Below(peers.size())];
+    h.push_back(RotationsNear(p, 1, t.near_deg, rng).front());
   }
   while (static_cast<int>(h.size()) < m) h.push_back(RandomRotation(rng));
   return h;
@@ -331,6 +341,7 @@ Json OursTrainConfig::ToJson() const {
           {"max_gt_deg", max_gt_deg},
           {"near_fraction", near_fraction},
           {"near_deg", near_deg},
+          {"peer_fraction", peer_fraction},
           {"seed", seed}};
 }
 
@@ -352,6 +363,8 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
       o.near_fraction = it->get<double>();
     else if (k == "near_deg")
       o.near_deg = it->get<double>();
+    else if (k == "peer_fraction")
+      o.peer_fraction = it->get<double>();
     else if (k == "seed")
       o.seed = it->get<uint64_t>();
     else
@@ -361,6 +374,8 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
   if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
   if (!(o.near_fraction >= 0 && o.near_fraction <= 1))
     throw std::invalid_argument("near_fraction must be in [0, 1]");
+  if (!(o.peer_fraction >= 0 && o.peer_fraction <= 1 && o.near_fraction + o.peer_fraction <= 1))
+    throw std::invalid_argument("peer_fraction must be in [0, 1 - near_fraction]");
   if (!(o.near_deg > 0 && o.near_deg <= 180))
     throw std::invalid_argument("near_deg must be in (0, 180]");
   return o;

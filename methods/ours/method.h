@@ -70,15 +70,23 @@ struct OursTrainConfig {
   // positive_deg count as positives, as any hypothesis does.
   double near_fraction = 0.0;
   double near_deg = 45.0;
+  // Negatives from the ground truths' own distribution (default off): this share of a pair's
+  // hypotheses is drawn within near_deg of the ground truth of another pair of the batch, so
+  // that a prior over rotations (the ground truths sit near the identity: view pairs under 90
+  // degrees) no longer separates the ground truth from its negatives; only the images do.
+  double peer_fraction = 0.0;
   uint64_t seed = 0;
   Json ToJson() const;
   static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
 };
 
 // The m training hypotheses of one pair: the ground truth first, then round(near_fraction *
-// (m - 1)) within near_deg of it, then uniform random rotations. With near_fraction 0 this is the
-// ground truth and m - 1 uniform draws from rng, as the shipped weights were trained.
-std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng);
+// (m - 1)) within near_deg of it, then round(peer_fraction * (m - 1)) each within near_deg of a
+// random one of `peers` (the batch's other ground truths; none when empty), then uniform random
+// rotations. With both fractions 0 this is the ground truth and m - 1 uniform draws from rng, as
+// the shipped weights were trained.
+std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng,
+                                     const std::vector<Mat3>& peers = {});
 
 // config.json's "model" for `ours`: {"method": "ours", "net": ..., "objective": ...}.
 Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective);

@@ -6,6 +6,7 @@
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
 #include "methods/ours/fast_verify.h"
+#include "methods/ours/method.h"
 #include "methods/ours/model.h"
 
 namespace {
@@ -78,6 +79,59 @@ BENCHMARK(BM_OursScore)
 // aggregation=false, naive (rotate + normalise + cosine) and fast.
 BENCHMARK(BM_OursRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OursFastRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::kMillisecond);
+
+// Training throughput: one optimisation step of `grop train --method ours` (Loss with its
+// hypotheses, backward, AdamW) on a batch of 8 random pairs, the shipped training sizes
+// (blocks=2); range(0) hypotheses per pair, range(1) the encoder (0: the CNN from scratch at
+// 128 px, 1: XFeat frozen at 256 px, the encoder=xfeat recipe), 2 LibTorch threads.
+// items_per_second = training pairs per second; the counter `hyps_per_pair` says what each saw.
+void BM_OursTrainStep(benchmark::State& state) {
+  torch::manual_seed(0);
+  torch::set_num_threads(2);
+  OursConfig c;
+  c.blocks = 2;
+  if (state.range(1) == 1) {
+    c.encoder = "xfeat";
+    c.freeze_encoder = true;
+    c.input_size = 256;
+    c.enc_channels = 64;
+  }
+  grop::ours::OursTrainConfig t;
+  t.train_hypotheses = static_cast<int>(state.range(0));
+  t.max_gt_deg = 180;
+  grop::ours::OursLearned model(c, t);
+  model.module().train();
+  std::vector<torch::Tensor> params;
+  for (auto& p : model.module().parameters())
+    if (p.requires_grad()) params.push_back(p);
+  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(3e-4));
+  grop::learn::Batch b;
+  const int64_t n = 8, s = c.input_size;
+  b.ref = torch::randn({n, 3, s, s});
+  b.qry = torch::randn({n, 3, s, s});
+  grop::Rng rng(0, "bench");
+  std::vector<grop::Mat3> gts;
+  for (int64_t i = 0; i < n; ++i) {
+    gts.push_back(grop::RandomRotation(rng));
+    b.pair_ids.push_back("p" + std::to_string(i));
+  }
+  b.R_gt = grop::learn::RotationsToTensor(gts);
+  for (auto _ : state) {
+    opt.zero_grad();
+    torch::Tensor loss = model.Loss(b);
+    loss.backward();
+    opt.step();
+    ++b.step;
+  }
+  state.SetItemsProcessed(n * state.iterations());
+  state.counters["hyps_per_pair"] = static_cast<double>(state.range(0));
+}
+BENCHMARK(BM_OursTrainStep)
+    ->Args({256, 0})
+    ->Args({256, 1})
+    ->Args({1024, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -367,3 +367,35 @@ TEST(OursWeights, ATruncatedFileIsAClearError) {
 
 }  // namespace
 }  // namespace grop::ours
+
+namespace grop::ours {
+namespace {
+
+// peer_fraction draws that share of the negatives near the batch's other ground truths (within
+// near_deg), the rest uniform; without peers it is the plain uniform draw.
+TEST(OursObjective, PeerNegativesLieNearTheOtherGroundTruths) {
+  OursTrainConfig t;
+  t.peer_fraction = 0.5;
+  t.near_deg = 20;
+  Rng rng(1, "peers");
+  const Mat3 gt = RotX(0.3);
+  const std::vector<Mat3> peers = {RotY(1.0), RotZ(2.0) * RotX(0.5)};
+  const std::vector<Mat3> h = TrainingHypotheses(gt, 65, t, rng, peers);
+  ASSERT_EQ(h.size(), 65u);
+  EXPECT_EQ(h[0], gt);
+  for (int i = 1; i <= 32; ++i) {
+    double nearest = 1e9;
+    for (const Mat3& p : peers) nearest = std::min(nearest, GeodesicAngleDeg(h[i], p));
+    EXPECT_LE(nearest, 20.0 + 1e-9) << i;
+  }
+  Rng a(1, "peers"), b(1, "peers");
+  OursTrainConfig plain;
+  EXPECT_EQ(TrainingHypotheses(gt, 16, plain, a), TrainingHypotheses(gt, 16, t, b, {}));
+  OursTrainConfig bad;
+  bad.near_fraction = 0.6;
+  bad.peer_fraction = 0.6;
+  EXPECT_THROW(OursTrainConfig::FromJson(bad.ToJson()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace grop::ours
