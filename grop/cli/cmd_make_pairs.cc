@@ -88,7 +88,7 @@ void WriteRequested(const PairList& list, const MakePairsArgs& a) {
 
 // GROP-Synth: renders (or reuses) the split, then the Objaverse rules. With no --out (the
 // default benchmark), writes the test list, its jitter variants, the mini list and its variants,
-// and the sanity list (self pairs only) into pairs/lists/.
+// and the sanity list (self pairs only) and its mini subset into pairs/lists/.
 int RunSynth(const MakePairsArgs& a) {
   pairs::SynthOptions so;
   so.cache = a.cache;
@@ -133,8 +133,14 @@ int RunSynth(const MakePairsArgs& a) {
   }
   const fs::path dir = kDefaultLists;
   const fs::path sanity = dir / (std::string(kSanityName) + ".json");
+  // The sanity list and its mini subset (4 pairs of every object, as the mini list).
+  auto write_sanity = [&](const PairList& s) {
+    Write(s, sanity);
+    Write(pairs::SubsetPerObject(s, kMiniPerObject, a.seed, std::string(kSanityName) + "-mini"),
+          dir / (std::string(kSanityName) + "-mini.json"));
+  };
   if (a.self_pairs_only) {
-    Write(list, sanity);
+    write_sanity(list);
     return 0;
   }
   const fs::path full = dir / "grop-synth-test.json", mini = dir / "grop-synth-mini.json";
@@ -146,7 +152,7 @@ int RunSynth(const MakePairsArgs& a) {
     for (double level : kDefaultLevels)
       Write(pairs::JitterVariant(*base, level), LevelPath(path, level));
   }
-  Write(make(true, kSanityName), sanity);
+  write_sanity(make(true, kSanityName));
   return 0;
 }
 
