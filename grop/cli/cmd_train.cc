@@ -1,23 +1,89 @@
 // grop train --method ours|relpose|regress --pairs TRAIN.json --out DIR [...]
 #include <algorithm>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <set>
+#include <sstream>
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
 #include "grop/cli/commands.h"
 #include "grop/error.h"
+#include "grop/files.h"
 #include "grop/learn/trainer.h"
 #include "grop/pair_list.h"
 #include "methods/ours/method.h"
+#include "reports/plots.h"
 #include "torch/cuda.h"
 
 namespace grop::cli {
 
 namespace {
+
+namespace fs = std::filesystem;
+
+// The learning curve of a training folder, read from its train.log (which a resumed run appends
+// to): validation Acc@30 against the global step, with the identity's floor; written as
+// validation.csv and plotted as validation.svg / .png (gnuplot; skipped with a note without it).
+void WriteValidationCurve(const fs::path& out) {
+  std::ifstream log(out / "train.log");
+  std::string line;
+  double floor = -1;
+  int64_t global = 0;
+  std::vector<std::pair<int64_t, double>> points;
+  while (std::getline(log, line)) {
+    std::istringstream in(line);
+    std::string w1, w2, w3;
+    in >> w1;
+    if (w1 == "validation") {
+      in >> w2 >> w3 >> w3 >> floor;  // "validation floor: identity val_acc30 F"
+      continue;
+    }
+    if (w1 != "epoch") continue;
+    int64_t epoch = 0;
+    in >> epoch >> w2;
+    if (w2 == "step") {  // "epoch E step S/N loss ..."
+      char slash = 0;
+      int64_t step = 0, steps = 0;
+      in >> step >> slash >> steps;
+      global = (epoch - 1) * steps + step;
+    } else if (w2 == "val_acc30") {
+      double acc = 0;
+      in >> acc;
+      points.emplace_back(global, acc);
+    }
+  }
+  if (points.empty()) return;
+  std::ostringstream csv;
+  csv << "step,val_acc30,identity_acc30\n";
+  for (const auto& [step, acc] : points) csv << step << "," << acc << "," << floor << "\n";
+  WriteFileAtomic(out / "validation.csv", csv.str());
+  reports::PlotSpec plot;
+  plot.name = "validation";
+  plot.title = "validation Acc@30 (held-out training objects)";
+  plot.xlabel = "training step";
+  plot.ylabel = "Acc@30 (%)";
+  plot.xmax = static_cast<double>(points.back().first) * 1.05 + 1;
+  double top = floor;
+  reports::PlotSeries model{"model", 0, reports::PlotSeries::kLinesPoints, {}};
+  for (const auto& [step, acc] : points) {
+    model.points.push_back({static_cast<double>(step), acc, 0, 0});
+    top = std::max(top, acc);
+  }
+  plot.ymax = std::min(100.0, std::max(10.0, top * 1.25));
+  plot.series.push_back(model);
+  if (floor >= 0)
+    plot.series.push_back(
+        {"identity", 1, reports::PlotSeries::kLines, {{0, floor, 0, 0}, {plot.xmax, floor, 0, 0}}});
+  try {
+    reports::RenderPlot(plot, out);
+  } catch (const IoError& e) {
+    std::cerr << "grop train: no validation plot (" << e.what() << ")\n";
+  }
+}
 
 struct TrainArgs {
   std::string method = "ours", pairs, out, backgrounds;
@@ -192,6 +258,7 @@ int RunTrain(TrainArgs a) {
             << val_objects << " held-out training objects"
             << (d.inplane_all ? " (each query turned in-plane, as in the test lists)" : "") << "\n";
   const auto s = learn::Train(*model, train, val, a.train);
+  WriteValidationCurve(a.train.out);
   std::cout << "trained " << s.epochs_done << " epochs; best validation Acc@30 " << s.best_val_acc30
             << "% at epoch " << s.best_epoch << "; weights in "
             << (a.train.out / "weights.pt").string() << "\n";

@@ -76,6 +76,12 @@ TEST_F(TrainCli, EveryLearnedMethodTrainsAndItsWeightsRun) {
     EXPECT_EQ(config["data"]["val_inplane"], true);
     EXPECT_EQ(
         ReadFile(tmp / method / "train.log").rfind("validation floor: identity val_acc30 ", 0), 0u);
+    // The learning curve: one row per validation, at its global step, with the floor.
+    const std::string curve = ReadFile(tmp / method / "validation.csv");
+    EXPECT_EQ(curve.rfind("step,val_acc30,identity_acc30\n", 0), 0u) << curve;
+    EXPECT_EQ(std::count(curve.begin(), curve.end(), '\n'),
+              1 + config["train"]["epochs"].get<int>())
+        << curve;
     std::vector<std::string> run = {"run",
                                     "--method",
                                     method,
