@@ -17,35 +17,14 @@ namespace {
 using grop::testing::AxisAngleDeg;
 using grop::testing::RenderedObject;
 
-Mat3 CropK(double f, double cx, double cy) {
-  Mat3 K = Mat3::Identity();
-  K(0, 0) = K(1, 1) = f;
-  K(0, 2) = cx;
-  K(1, 2) = cy;
-  return K;
-}
-
-struct Scene {
-  PairInput pair;
-  Mat3 R_gt;
-};
+using grop::testing::CropK;
+using Scene = grop::testing::RenderedScene;
 
 // A procedural test object (rendered_views.h) seen at two poses `angle_deg` apart, about a
-// tilted axis through its centre, with different crop intrinsics for the two views. The object
-// (largest side 1) is 2 units away and fills most of the crop, as the benchmark's crops do.
+// tilted axis through its centre, with different crop intrinsics for the two views.
 Scene MakeScene(const RenderedObject& object, const std::string& id, double angle_deg,
                 const Vec3& axis = Vec3(0.3, 1.0, 0.2)) {
-  Scene s;
-  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
-  const Mat3 R_query = AxisAngleDeg(axis, angle_deg) * R_ref;
-  const Vec3 t(0, 0, 2.0);
-  s.pair.pair_id = id;
-  s.pair.reference.K_crop = CropK(380, 127.5, 127.5);
-  s.pair.query.K_crop = CropK(400, 125.0, 129.0);
-  s.pair.reference.crop = object.View(s.pair.reference.K_crop, R_ref, t, 256);
-  s.pair.query.crop = object.View(s.pair.query.K_crop, R_query, t, 256);
-  s.R_gt = R_query * R_ref.transpose();
-  return s;
+  return grop::testing::MakeRenderedScene(object, id, angle_deg, axis);
 }
 
 Scene MakeScene(int64_t object, double angle_deg) {

@@ -102,4 +102,28 @@ Mat3 AxisAngleDeg(const Vec3& axis, double deg) {
   return Eigen::AngleAxisd(RadFromDeg(deg), axis.normalized()).toRotationMatrix();
 }
 
+Mat3 CropK(double f, double cx, double cy) {
+  Mat3 K = Mat3::Identity();
+  K(0, 0) = K(1, 1) = f;
+  K(0, 2) = cx;
+  K(1, 2) = cy;
+  return K;
+}
+
+RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string& id,
+                                double angle_deg, const Vec3& axis, double roll_deg,
+                                const Mat3& K_query) {
+  RenderedScene s;
+  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
+  const Mat3 R_query = RotZ(RadFromDeg(roll_deg)) * AxisAngleDeg(axis, angle_deg) * R_ref;
+  const Vec3 t(0, 0, 2.0);
+  s.pair.pair_id = id;
+  s.pair.reference.K_crop = CropK(380, 127.5, 127.5);
+  s.pair.query.K_crop = K_query;
+  s.pair.reference.crop = object.View(s.pair.reference.K_crop, R_ref, t, 256);
+  s.pair.query.crop = object.View(s.pair.query.K_crop, R_query, t, 256);
+  s.R_gt = R_query * R_ref.transpose();
+  return s;
+}
+
 }  // namespace grop::testing

@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <string>
 
+#include "grop/method.h"
 #include "grop/rotation.h"
 #include "renderers/renderer.h"
 
@@ -37,5 +39,22 @@ class RenderedObject {
 
 // Rotation of `deg` degrees about `axis` (normalised here).
 Mat3 AxisAngleDeg(const Vec3& axis, double deg);
+
+// Intrinsics of a crop: focal f, principal point (cx, cy), pixels.
+Mat3 CropK(double f, double cx, double cy);
+
+// A pair of views of a rendered object for the correspondence baselines' tests and benchmarks:
+// the reference at R_ref = RotX(-0.5) RotY(0.4), 2 units away (the object fills most of the 256 px
+// crop, as the benchmark's crops do), the query `angle_deg` further about `axis` through the
+// object's centre, then rolled by `roll_deg` about its optical axis; reference intrinsics
+// CropK(380, 127.5, 127.5), the query's `K_query`. R_gt = R_query R_ref^T.
+struct RenderedScene {
+  PairInput pair;
+  Mat3 R_gt;
+};
+RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string& id,
+                                double angle_deg, const Vec3& axis = Vec3(0.3, 1.0, 0.2),
+                                double roll_deg = 0.0,
+                                const Mat3& K_query = CropK(400, 125.0, 129.0));
 
 }  // namespace grop::testing

@@ -22,17 +22,9 @@ namespace {
 // matching_bench.cc measures `sparse` and `dense`.
 PairInput MakePair() {
   const testing::RenderedObject object(4);
-  Mat3 K = Mat3::Identity();
-  K(0, 0) = K(1, 1) = 380;
-  K(0, 2) = K(1, 2) = 127.5;
-  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
-  const Mat3 R_query = testing::AxisAngleDeg(Vec3(0.3, 1.0, 0.2), 20.0) * R_ref;
-  PairInput p;
-  p.pair_id = "bench";
-  p.reference.K_crop = p.query.K_crop = K;
-  p.reference.crop = object.View(K, R_ref, Vec3(0, 0, 2.0), 256);
-  p.query.crop = object.View(K, R_query, Vec3(0, 0, 2.0), 256);
-  return p;
+  return testing::MakeRenderedScene(object, "bench", 20.0, Vec3(0.3, 1.0, 0.2), 0.0,
+                                    testing::CropK(380, 127.5, 127.5))
+      .pair;
 }
 
 const PairInput& Pair() {

@@ -20,13 +20,8 @@ namespace fs = std::filesystem;
 using grop::testing::AxisAngleDeg;
 using grop::testing::RenderedObject;
 
-Mat3 CropK(double f, double cx, double cy) {
-  Mat3 K = Mat3::Identity();
-  K(0, 0) = K(1, 1) = f;
-  K(0, 2) = cx;
-  K(1, 2) = cy;
-  return K;
-}
+using grop::testing::CropK;
+using Scene = grop::testing::RenderedScene;
 
 MethodInfo Info(const std::string& mode) {
   return mode == "dense" ? XFeatDenseMethodInfo() : XFeatLgMethodInfo();
@@ -46,26 +41,12 @@ XFeatMatcher Matcher(const std::string& mode, int turns) {
   return XFeatMatcher(XFeatMatchOptionsFrom(o, mode));
 }
 
-struct Scene {
-  PairInput pair;
-  Mat3 R_gt;
-};
-
-// As matching_test.cc: a procedural test object (with fine texture detail) at two poses
-// `angle_deg` apart about a tilted axis, different crop intrinsics for the two views.
+// As matching_test.cc (rendered_views.h), the query's principal point at the crop's centre, about
+// which the query turns are made.
 Scene MakeScene(const RenderedObject& object, const std::string& id, double angle_deg,
                 const Vec3& axis = Vec3(0.3, 1.0, 0.2), double roll_deg = 0.0) {
-  Scene s;
-  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
-  const Mat3 R_query = RotZ(roll_deg * M_PI / 180.0) * AxisAngleDeg(axis, angle_deg) * R_ref;
-  const Vec3 t(0, 0, 2.0);
-  s.pair.pair_id = id;
-  s.pair.reference.K_crop = CropK(380, 127.5, 127.5);
-  s.pair.query.K_crop = CropK(400, 127.5, 127.5);
-  s.pair.reference.crop = object.View(s.pair.reference.K_crop, R_ref, t, 256);
-  s.pair.query.crop = object.View(s.pair.query.K_crop, R_query, t, 256);
-  s.R_gt = R_query * R_ref.transpose();
-  return s;
+  return grop::testing::MakeRenderedScene(object, id, angle_deg, axis, roll_deg,
+                                          CropK(400, 127.5, 127.5));
 }
 
 class XFeatMethodTest : public ::testing::TestWithParam<std::string> {};
