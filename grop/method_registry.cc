@@ -76,7 +76,17 @@ Options MethodRegistry::MakeOptions(const std::string& name, const std::vector<s
 
 std::unique_ptr<Method> MethodRegistry::Create(const std::string& name,
                                                const Options& options) const {
-  std::unique_ptr<Method> m = Get(name).factory(options);
+  std::unique_ptr<Method> m;
+  try {
+    m = Get(name).factory(options);
+  } catch (const FormatError& e) {
+    // A method's files come from its options (weights, networks): a file that is not what the
+    // method needs (another network's, truncated, a tensor of the wrong shape) is a bad value
+    // given by the user, refused before any pair runs or anything is written.
+    throw UsageError(std::string("method '") + name + "': " + e.what());
+  } catch (const IoError& e) {
+    throw UsageError(std::string("method '") + name + "': " + e.what());
+  }
   if (!m) throw std::runtime_error("method '" + name + "': its factory returned no instance");
   return m;
 }

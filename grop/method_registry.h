@@ -48,6 +48,8 @@ class MethodRegistry {
   Options MakeOptions(const std::string& name, const std::vector<std::string>& sets,
                       const Json* options_file) const;
   // One new instance; the factory's exceptions pass through.
+  // A FormatError or IoError of the factory (a weights file of another network, truncated, with
+  // a tensor of the wrong shape) becomes a UsageError naming the method: `grop` exits 2.
   std::unique_ptr<Method> Create(const std::string& name, const Options& options) const;
 
   // Used by the plugin loader: entries registered from now on carry this source.

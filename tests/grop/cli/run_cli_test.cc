@@ -1,7 +1,9 @@
 // End-to-end tests of `grop run`, `grop methods` and `grop merge`: exit codes, SIGKILL and
 // SIGINT with --resume, shards and merge.
 #include <gtest/gtest.h>
+
 #include <signal.h>
+#include <fstream>
 
 #include <chrono>
 #include <thread>
@@ -78,6 +80,54 @@ TEST_F(RunCli, UsageErrorsExitTwoWithOneLine) {
   r = RunGrop(Run("r.csv", {"--method", "identity"}));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+}
+
+// A method's weights file that is not what it needs (another network's, truncated ONNX or
+// LibTorch, a tensor of the wrong shape) is one line naming the file and what is wrong, exit 2,
+// before anything is written.
+TEST_F(RunCli, BadWeightsFilesExitTwoNamingTheFileAndWriteNothing) {
+  const std::string src = GROP_SOURCE_DIR;
+  const std::string lg = src + "/nets/weights/lighterglue_L3.onnx";
+  std::string onnx;
+  {
+    std::ifstream in(src + "/nets/weights/xfeat.onnx", std::ios::binary);
+    onnx.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  WriteText(tmp / "cut.onnx", onnx.substr(0, onnx.size() / 3));
+  // A regress training's weights cut short, with its config.json beside them.
+  std::filesystem::create_directories(tmp / "regress");
+  std::filesystem::copy_file(src + "/methods/weights/regress-grop-synth/config.json",
+                             tmp / "regress" / "config.json");
+  std::string pt;
+  {
+    std::ifstream in(src + "/methods/weights/regress-grop-synth/weights.pt", std::ios::binary);
+    pt.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  WriteText(tmp / "regress" / "weights.pt", pt.substr(0, pt.size() / 2));
+  struct Case {
+    std::vector<std::string> extra;
+    std::string file, want;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{"--method", "xfeat-lg", "--set", "xfeat_weights=" + lg}, lg, "Conv nodes"},
+           {{"--method", "xfeat-lg", "--set", "lighterglue_weights=" + (tmp / "cut.onnx").string()},
+            (tmp / "cut.onnx").string(),
+            "not a complete ONNX model"},
+           {{"--method", "xfeat-dense", "--set", "xfeat_weights=" + (tmp / "cut.onnx").string()},
+            (tmp / "cut.onnx").string(),
+            "not a complete ONNX model"},
+           {{"--method", "regress", "--set",
+             "weights=" + (tmp / "regress" / "weights.pt").string()},
+            (tmp / "regress" / "weights.pt").string(),
+            ""}}) {
+    const auto r = RunGrop(Run("w.csv", c.extra));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.file), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(tmp / "w.csv"));
+    EXPECT_FALSE(std::filesystem::exists(tmp / "w.json"));
+  }
 }
 
 TEST_F(RunCli, MethodsListsOptionsWithTypesDefaultsAndHelp) {
