@@ -3,6 +3,9 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+// OpenBLAS's thread count, when OpenBLAS is the BLAS LibTorch links (libopenblas0-pthread).
+extern "C" void openblas_set_num_threads(int) __attribute__((weak));
+
 namespace grop::learn {
 
 torch::Tensor CropToTensor(const cv::Mat& rgb, int out) {
@@ -41,6 +44,12 @@ Mat3 TensorToRotation(const torch::Tensor& r) {
 int SetTorchThreads(int n) {
   const int old = torch::get_num_threads();
   torch::set_num_threads(std::max(1, n));
+  // Debian's LibTorch does not pass its thread count on to OpenBLAS, whose own pool then runs
+  // every sgemm on all cores and spins in sched_yield between them: measured with
+  // grop_xfeat_matching_bench, xfeat-lg on 2 instances x 1 thread gave 3.5 pairs/s with OpenBLAS
+  // at its default against 9.8 with one OpenBLAS thread each (a third of its time in the
+  // kernel's scheduler, perf). Weak: absent with the reference BLAS, then nothing to set.
+  if (openblas_set_num_threads) openblas_set_num_threads(std::max(1, n));
   return old;
 }
 

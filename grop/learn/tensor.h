@@ -20,7 +20,8 @@ torch::Tensor CropToTensor(const cv::Mat& rgb, int out);
 torch::Tensor RotationsToTensor(const std::vector<Mat3>& rs);
 Mat3 TensorToRotation(const torch::Tensor& r);  // [3, 3]
 
-// Sets LibTorch's intra-op threads (at least 1) and returns the previous count.
+// Sets LibTorch's intra-op threads (at least 1), and OpenBLAS's to the same when it is the BLAS,
+// and returns the previous count.
 int SetTorchThreads(int n);
 
 }  // namespace grop::learn
