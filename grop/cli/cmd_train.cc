@@ -96,6 +96,7 @@ struct TrainArgs {
   std::string device = "cpu";
   double inplane_prob = 0.5;       // training queries turned in-plane (PROTOCOL.md: half of them)
   double inplane_max_deg = 180.0;  // by U(-max, max) degrees
+  double shared_turn_prob = 0.0;   // both views turned by one shared angle
 };
 
 // Whether validation turns each query in-plane (DataOptions::inplane_all): "auto" follows the
@@ -237,6 +238,7 @@ int RunTrain(TrainArgs a) {
   d.threads = a.loader_threads;
   d.inplane_prob = a.inplane_prob;
   d.inplane_max_deg = a.inplane_max_deg;
+  d.shared_turn_prob = a.shared_turn_prob;
   learn::PairData train(train_list, d);
   d.augment = false;
   d.inplane_all = ValidationTurnsQueries(a.val_inplane, list);
@@ -253,6 +255,8 @@ int RunTrain(TrainArgs a) {
                   {"val_inplane", d.inplane_all},
                   {"backgrounds", a.backgrounds.empty() ? "procedural noise" : a.backgrounds},
                   {"loader_threads", a.loader_threads}};
+  // Recorded only when used, so that runs made before it existed still resume (their key).
+  if (d.shared_turn_prob > 0) a.train.data["shared_turn_prob"] = d.shared_turn_prob;
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
             << val_objects << " held-out training objects"
@@ -323,6 +327,11 @@ Command AddTrainCommand(CLI::App& app) {
                   "the test lists do)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 180.0));
+  sub->add_option("--shared-turn-prob", a->shared_turn_prob,
+                  "Share of training pairs whose two views are both turned by one shared angle "
+                  "U(-180, 180), the ground truth conjugated (absolute orientation uninformative)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")
       ->capture_default_str()
       ->check(CLI::IsMember({"cpu", "cuda"}));

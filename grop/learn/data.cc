@@ -124,6 +124,14 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
   const Pair& p = list_.pairs[index];
   Rng rng(o_.seed, "aug/" + std::to_string(epoch) + "/" + p.id);
   Mat3 gt = p.R_gt;
+  // A shared turn of both views (shared_turn_prob; its own stream, so that the other draws stay
+  // as they were): both cameras rolled by phi, R_gt conjugated.
+  double phi = 0;
+  if (o_.augment && o_.shared_turn_prob > 0) {
+    Rng srng(o_.seed, "aug-shared/" + std::to_string(epoch) + "/" + p.id);
+    if (srng.Uniform() < o_.shared_turn_prob) phi = srng.Uniform(-180.0, 180.0);
+  }
+  if (phi != 0) gt = RotZ(RadFromDeg(phi)) * gt * RotZ(RadFromDeg(-phi));
   for (int role = 0; role < 2; ++role) {
     const PairView& v = role == 0 ? p.reference : p.query;
     RawView raw = LoadRaw(root_, v);
@@ -142,6 +150,16 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     if (v.inplane_deg != 0) {  // the list's own in-plane rotation (test-style lists)
       img = RotateInplane(img, v.K, v.inplane_deg, cv::INTER_LINEAR);
     }
+    if (phi != 0) {
+      img = RotateInplane(img, v.K, phi, cv::INTER_LINEAR);
+      std::optional<Box> mb;
+      if (!raw.mask.empty()) {
+        cv::Mat m = raw.mask;
+        if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
+        mb = MaskBoundingBox(RotateInplane(m, v.K, phi, cv::INTER_NEAREST));
+      }
+      box = SquareBox(mb ? *mb : RotatedBox(box, v.K, phi), img.cols, img.rows);
+    }
     // (The draw for the reference is skipped: training draws stay as they always were.)
     const bool turn = role == 1 && (o_.augment ? rng.Uniform() < o_.inplane_prob : o_.inplane_all);
     if (turn) {
@@ -153,6 +171,7 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
       if (!raw.mask.empty()) {
         cv::Mat m = raw.mask;
         if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
+        if (phi != 0) m = RotateInplane(m, v.K, phi, cv::INTER_NEAREST);
         mb = MaskBoundingBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
       }
       const Box object = mb ? *mb : RotatedBox(box, v.K, theta);

@@ -28,6 +28,11 @@ struct DataOptions {
   // Training turns are drawn from U(-inplane_max_deg, inplane_max_deg) (PROTOCOL.md: 180); a
   // method that handles large turns at test time (`ours --set turns=4`) trains on +-45.
   double inplane_max_deg = 180.0;
+  // With this probability both views are turned by one shared angle phi ~ U(-180, 180) (both
+  // cameras rolled, R_gt becoming RotZ(phi) R_gt RotZ(phi)^T) before the query's own turn, so that
+  // the views' absolute orientation (an "upright" pose of the training objects) carries no
+  // information; only the relative turn does. 0 (default): as PROTOCOL.md.
+  double shared_turn_prob = 0.0;
   double background_prob = 0.5;
   std::string backgrounds;  // folder of images, or "" for procedural noise
   uint64_t seed = 0;

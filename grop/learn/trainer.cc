@@ -173,7 +173,29 @@ Json ResumeKey(const Json& model, const Json& train, const Json& data) {
 
 // The differences between the run in OUT and the one asked for, one "path: was A, now B" per
 // line (nlohmann's JSON Patch diff gives the paths); empty when --resume may continue.
+// Options added after a run was made compare at the value that run had (its stored key or
+// config.json predates them): the data's inplane_max_deg (180) and shared_turn_prob (0), the
+// model's encoder ("cnn"), freeze_encoder (false) and turns (1), in ours' net and in relpose's
+// and regress's backbone.
+void FillLaterDefaults(Json& key) {
+  if (key.contains("data") && key["data"].is_object()) {
+    Json& d = key["data"];
+    if (!d.contains("inplane_max_deg")) d["inplane_max_deg"] = 180.0;
+    if (d.contains("shared_turn_prob") && d["shared_turn_prob"] == 0.0) d.erase("shared_turn_prob");
+  }
+  if (!key.contains("model") || !key["model"].is_object() || !key["model"].contains("net")) return;
+  Json& net = key["model"]["net"];
+  for (Json* n : {&net, net.contains("backbone") ? &net["backbone"] : nullptr}) {
+    if (!n || !n->is_object() || !n->contains("input_size")) continue;
+    if (!n->contains("encoder")) (*n)["encoder"] = "cnn";
+    if (!n->contains("freeze_encoder")) (*n)["freeze_encoder"] = false;
+    if (!n->contains("turns")) (*n)["turns"] = 1;
+  }
+}
+
 std::string ResumeMismatch(Json before, Json now) {
+  FillLaterDefaults(before);
+  FillLaterDefaults(now);
   // Checkpoints of runs that predate the "data" record (the shipped weights) compare the rest.
   if (before["data"].is_null() || before["data"].empty()) {
     before.erase("data");

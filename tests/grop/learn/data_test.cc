@@ -79,5 +79,32 @@ TEST(LearnData, TrainingTurnsStayWithinTheirBound) {
   EXPECT_GT(val_largest, 45.0);
 }
 
+// shared_turn_prob turns both views by one angle: the reference changes, and the ground truth is
+// conjugated by that roll (RotZ(phi) R_gt RotZ(phi)^T; no query turn here), so its angle stays.
+TEST(LearnData, ASharedTurnConjugatesTheGroundTruth) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  d.inplane_prob = 0.0;
+  d.background_prob = 0.0;
+  std::vector<size_t> all(list.pairs.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
+  d.shared_turn_prob = 1.0;
+  const learn::Batch shared = learn::PairData(list, d).Make(all, 0);
+  int conjugated = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const Mat3 g = list.pairs[i].R_gt, s = learn::TensorToRotation(shared.R_gt[i]);
+    EXPECT_NEAR(RotationAngle(s), RotationAngle(g), 1e-5) << i;
+    // s = Rz g Rz^T for some roll: the z axis's image under s is Rz applied to g's.
+    const Vec3 a = g * Vec3::UnitZ(), b = s * Vec3::UnitZ();
+    EXPECT_NEAR(a.z(), b.z(), 1e-5) << i;
+    if (!torch::equal(shared.ref[i], plain.ref[i])) ++conjugated;
+  }
+  EXPECT_GT(conjugated, static_cast<int>(all.size()) * 9 / 10);
+}
+
 }  // namespace
 }  // namespace grop
