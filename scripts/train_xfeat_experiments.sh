@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # The training experiments of README "Making the learned methods learn": each run's exact command.
 # Usage: scripts/train_xfeat_experiments.sh RUN [--resume]
-#   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | regress-xfeat | relpose-xfeat
+#   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
+#        regress-xfeat | relpose-xfeat
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
-# `grop make-pairs --protocol synth --split train --self-pairs-only --out data/grop-synth/train-self.json`.
+# `grop make-pairs --protocol synth --split train --self-pairs-only --out data/grop-synth/train-self.json`
+# (ours-xfeat-selfpairs*).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=${1:?run name}
@@ -28,6 +30,11 @@ case "$run" in
     "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
       --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
       "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.5 --set near_deg=30 --max-hours 0.4 "$@" ;;
+  ours-xfeat-selfpairs-shared)
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.5 --set near_deg=30 --shared-turn-prob 1 \
+      --max-hours 0.3 "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
