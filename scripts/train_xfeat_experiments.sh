@@ -2,6 +2,7 @@
 # The training experiments of README "Making the learned methods learn": each run's exact command.
 # Usage: scripts/train_xfeat_experiments.sh RUN [--resume]
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
+#        ours-xfeat-selfpairs-hard |
 #        regress-xfeat | relpose-xfeat
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
@@ -35,6 +36,11 @@ case "$run" in
       --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
       "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.5 --set near_deg=30 --shared-turn-prob 1 \
       --max-hours 0.3 "$@" ;;
+  ours-xfeat-selfpairs-hard)
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --max-hours 0.3 "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
