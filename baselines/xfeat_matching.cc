@@ -216,9 +216,9 @@ Correspondences XFeatMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
                   .matches;
       }
       const torch::Tensor ic = idx.to(torch::kInt64).contiguous();
+      const int64_t* pm = ic.data_ptr<int64_t>();
       for (int64_t m = 0; m < ic.size(0); ++m)
-        matches.emplace_back(static_cast<int>(ic[m][0].item<int64_t>()),
-                             static_cast<int>(ic[m][1].item<int64_t>()));
+        matches.emplace_back(static_cast<int>(pm[2 * m]), static_cast<int>(pm[2 * m + 1]));
     }
     const std::vector<cv::Point2d> pr = Points(ref.xy), pq = Points(q.xy);
     std::vector<cv::Point2d> mr, mq;
@@ -226,7 +226,7 @@ Correspondences XFeatMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
       // Lucas-Kanade from each coarse match at crop resolution (dense.h's Refine).
       DenseMatcher::Grid gr, gq;
       gr.grey = greys[0];
-      gr.mask = ContentMask(images[0], options_.mask_margin);
+      gr.mask = masks[0];
       gq.grey = greys[1 + k];
       gq.mask = masks[1 + k];
       for (const cv::Point2d& p : pr) gr.points.emplace_back(cv::Point2f(to_crop(p)), 1.f);

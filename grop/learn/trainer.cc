@@ -185,9 +185,6 @@ void FillLaterDefaults(Json& key) {
   }
   if (!key.contains("model") || !key["model"].is_object() || !key["model"].contains("net")) return;
   Json& net = key["model"]["net"];
-  // (A build of this session stored an empty "backbone" in ours' key: nothing to compare.)
-  if (net.is_object() && net.contains("backbone") && net["backbone"].is_null())
-    net.erase("backbone");
   for (Json* n : {&net, net.contains("backbone") ? &net["backbone"] : nullptr}) {
     if (!n || !n->is_object() || !n->contains("input_size")) continue;
     if (!n->contains("encoder")) (*n)["encoder"] = "cnn";

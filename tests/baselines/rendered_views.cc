@@ -1,6 +1,7 @@
 #include "rendered_views.h"
 
 #include <Eigen/Geometry>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 
 #include "renderers/procedural.h"
@@ -124,6 +125,25 @@ RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string&
   s.pair.query.crop = object.View(s.pair.query.K_crop, R_query, t, 256);
   s.R_gt = R_query * R_ref.transpose();
   return s;
+}
+
+RenderedSample MeasureRenderedSample(Method& method, const std::string& label,
+                                     const Mat3& K_query) {
+  RenderedSample r;
+  for (int64_t object = 0; object < 8; ++object) {
+    const RenderedObject o(object);
+    for (const Vec3& axis : {Vec3(0.3, 1.0, 0.2), Vec3(1, 0.2, -0.3), Vec3(-0.2, 0.4, 1)}) {
+      const RenderedScene s =
+          MakeRenderedScene(o, "test-" + std::to_string(object), 20.0, axis, 0.0, K_query);
+      const Prediction p = method.Predict(s.pair);
+      ++r.n;
+      r.fallbacks += p.status == Status::kFallback;
+      r.within += p.status == Status::kOk && GeodesicAngleDeg(p.R, s.R_gt) < 5.0;
+    }
+  }
+  std::printf("%s: %d of %d within 5 degrees, %d fallbacks\n", label.c_str(), r.within, r.n,
+              r.fallbacks);
+  return r;
 }
 
 }  // namespace grop::testing

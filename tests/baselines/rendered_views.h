@@ -57,4 +57,12 @@ RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string&
                                 double roll_deg = 0.0,
                                 const Mat3& K_query = CropK(400, 125.0, 129.0));
 
+// How often `method` is within 5 degrees at 20 degrees apart: test objects 0-7 (with fine detail)
+// about three axes, query intrinsics `K_query` (MakeRenderedScene); printed with `label`.
+struct RenderedSample {
+  int within = 0, fallbacks = 0, n = 0;
+};
+RenderedSample MeasureRenderedSample(Method& method, const std::string& label,
+                                     const Mat3& K_query = CropK(400, 125.0, 129.0));
+
 }  // namespace grop::testing

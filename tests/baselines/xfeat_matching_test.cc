@@ -118,20 +118,9 @@ TEST_P(XFeatMethodTest, TurnsRecoverAQueryTurnedInPlane) {
 // about three axes, as matching_test.cc measures `sparse` and `dense`.
 TEST_P(XFeatMethodTest, RenderedSampleOfObjectsAndAxes) {
   auto method = Make(GetParam());
-  int within = 0, fallbacks = 0, n = 0;
-  for (int64_t object = 0; object < 8; ++object) {
-    const RenderedObject o(object);
-    for (const Vec3& axis : {Vec3(0.3, 1.0, 0.2), Vec3(1, 0.2, -0.3), Vec3(-0.2, 0.4, 1)}) {
-      const Scene s = MakeScene(o, "test-" + std::to_string(object), 20.0, axis);
-      const Prediction p = method->Predict(s.pair);
-      ++n;
-      fallbacks += p.status == Status::kFallback;
-      within += p.status == Status::kOk && GeodesicAngleDeg(p.R, s.R_gt) < 5.0;
-    }
-  }
-  std::printf("%s: %d of %d within 5 degrees, %d fallbacks\n", GetParam().c_str(), within, n,
-              fallbacks);
-  EXPECT_GE(within, 12);
+  const grop::testing::RenderedSample r =
+      grop::testing::MeasureRenderedSample(*method, GetParam(), CropK(400, 127.5, 127.5));
+  EXPECT_GE(r.within, 12);
 }
 
 TEST_P(XFeatMethodTest, BlankCropsFallBackToTheIdentity) {
