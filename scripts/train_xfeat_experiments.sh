@@ -2,7 +2,8 @@
 # The training experiments of README "Making the learned methods learn": each run's exact command.
 # Usage: scripts/train_xfeat_experiments.sh RUN [--resume]
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
-#        ours-xfeat-selfpairs-hard |
+#        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
+#        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        regress-xfeat | relpose-xfeat
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
@@ -41,6 +42,43 @@ case "$run" in
       --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
       "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
       --set near_deg=30 --max-hours 0.3 "$@" ;;
+  ours-xfeat-selfpairs-sampled)
+    # As ours-xfeat-selfpairs-hard, with 8 positives sampled within 15 degrees of the ground truth
+    # in place of the exact ground truth.
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --max-hours 0.3 "$@" ;;
+  ours-xfeat-selfpairs-mined)
+    # As ours-xfeat-selfpairs-sampled, with a quarter of the hypotheses mined: the model's own
+    # best-scoring of 4,096 uniform rotations beyond 15 degrees of the ground truth.
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set mined_fraction=0.25 --max-hours 0.4 "$@" ;;
+  ours-xfeat-selfpairs-each)
+    # 8 positives sampled within 15 degrees, each of them held above the negatives
+    # (positive_loss=each), so that the score is high over 15 degrees about the ground truth;
+    # validated as inference searches (50,000 hypotheses shared by the 4 turns).
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
+      --set val_hypotheses=50000 --max-hours 0.5 "$@" ;;
+  ours-xfeat-selfpairs-each-mined)
+    # As ours-xfeat-selfpairs-each, with a quarter of the hypotheses mined.
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
+      --set mined_fraction=0.25 --set val_hypotheses=50000 --max-hours 0.6 "$@" ;;
+  ours-xfeat-each)
+    # The training family (out-of-plane pairs, every query turned up to +-45 for the 4 test-time
+    # turns) with the smallest case's fix: 8 sampled positives, each held above the negatives.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

@@ -184,6 +184,14 @@ void FillLaterDefaults(Json& key) {
     if (d.contains("shared_turn_prob") && d["shared_turn_prob"] == 0.0) d.erase("shared_turn_prob");
   }
   if (!key.contains("model") || !key["model"].is_object() || !key["model"].contains("net")) return;
+  if (key["model"].contains("objective") &&
+      key["model"]["objective"].contains("train_hypotheses")) {
+    Json& obj = key["model"]["objective"];  // ours' objective (methods/ours/method.h)
+    if (!obj.contains("positive_samples")) obj["positive_samples"] = 0;
+    if (!obj.contains("mined_fraction")) obj["mined_fraction"] = 0.0;
+    if (!obj.contains("mine_hypotheses")) obj["mine_hypotheses"] = 4096;
+    if (!obj.contains("positive_loss")) obj["positive_loss"] = "any";
+  }
   Json& net = key["model"]["net"];
   for (Json* n : {&net, net.contains("backbone") ? &net["backbone"] : nullptr}) {
     if (!n || !n->is_object() || !n->contains("input_size")) continue;
@@ -369,6 +377,17 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     }
     s.epochs_done = epoch + 1;
     log << "epoch " << epoch + 1 << " val_acc30 " << acc << (best ? " (best)" : "") << "\n";
+    const std::map<std::string, double> stats = model.TakeValidationStats();
+    if (!stats.empty()) {
+      log << "epoch " << epoch + 1 << " val_stats";
+      std::string line;
+      for (const auto& [k, v] : stats) {
+        log << " " << k << " " << v;
+        line += " " + k + " " + std::to_string(v);
+      }
+      log << "\n";
+      std::fprintf(stderr, "validation figures:%s\n", line.c_str());
+    }
     log.flush();
     std::fprintf(stderr, "%sepoch %d/%d: mean loss %.4f, validation Acc@30 %.1f%%%s\n",
                  tty ? "\n" : "", epoch + 1, o.epochs, loss_sum / steps, acc,

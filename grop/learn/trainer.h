@@ -13,6 +13,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ class LearnedModel {
   virtual torch::Tensor Loss(const Batch& batch) = 0;
   // Predicted rotations (query from reference) for a batch (module in eval mode, no grad).
   virtual std::vector<Mat3> Predict(const Batch& batch) = 0;
+  // Figures a model gathers while it predicts for validation (name -> mean over the pairs since
+  // the last call), logged beside validation Acc@30 and then reset; none by default.
+  virtual std::map<std::string, double> TakeValidationStats() { return {}; }
   virtual Json Config() const = 0;    // written to config.json and beside the weights
   virtual int InputSize() const = 0;  // side of the encoder's input tensors, px
 };

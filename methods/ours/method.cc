@@ -234,10 +234,18 @@ std::unique_ptr<Method> CreateOursMethod(const Options& options) {
 }
 
 torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
-                      double temperature, const torch::Tensor& weights) {
+                      double temperature, const torch::Tensor& weights, bool each_positive) {
   const torch::Tensor s = scores / temperature;
-  const torch::Tensor log_pos = torch::logsumexp(s.masked_fill(~positive, -1e9), 1);
-  const torch::Tensor loss = -(log_pos - torch::logsumexp(s, 1));
+  torch::Tensor loss;
+  if (each_positive) {
+    // -log(e^p / (e^p + sum_neg e^n)) = softplus(logsumexp(neg) - p), averaged over positives.
+    const torch::Tensor neg = torch::logsumexp(s.masked_fill(positive, -1e9), 1, true);
+    const torch::Tensor per = torch::nn::functional::softplus(neg - s) * positive;
+    loss = per.sum(1) / positive.sum(1).clamp_min(1);
+  } else {
+    const torch::Tensor log_pos = torch::logsumexp(s.masked_fill(~positive, -1e9), 1);
+    loss = -(log_pos - torch::logsumexp(s, 1));
+  }
   return (loss * weights).sum() / weights.sum().clamp_min(1.0);
 }
 
@@ -255,11 +263,43 @@ std::vector<torch::Tensor> OursLearned::OtherParameters() {
   return out;
 }
 
+int MinedHypotheses(const OursTrainConfig& t) {
+  const int m = t.train_hypotheses;
+  const int firsts = std::max(1, t.positive_samples);  // the ground truth or its samples
+  return std::clamp(static_cast<int>(std::lround(t.mined_fraction * m)), 0, m - firsts);
+}
+
+std::vector<Mat3> MineHardNegatives(const ScoreFn& score, const Mat3& gt, int n,
+                                    const OursTrainConfig& t, Rng& rng) {
+  if (n <= 0) return {};
+  const std::vector<Mat3> cand = RandomRotations(t.mine_hypotheses, rng);
+  std::vector<float> s(cand.size());
+  {
+    const torch::Tensor st = score(learn::RotationsToTensor(cand)).to(torch::kFloat).contiguous();
+    std::copy_n(st.data_ptr<float>(), s.size(), s.begin());
+  }
+  std::vector<int> idx;
+  for (int k = 0; k < static_cast<int>(cand.size()); ++k)
+    if (GeodesicAngleDeg(cand[k], gt) >= t.positive_deg) idx.push_back(k);
+  // Highest scores first; ties by index, so the choice does not depend on the sort's internals.
+  const int take = std::min<int>(n, static_cast<int>(idx.size()));
+  std::partial_sort(idx.begin(), idx.begin() + take, idx.end(),
+                    [&](int a, int b) { return s[a] != s[b] ? s[a] > s[b] : a < b; });
+  std::vector<Mat3> out;
+  out.reserve(n);
+  for (int k = 0; k < take; ++k) out.push_back(cand[idx[k]]);
+  // Fewer candidates than asked beyond positive_deg (a tiny mine_hypotheses): uniform draws.
+  while (static_cast<int>(out.size()) < n) out.push_back(RandomRotation(rng));
+  return out;
+}
+
 torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   const int64_t b = batch.ref.size(0), m = train_.train_hypotheses;
   auto [vr, vq] = net_->Volumes(batch.ref, batch.qry, true);
-  // Hypotheses: the ground truth first, then (hard negatives, if asked) rotations near it, then
-  // uniform random rotations.
+  const int mined = MinedHypotheses(train_);
+  // Hypotheses: the ground truth (or samples within positive_deg of it) first, then (hard
+  // negatives, if asked) rotations near it and near the batch's other ground truths, then uniform
+  // random rotations, then (if asked) the mined negatives.
   std::vector<Mat3> hyps;
   hyps.reserve(b * m);
   std::vector<float> keep(b, 1.0f);
@@ -271,20 +311,40 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
     if (train_.peer_fraction > 0)
       for (int64_t j = 0; j < b; ++j)
         if (j != i) peers.push_back(learn::TensorToRotation(batch.R_gt[j]));
-    const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m), train_, rng, peers);
+    const std::vector<Mat3> h =
+        TrainingHypotheses(gt, static_cast<int>(m) - mined, train_, rng, peers);
     hyps.insert(hyps.end(), h.begin(), h.end());
+    if (mined > 0) {
+      // Scored on this step's volumes (training masks included) by the weights as they are now.
+      torch::NoGradGuard ng;
+      const torch::Tensor qi = vq.slice(0, i, i + 1).detach(), ri = vr.slice(0, i, i + 1).detach();
+      std::optional<FastVerifier> fast;
+      if (FastVerifier::Supports(config_)) fast.emplace(net_, qi, ri);
+      const ScoreFn score = [&](const torch::Tensor& rots) {
+        return fast ? fast->Score(rots) : net_->Score(qi, ri, rots);
+      };
+      Rng mine_rng(train_.seed,
+                   "ours/mine/" + std::to_string(batch.step) + "/" + batch.pair_ids[i]);
+      const std::vector<Mat3> hard = MineHardNegatives(score, gt, mined, train_, mine_rng);
+      hyps.insert(hyps.end(), hard.begin(), hard.end());
+    }
   }
   const torch::Tensor rots = learn::RotationsToTensor(hyps).view({b, m, 3, 3});
   const torch::Tensor gt = batch.R_gt.unsqueeze(1);
-  // Geodesic distance to the ground truth: positives within positive_deg.
+  // Geodesic distance to the ground truth: positives within positive_deg (the sampled positives
+  // are, by construction; marked so also when float rounding puts one on the boundary).
   const torch::Tensor tr = (rots.transpose(2, 3).matmul(gt)).diagonal(0, 2, 3).sum(-1);
   const torch::Tensor ang = torch::acos(((tr - 1) / 2).clamp(-1, 1)) * (180.0 / M_PI);
-  const torch::Tensor pos = ang < train_.positive_deg;
-  return InfoNce(BatchScores(net_, vr, vq, rots), pos, train_.temperature, torch::tensor(keep));
+  torch::Tensor pos = ang < train_.positive_deg;
+  pos.slice(1, 0, std::max(1, train_.positive_samples)).fill_(true);
+  return InfoNce(BatchScores(net_, vr, vq, rots), pos, train_.temperature, torch::tensor(keep),
+                 train_.positive_loss == "each");
 }
 
 std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
   // As the method predicts (test-time turns included), with val_hypotheses shared by the turns.
+  // Beside the answer, the score's shape about the ground truth (TakeValidationStats): the ground
+  // truth and four rotations 10 degrees from it are scored with the same turned volumes.
   const int64_t b = batch.ref.size(0), turns = config_.turns;
   auto [vr, vq] = net_->Volumes(batch.ref.repeat({turns, 1, 1, 1}),
                                 TurnQueries(batch.qry, static_cast<int>(turns)), false);
@@ -293,24 +353,55 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
     Rng rng(train_.seed, "ours/val/" + batch.pair_ids[i]);
     const torch::Tensor rots = learn::RotationsToTensor(RandomRotations(
         static_cast<int>(std::max<int64_t>(1, train_.val_hypotheses / turns)), rng));
-    double best_s = -1e30;
+    const Mat3 gt = learn::TensorToRotation(batch.R_gt[i]);
+    // Probes: the ground truth, then four rotations exactly 10 degrees from it (axes from rng).
+    std::vector<Mat3> probes = {gt};
+    for (int k = 0; k < 4; ++k) {
+      Eigen::Vector3d axis(rng.Normal(), rng.Normal(), rng.Normal());
+      probes.push_back(gt *
+                       Eigen::AngleAxisd(RadFromDeg(10.0), axis.normalized()).toRotationMatrix());
+    }
+    double best_s = -1e30, gt_s = -1e30, near_s = 0;
     Mat3 best = Mat3::Identity();
     for (int64_t t = 0; t < turns; ++t) {
       const torch::Tensor qi = vq.slice(0, t * b + i, t * b + i + 1),
                           ri = vr.slice(0, t * b + i, t * b + i + 1);
       // The inference path: validation costs seconds per epoch instead of minutes.
-      const torch::Tensor s = FastVerifier::Supports(config_)
-                                  ? FastVerifier(net_, qi, ri).Score(rots)
-                                  : net_->Score(qi, ri, rots);
+      std::optional<FastVerifier> fast;
+      if (FastVerifier::Supports(config_)) fast.emplace(net_, qi, ri);
+      auto score = [&](const torch::Tensor& r) {
+        return fast ? fast->Score(r) : net_->Score(qi, ri, r);
+      };
+      const torch::Tensor s = score(rots);
       const int64_t j = s.argmax().item<int64_t>();
+      const Mat3 undo = RotZ(-RadFromDeg(TurnDeg(static_cast<int>(t), static_cast<int>(turns))));
       if (s[j].item<double>() > best_s) {
         best_s = s[j].item<double>();
-        best = RotZ(-RadFromDeg(TurnDeg(static_cast<int>(t), static_cast<int>(turns)))) *
-               learn::TensorToRotation(rots[j]);
+        best = undo * learn::TensorToRotation(rots[j]);
+      }
+      // The turned query's ground truth is undo^T gt.
+      std::vector<Mat3> turned;
+      for (const Mat3& p : probes) turned.push_back(undo.transpose() * p);
+      const torch::Tensor ps = score(learn::RotationsToTensor(turned));
+      if (ps[0].item<double>() > gt_s) {
+        gt_s = ps[0].item<double>();
+        near_s = ps.slice(0, 1).mean().item<double>();
       }
     }
+    val_stats_["gt_above_all"] += gt_s > best_s;
+    val_stats_["best_minus_gt"] += best_s - gt_s;
+    val_stats_["gt_minus_10deg"] += gt_s - near_s;
+    ++val_pairs_;
     out.push_back(best);
   }
+  return out;
+}
+
+std::map<std::string, double> OursLearned::TakeValidationStats() {
+  std::map<std::string, double> out;
+  for (const auto& [k, v] : val_stats_) out[k] = v / std::max<int64_t>(1, val_pairs_);
+  val_stats_.clear();
+  val_pairs_ = 0;
   return out;
 }
 
@@ -318,7 +409,13 @@ std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfi
                                      const std::vector<Mat3>& peers) {
   std::vector<Mat3> h;
   h.reserve(m);
-  h.push_back(gt);
+  if (t.positive_samples > 0) {
+    const std::vector<Mat3> p =
+        RotationsNear(gt, std::min(t.positive_samples, m), t.positive_deg, rng);
+    h.insert(h.end(), p.begin(), p.end());
+  } else {
+    h.push_back(gt);
+  }
   const int near = static_cast<int>(std::lround(t.near_fraction * (m - 1)));
   if (near > 0) {
     const std::vector<Mat3> n = RotationsNear(gt, near, t.near_deg, rng);
@@ -342,6 +439,10 @@ Json OursTrainConfig::ToJson() const {
           {"near_fraction", near_fraction},
           {"near_deg", near_deg},
           {"peer_fraction", peer_fraction},
+          {"positive_samples", positive_samples},
+          {"mined_fraction", mined_fraction},
+          {"mine_hypotheses", mine_hypotheses},
+          {"positive_loss", positive_loss},
           {"seed", seed}};
 }
 
@@ -365,6 +466,14 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
       o.near_deg = it->get<double>();
     else if (k == "peer_fraction")
       o.peer_fraction = it->get<double>();
+    else if (k == "positive_samples")
+      o.positive_samples = it->get<int>();
+    else if (k == "mined_fraction")
+      o.mined_fraction = it->get<double>();
+    else if (k == "mine_hypotheses")
+      o.mine_hypotheses = it->get<int>();
+    else if (k == "positive_loss")
+      o.positive_loss = it->get<std::string>();
     else if (k == "seed")
       o.seed = it->get<uint64_t>();
     else
@@ -376,6 +485,13 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
     throw std::invalid_argument("near_fraction must be in [0, 1]");
   if (!(o.peer_fraction >= 0 && o.peer_fraction <= 1 && o.near_fraction + o.peer_fraction <= 1))
     throw std::invalid_argument("peer_fraction must be in [0, 1 - near_fraction]");
+  if (o.positive_samples < 0 || o.positive_samples >= o.train_hypotheses)
+    throw std::invalid_argument("positive_samples must be in [0, train_hypotheses)");
+  if (!(o.mined_fraction >= 0 && o.mined_fraction < 1))
+    throw std::invalid_argument("mined_fraction must be in [0, 1)");
+  if (o.positive_loss != "any" && o.positive_loss != "each")
+    throw std::invalid_argument("positive_loss must be \"any\" or \"each\"");
+  if (o.mine_hypotheses < 1) throw std::invalid_argument("mine_hypotheses must be positive");
   if (!(o.near_deg > 0 && o.near_deg <= 180))
     throw std::invalid_argument("near_deg must be in (0, 180]");
   return o;

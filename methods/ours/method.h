@@ -14,6 +14,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <memory>
 
 #include "grop/learn/trainer.h"
@@ -51,9 +52,12 @@ std::unique_ptr<Method> CreateOursMethod(const Options& options);
 
 // InfoNCE (paper Eq. 6; Chen et al., 2020) per sample: -log(sum_pos exp(s / tau) /
 // sum_all exp(s / tau)) for scores [B, M] and a boolean mask of positives [B, M] (every row needs
-// at least one), averaged with weights [B] (0 leaves a sample out).
+// at least one), averaged with weights [B] (0 leaves a sample out). each_positive: instead the
+// mean over the positives p of -log(exp(p / tau) / (exp(p / tau) + sum_neg exp(s / tau))), every
+// positive against the negatives alone (SupCon's multi-positive form without the positives in
+// each other's denominators), so that no positive can be left low while another carries the row.
 torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
-                      double temperature, const torch::Tensor& weights);
+                      double temperature, const torch::Tensor& weights, bool each_positive = false);
 
 struct OursTrainConfig {
   int train_hypotheses = 1024;  // per pair (paper: 9,000; fewer for CPU training)
@@ -75,18 +79,47 @@ struct OursTrainConfig {
   // that a prior over rotations (the ground truths sit near the identity: view pairs under 90
   // degrees) no longer separates the ground truth from its negatives; only the images do.
   double peer_fraction = 0.0;
+  // Sampled positives instead of the exact ground truth (default 0: the ground truth itself, as
+  // the shipped weights were trained). With k > 0 the first k hypotheses are rotations drawn
+  // within positive_deg of the ground truth (RotationsNear) and the ground truth itself is not
+  // among them, as with the paper's 9,000 uniform hypotheses (about 8.5 fall within 15 degrees).
+  // The exact ground truth as the one positive lets a verifier score a delta at the ground truth
+  // that no finite search set hits; sampled positives ask for a peak as wide as positive_deg.
+  int positive_samples = 0;
+  // Mined hard negatives (default 0): this share of a pair's hypotheses are the highest-scoring
+  // of `mine_hypotheses` uniform rotations farther than positive_deg from the ground truth, scored
+  // by the current model (the fast verifier, no gradient) on the step's own volumes. These are the
+  // rotations the search would answer wrongly with (inference scores 50,000 hypotheses; an
+  // InfoNCE over 256 uniform ones never meets them).
+  double mined_fraction = 0.0;
+  int mine_hypotheses = 4096;
+  // The loss over the positives: "any" (paper Eq. 6: the positives' summed probability, which
+  // one high positive satisfies; with the exact ground truth among them the verifier can score a
+  // peak far narrower than any search's spacing) or "each" (InfoNce's each_positive: every
+  // positive above the negatives, so the score must be high over all of positive_deg; use with
+  // positive_samples).
+  std::string positive_loss = "any";
   uint64_t seed = 0;
   Json ToJson() const;
   static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
 };
 
-// The m training hypotheses of one pair: the ground truth first, then round(near_fraction *
+// The m training hypotheses of one pair before mining: the ground truth first (or, with
+// positive_samples k > 0, k rotations within positive_deg of it), then round(near_fraction *
 // (m - 1)) within near_deg of it, then round(peer_fraction * (m - 1)) each within near_deg of a
 // random one of `peers` (the batch's other ground truths; none when empty), then uniform random
 // rotations. With both fractions 0 this is the ground truth and m - 1 uniform draws from rng, as
 // the shipped weights were trained.
 std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng,
                                      const std::vector<Mat3>& peers = {});
+
+// The number of mined negatives among a pair's train_hypotheses: round(mined_fraction * m), at
+// most m minus the ground truth (or its positive_samples).
+int MinedHypotheses(const OursTrainConfig& t);
+// The n highest-scoring of t.mine_hypotheses uniform rotations (drawn from rng) farther than
+// t.positive_deg from gt, best first (ties by draw order).
+std::vector<Mat3> MineHardNegatives(const ScoreFn& score, const Mat3& gt, int n,
+                                    const OursTrainConfig& t, Rng& rng);
 
 // config.json's "model" for `ours`: {"method": "ours", "net": ..., "objective": ...}.
 Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective);
@@ -99,6 +132,12 @@ class OursLearned : public learn::LearnedModel {
   std::vector<torch::Tensor> OtherParameters() override;
   torch::Tensor Loss(const learn::Batch& batch) override;
   std::vector<Mat3> Predict(const learn::Batch& batch) override;
+  // Over the pairs predicted since the last call: gt_above_all, the share where the ground truth
+  // scores above every validation hypothesis; best_minus_gt, the best hypothesis' score minus the
+  // ground truth's; gt_minus_10deg, the ground truth's score minus the mean of four rotations 10
+  // degrees from it (how sharp the peak is: a score that peaks only at the exact ground truth
+  // cannot be found by a search of finitely many hypotheses). Scores of the best turn.
+  std::map<std::string, double> TakeValidationStats() override;
   Json Config() const override { return OursModelJson(config_, train_); }
   int InputSize() const override { return config_.input_size; }
   OursNet& net() { return net_; }
@@ -107,6 +146,8 @@ class OursLearned : public learn::LearnedModel {
   OursConfig config_;
   OursTrainConfig train_;
   OursNet net_;
+  std::map<std::string, double> val_stats_;
+  int64_t val_pairs_ = 0;
 };
 
 }  // namespace grop::ours

@@ -2,6 +2,9 @@
 // `ours` method. Tiny configurations on a dataset of coloured boxes rendered by the test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -395,6 +398,135 @@ TEST(OursObjective, PeerNegativesLieNearTheOtherGroundTruths) {
   bad.near_fraction = 0.6;
   bad.peer_fraction = 0.6;
   EXPECT_THROW(OursTrainConfig::FromJson(bad.ToJson()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace grop::ours
+
+namespace grop::ours {
+namespace {
+
+// positive_samples replaces the exact ground truth by that many rotations within positive_deg of
+// it (the rest of the draw as before), and is refused by name out of range.
+TEST(OursObjective, SampledPositivesLieWithinPositiveDegAndReplaceTheGroundTruth) {
+  OursTrainConfig t;
+  t.positive_samples = 8;
+  t.positive_deg = 15;
+  const Mat3 gt = RotY(0.7) * RotZ(0.2);
+  Rng rng(5, "positives");
+  const std::vector<Mat3> h = TrainingHypotheses(gt, 64, t, rng);
+  ASSERT_EQ(h.size(), 64u);
+  for (int k = 0; k < 8; ++k) {
+    EXPECT_LT(GeodesicAngleDeg(h[k], gt), 15.0) << k;
+    EXPECT_GT(GeodesicAngleDeg(h[k], gt), 1e-6) << k;  // not the ground truth itself
+  }
+  int far = 0;
+  for (int k = 8; k < 64; ++k) far += GeodesicAngleDeg(h[k], gt) > 15.0;
+  EXPECT_GT(far, 50);  // uniform draws are within 15 degrees 0.1% of the time
+  OursTrainConfig bad;
+  bad.positive_samples = bad.train_hypotheses;
+  try {
+    OursTrainConfig::FromJson(bad.ToJson());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("positive_samples"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(OursTrainConfig::FromJson(t.ToJson()).positive_samples, 8);
+}
+
+// Mining keeps the highest-scoring candidates farther than positive_deg from the ground truth,
+// best first, however the score treats the ground truth's neighbourhood.
+TEST(OursObjective, MinedNegativesAreTheBestScoringCandidatesAwayFromTheGroundTruth) {
+  OursTrainConfig t;
+  t.mine_hypotheses = 2000;
+  t.positive_deg = 15;
+  const Mat3 gt = RotX(0.5);
+  const Mat3 decoy = RotZ(2.0) * RotY(1.0);
+  // Highest at the ground truth, second peak at a decoy: the mined ones sit around the decoy.
+  const ScoreFn score = [&](const torch::Tensor& rots) {
+    std::vector<float> s;
+    for (int64_t k = 0; k < rots.size(0); ++k) {
+      const Mat3 r = learn::TensorToRotation(rots[k]);
+      s.push_back(static_cast<float>(
+          std::max(2.0 - GeodesicAngleDeg(r, gt) / 90, 1.0 - GeodesicAngleDeg(r, decoy) / 180)));
+    }
+    return torch::tensor(s);
+  };
+  Rng a(2, "mine"), b(2, "mine");
+  const std::vector<Mat3> mined = MineHardNegatives(score, gt, 10, t, a);
+  ASSERT_EQ(mined.size(), 10u);
+  const std::vector<Mat3> cand = RandomRotations(t.mine_hypotheses, b);
+  // The reference answer by brute force over the same candidates.
+  std::vector<std::pair<double, int>> ranked;
+  const torch::Tensor all = score(learn::RotationsToTensor(cand));
+  for (int k = 0; k < t.mine_hypotheses; ++k)
+    if (GeodesicAngleDeg(cand[k], gt) >= 15.0) ranked.push_back({-all[k].item<double>(), k});
+  std::sort(ranked.begin(), ranked.end());
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(mined[k], cand[ranked[k].second]) << k;
+    EXPECT_GE(GeodesicAngleDeg(mined[k], gt), 15.0) << k;
+  }
+  t.mined_fraction = 0.25;
+  t.train_hypotheses = 64;
+  EXPECT_EQ(MinedHypotheses(t), 16);
+  t.mined_fraction = 1.5;
+  EXPECT_THROW(OursTrainConfig::FromJson(t.ToJson()), std::invalid_argument);
+}
+
+// each_positive: every positive against the negatives alone, averaged over the positives.
+// Row 1: positives 1.0 and 0.5, negative -0.2: mean of -log(e^10 / (e^10 + e^-2)) and
+// -log(e^5 / (e^5 + e^-2)); row 2: one positive, as plain InfoNCE.
+TEST(OursObjective, EachPositiveInfoNceEqualsAHandComputation) {
+  const torch::Tensor s = torch::tensor({1.0, 0.5, -0.2, 0.5, 0.3, -0.1}).view({2, 3});
+  const torch::Tensor pos = torch::tensor({true, true, false, true, false, false}).view({2, 3});
+  const torch::Tensor w = torch::tensor({1.0f, 1.0f});
+  const double a = (-std::log(std::exp(10.0) / (std::exp(10.0) + std::exp(-2.0))) -
+                    std::log(std::exp(5.0) / (std::exp(5.0) + std::exp(-2.0)))) /
+                   2;
+  const double b = -std::log(std::exp(5.0) / (std::exp(5.0) + std::exp(3.0) + std::exp(-1.0)));
+  EXPECT_NEAR(InfoNce(s, pos, 0.1, w, true).item<double>(), (a + b) / 2, 1e-5);
+  OursTrainConfig bad;
+  bad.positive_loss = "all";
+  EXPECT_THROW(OursTrainConfig::FromJson(bad.ToJson()), std::invalid_argument);
+}
+
+// A step with mined negatives and sampled positives trains every parameter, and validation
+// reports the score's shape about the ground truth once per call.
+TEST(OursObjective, MiningTrainsAndValidationReportsTheScoreAroundTheGroundTruth) {
+  testing::TempDir tmp;
+  const PairList list = BoxPairs(tmp.path(), 1);
+  learn::DataOptions d = Data(32);
+  d.augment = false;
+  const learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
+  torch::manual_seed(1);
+  OursConfig c = Tiny();
+  c.mask = "none";
+  OursTrainConfig tc;
+  tc.train_hypotheses = 32;
+  tc.val_hypotheses = 64;
+  tc.positive_samples = 4;
+  tc.mined_fraction = 0.25;
+  tc.mine_hypotheses = 256;
+  tc.positive_loss = "each";
+  OursLearned model(c, tc);
+  model.module().train();
+  const torch::Tensor loss = model.Loss(b);
+  EXPECT_TRUE(std::isfinite(loss.item<double>()));
+  loss.backward();
+  for (const auto& p : model.module().named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+  }
+  model.module().eval();
+  torch::NoGradGuard ng;
+  model.Predict(b);
+  const auto stats = model.TakeValidationStats();
+  ASSERT_EQ(stats.size(), 3u);
+  EXPECT_GE(stats.at("gt_above_all"), 0.0);
+  EXPECT_LE(stats.at("gt_above_all"), 1.0);
+  EXPECT_TRUE(std::isfinite(stats.at("best_minus_gt")));
+  EXPECT_TRUE(std::isfinite(stats.at("gt_minus_10deg")));
+  EXPECT_TRUE(model.TakeValidationStats().empty());  // reset by the call
 }
 
 }  // namespace
