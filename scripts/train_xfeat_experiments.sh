@@ -4,6 +4,7 @@
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
+#        ours-xfeat-each-curriculum |
 #        regress-xfeat | relpose-xfeat
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
@@ -79,6 +80,14 @@ case "$run" in
       --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 "$@" ;;
+  ours-xfeat-each-curriculum)
+    # ours-xfeat-each started from the smallest case's weights (ours-xfeat-selfpairs-each: in-plane
+    # turns of self pairs, 200 steps), a curriculum from in-plane to out-of-plane rotations.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+      --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

@@ -15,6 +15,7 @@
 #include "grop/files.h"
 #include "grop/learn/trainer.h"
 #include "grop/pair_list.h"
+#include "grop/sha256.h"
 #include "methods/ours/method.h"
 #include "reports/plots.h"
 #include "torch/cuda.h"
@@ -97,6 +98,7 @@ struct TrainArgs {
   double inplane_prob = 0.5;       // training queries turned in-plane (PROTOCOL.md: half of them)
   double inplane_max_deg = 180.0;  // by U(-max, max) degrees
   double shared_turn_prob = 0.0;   // both views turned by one shared angle
+  std::string init;                // weights the run starts from (a curriculum's earlier stage)
 };
 
 // Whether validation turns each query in-plane (DataOptions::inplane_all): "auto" follows the
@@ -227,6 +229,18 @@ int RunTrain(TrainArgs a) {
   } catch (const std::exception& e) {  // invalid_argument from Check, json errors
     throw UsageError("train --method " + a.method + ": " + e.what());
   }
+  // --init: start from another run's weights (same model configuration), e.g. a curriculum's
+  // earlier stage; recorded with its sha256 in config.json's "data" (so --resume asks for the
+  // same file). On --resume the checkpoint's weights replace them, as they would any start.
+  std::string init_sha;
+  if (!a.init.empty()) {
+    try {
+      learn::LoadWeights(model->module(), a.init);
+      init_sha = Sha256Hex(ReadFile(a.init));
+    } catch (const std::exception& e) {
+      throw UsageError("--init " + a.init + ": not weights of this model (" + e.what() + ")");
+    }
+  }
   const PairList list = ReadPairList(a.pairs);
   const int objects = static_cast<int>(list.Objects().size());
   const int val_objects = a.val_objects >= 0 ? a.val_objects : std::max(1, objects / 10);
@@ -257,6 +271,7 @@ int RunTrain(TrainArgs a) {
                   {"loader_threads", a.loader_threads}};
   // Recorded only when used, so that runs made before it existed still resume (their key).
   if (d.shared_turn_prob > 0) a.train.data["shared_turn_prob"] = d.shared_turn_prob;
+  if (!a.init.empty()) a.train.data["init"] = {{"weights", a.init}, {"sha256", init_sha}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
             << val_objects << " held-out training objects"
@@ -335,6 +350,10 @@ Command AddTrainCommand(CLI::App& app) {
   sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")
       ->capture_default_str()
       ->check(CLI::IsMember({"cpu", "cuda"}));
+  sub->add_option("--init", a->init,
+                  "Start from these weights (weights.pt or checkpoint.pt of a run with the same "
+                  "model options), e.g. a curriculum's earlier stage")
+      ->check(CLI::ExistingFile);
   sub->add_flag("--resume", a->train.resume, "Continue from OUT/checkpoint.pt");
   return {sub, [a] { return RunTrain(*a); }};
 }

@@ -4,6 +4,7 @@
 
 #include "grop/files.h"
 #include "grop/pair_list.h"
+#include "grop/sha256.h"
 #include "methods/ours_test_util.h"
 #include "test_util.h"
 
@@ -11,6 +12,7 @@ namespace grop {
 namespace {
 
 using testing::RunGrop;
+namespace fs = std::filesystem;
 using testing::TempDir;
 
 int Lines(const std::string& s) {
@@ -141,6 +143,27 @@ TEST_F(TrainCli, ResumeContinuesOnlyTheSameRun) {
   EXPECT_EQ(t.exit_code, 1) << t.err;
   EXPECT_NE(t.err.find("checkpoint.pt: not a complete training checkpoint"), std::string::npos)
       << t.err;
+}
+
+// --init starts a run from another run's weights (a curriculum's stage) and records them with
+// their sha256; weights of another configuration are a usage error naming the file.
+TEST_F(TrainCli, InitStartsFromAnotherRunsWeightsAndRecordsThem) {
+  ASSERT_EQ(RunGrop(Train("regress", "stage1")).exit_code, 0);
+  const fs::path w = tmp / "stage1" / "weights.pt";
+  std::vector<std::string> second = Train("regress", "stage2");
+  second.insert(second.end(), {"--init", w.string()});
+  const auto r = RunGrop(second);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json config = Json::parse(ReadFile(tmp / "stage2" / "config.json"));
+  EXPECT_EQ(config.at("data").at("init").at("sha256"), Sha256Hex(ReadFile(w)));
+
+  std::vector<std::string> other = Train("regress", "stage3");
+  other.insert(other.end(), {"--set", "hidden=64", "--init", w.string()});
+  const auto bad = RunGrop(other);
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--init " + w.string()), std::string::npos) << bad.err;
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(tmp / "stage3" / "checkpoint.pt"));
 }
 
 TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
