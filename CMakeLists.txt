@@ -22,10 +22,34 @@ endif()
 option(GROP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GROP_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(GROP_WERROR "Treat warnings as errors" OFF)
+# Sanitizers for the whole build, e.g. -DGROP_SANITIZE=address,undefined (scripts/test_asan.sh).
+set(GROP_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+# libFuzzer targets (tests/fuzz/, scripts/fuzz.sh): clang only; instruments every target for
+# coverage and, unless GROP_SANITIZE says otherwise, with ASan + UBSan.
+option(GROP_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(GROP_WERROR)
   add_compile_options(-Werror)
+endif()
+if(GROP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GROP_FUZZ needs clang (libFuzzer): CXX=clang++ cmake ...")
+  endif()
+  if(GROP_SANITIZE STREQUAL "")
+    set(GROP_SANITIZE address,undefined)
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(NOT GROP_SANITIZE STREQUAL "")
+  # No recovery: the first report of undefined behaviour aborts, so tests and fuzzers fail on it.
+  add_compile_options(-fsanitize=${GROP_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${GROP_SANITIZE})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12's -Wmaybe-uninitialized misfires in libstdc++'s <regex> and <functional> under
+    # -fsanitize=address (std::function inside std::regex's states); clang has no such warning.
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -78,4 +102,7 @@ if(GROP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+if(GROP_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -1,6 +1,7 @@
 #include "grop/datasets.h"
 
 #include <algorithm>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 
@@ -89,6 +90,95 @@ std::string DetectDatasetKind(const fs::path& root) {
                     "views.json (grop render) or NNN.png + NNN.npy (Zero123)");
 }
 
+namespace {
+
+// An integer field that must fit in [lo, hi] (an int: the loaders keep sizes and ids as int).
+int IntIn(const JsonIn& in, const Json& v, const std::string& path, int64_t lo, int64_t hi) {
+  const int64_t i = in.Integer(v, path);
+  if (i < lo || i > hi)
+    in.Fail(path, std::to_string(i) + " is out of range [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "]");
+  return static_cast<int>(i);
+}
+
+// A BOP id written as an object key ("6", "000047"): digits only, at most 9 of them.
+int KeyId(const JsonIn& in, const std::string& key, const std::string& path) {
+  if (key.empty() || key.size() > 9 || key.find_first_not_of("0123456789") != std::string::npos)
+    in.Fail(path, "key \"" + key.substr(0, 40) + "\" is not an id (digits)");
+  return std::stoi(key);
+}
+
+constexpr int64_t kMaxInt = std::numeric_limits<int>::max();
+
+}  // namespace
+
+BopCamera ParseBopCamera(std::string_view text, const std::string& file) {
+  JsonIn in(file);
+  const Json cam = in.Parse(text);
+  BopCamera c;
+  c.width = IntIn(in, in.Get(cam, "width", ""), "width", 1, kMaxInt);
+  c.height = IntIn(in, in.Get(cam, "height", ""), "height", 1, kMaxInt);
+  return c;
+}
+
+std::vector<int> ParseBopModelsInfo(std::string_view text, const std::string& file) {
+  JsonIn in(file);
+  const Json info = in.Parse(text);
+  in.Object(info, "");
+  std::vector<int> ids;
+  for (auto it = info.begin(); it != info.end(); ++it) ids.push_back(KeyId(in, it.key(), it.key()));
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+std::vector<BopImage> ParseBopScene(const BopSceneText& s) {
+  JsonIn gin(s.gt_file), iin(s.gt_info_file), kin(s.camera_file);
+  const Json gt = gin.Parse(s.gt), ginfo = iin.Parse(s.gt_info), scam = kin.Parse(s.camera);
+  gin.Object(gt, "");
+  std::vector<std::pair<int, std::string>> ims;
+  for (auto it = gt.begin(); it != gt.end(); ++it)
+    ims.emplace_back(KeyId(gin, it.key(), it.key()), it.key());
+  std::sort(ims.begin(), ims.end());
+  for (size_t i = 1; i < ims.size(); ++i)
+    if (ims[i].first == ims[i - 1].first)
+      gin.Fail(ims[i].second, "image " + std::to_string(ims[i].first) + " is listed twice (\"" +
+                                  ims[i - 1].second + "\" and \"" + ims[i].second + "\")");
+  std::vector<BopImage> out;
+  for (const auto& [im, key] : ims) {
+    BopImage image;
+    image.id = im;
+    const Json& kj = kin.Get(scam, key, "");
+    image.K = kin.Mat3At(kin.Get(kj, "cam_K", key), key + ".cam_K");
+    const Json& insts = gin.Array(gin.Get(gt, key, ""), key);
+    const Json& infos = iin.Array(iin.Get(ginfo, key, ""), key);
+    if (infos.size() != insts.size())
+      iin.Fail(key, "has " + std::to_string(infos.size()) + " entries but " + s.gt_file + " has " +
+                        std::to_string(insts.size()));
+    for (size_t g = 0; g < insts.size(); ++g) {
+      const std::string path = key + "[" + std::to_string(g) + "]";
+      BopInstance b;
+      b.obj_id = IntIn(gin, gin.Get(insts[g], "obj_id", path), path + ".obj_id", 0, kMaxInt);
+      b.R = gin.Mat3At(gin.Get(insts[g], "cam_R_m2c", path), path + ".cam_R_m2c");
+      // Real BOP annotations are not exactly rotations: LM-O's can (obj 5) has a scale of about
+      // 1.0045 in its matrices (determinant 1.0137, |R^T R - I| up to 0.0096). Accept up to
+      // 0.05 and use the nearest rotation; anything further off is not a rotation.
+      std::string why;
+      if (!IsRotation(b.R, 5e-2, &why)) gin.Fail(path + ".cam_R_m2c", "not a rotation: " + why);
+      b.R = NearestRotation(b.R);
+      const auto t = gin.Numbers(gin.Get(insts[g], "cam_t_m2c", path), 3, path + ".cam_t_m2c");
+      b.t = Vec3(t[0], t[1], t[2]);
+      const auto bb = iin.Numbers(iin.Get(infos[g], "bbox_visib", path), 4, path + ".bbox_visib");
+      if (bb[2] > 0 && bb[3] > 0) b.bbox = Box{bb[0], bb[1], bb[2], bb[3]};
+      b.visib_fract = iin.Number(iin.Get(infos[g], "visib_fract", path), path + ".visib_fract");
+      b.px_count_visib = IntIn(iin, iin.Get(infos[g], "px_count_visib", path),
+                               path + ".px_count_visib", -1, kMaxInt);
+      image.instances.push_back(b);
+    }
+    out.push_back(std::move(image));
+  }
+  return out;
+}
+
 Dataset LoadBop(const BopLoadOptions& o) {
   Dataset d;
   d.kind = "bop";
@@ -96,18 +186,13 @@ Dataset LoadBop(const BopLoadOptions& o) {
   const fs::path cam_file = o.root / "camera.json";
   if (!IsFile(cam_file))
     throw FormatError(o.root.string(), "camera.json", "missing: not a BOP dataset");
-  const Json cam = ReadJsonFile(cam_file);
-  JsonIn cin(cam_file.string());
-  const int width = static_cast<int>(cin.Integer(cin.Get(cam, "width", ""), "width"));
-  const int height = static_cast<int>(cin.Integer(cin.Get(cam, "height", ""), "height"));
+  const BopCamera camera = ParseBopCamera(ReadFile(cam_file), cam_file.string());
 
-  std::set<int> known_objects;
   const fs::path info_file = o.root / "models" / "models_info.json";
   if (IsFile(info_file)) {
-    const Json info = ReadJsonFile(info_file);
-    for (auto it = info.begin(); it != info.end(); ++it) known_objects.insert(std::stoi(it.key()));
+    const std::vector<int> known = ParseBopModelsInfo(ReadFile(info_file), info_file.string());
     for (int id : o.object_ids)
-      if (!known_objects.count(id))
+      if (!std::binary_search(known.begin(), known.end(), id))
         throw FormatError(info_file.string(), "",
                           "object id " + std::to_string(id) + " is not in the dataset");
   }
@@ -134,55 +219,35 @@ Dataset LoadBop(const BopLoadOptions& o) {
                    camf = sd / "scene_camera.json";
     for (const auto& f : {gt_file, info_f, camf})
       if (!IsFile(f)) throw IoError(f.string() + ": missing");
-    const Json gt = ReadJsonFile(gt_file), ginfo = ReadJsonFile(info_f), scam = ReadJsonFile(camf);
-    JsonIn gin(gt_file.string()), iin(info_f.string()), kin(camf.string());
-    std::vector<std::pair<int, std::string>> ims;
-    for (auto it = gt.begin(); it != gt.end(); ++it)
-      ims.emplace_back(std::stoi(it.key()), it.key());
-    std::sort(ims.begin(), ims.end());
-    for (const auto& [im, key] : ims) {
-      const Json& kj = kin.Get(scam, key, "");
-      const Mat3 K = kin.Mat3At(kin.Get(kj, "cam_K", key), key + ".cam_K");
+    const std::string gt = ReadFile(gt_file), ginfo = ReadFile(info_f), scam = ReadFile(camf);
+    const std::vector<BopImage> images =
+        ParseBopScene({gt, ginfo, scam, gt_file.string(), info_f.string(), camf.string()});
+    for (const BopImage& image : images) {
+      const int im = image.id;
       fs::path rgb = sd / "rgb" / (Pad6(im) + ".png");
       if (!IsFile(rgb) && IsFile(sd / "rgb" / (Pad6(im) + ".jpg")))
         rgb = sd / "rgb" / (Pad6(im) + ".jpg");
       if (!IsFile(rgb))
         throw IoError(rgb.string() + ": missing image (listed in " + gt_file.string() + ")");
-      const Json& insts = gin.Array(gin.Get(gt, key, ""), key);
-      const Json& infos = iin.Array(iin.Get(ginfo, key, ""), key);
-      if (infos.size() != insts.size())
-        iin.Fail(key, "has " + std::to_string(infos.size()) + " entries but scene_gt.json has " +
-                          std::to_string(insts.size()));
-      for (size_t g = 0; g < insts.size(); ++g) {
-        const std::string path = key + "[" + std::to_string(g) + "]";
-        const int obj =
-            static_cast<int>(gin.Integer(gin.Get(insts[g], "obj_id", path), path + ".obj_id"));
-        if (!wanted.empty() && !wanted.count(obj)) continue;
+      for (size_t g = 0; g < image.instances.size(); ++g) {
+        const BopInstance& b = image.instances[g];
+        if (!wanted.empty() && !wanted.count(b.obj_id)) continue;
         DatasetView v;
-        v.object = LinemodObjectName(obj);
-        object_ids[v.object] = obj;
+        v.object = LinemodObjectName(b.obj_id);
+        object_ids[v.object] = b.obj_id;
         v.key = Pad6(scene) + "-" + Pad6(im) + "-" + std::to_string(g);
         v.image = fs::relative(rgb, o.root).string();
         const fs::path mask =
             sd / "mask_visib" / (Pad6(im) + "_" + Pad6(static_cast<int>(g)) + ".png");
         if (IsFile(mask)) v.mask = fs::relative(mask, o.root).string();
-        v.K = K;
-        v.R = gin.Mat3At(gin.Get(insts[g], "cam_R_m2c", path), path + ".cam_R_m2c");
-        // Real BOP annotations are not exactly rotations: LM-O's can (obj 5) has a scale of about
-        // 1.0045 in its matrices (determinant 1.0137, |R^T R - I| up to 0.0096). Accept up to
-        // 0.05 and use the nearest rotation; anything further off is not a rotation.
-        std::string why;
-        if (!IsRotation(v.R, 5e-2, &why)) gin.Fail(path + ".cam_R_m2c", "not a rotation: " + why);
-        v.R = NearestRotation(v.R);
-        const auto t = gin.Numbers(gin.Get(insts[g], "cam_t_m2c", path), 3, path + ".cam_t_m2c");
-        v.t = Vec3(t[0], t[1], t[2]);
-        v.width = width;
-        v.height = height;
-        const auto b = iin.Numbers(iin.Get(infos[g], "bbox_visib", path), 4, path + ".bbox_visib");
-        if (b[2] > 0 && b[3] > 0) v.bbox = Box{b[0], b[1], b[2], b[3]};
-        v.visib_fract = iin.Number(iin.Get(infos[g], "visib_fract", path), path + ".visib_fract");
-        v.px_count_visib = static_cast<int>(
-            iin.Integer(iin.Get(infos[g], "px_count_visib", path), path + ".px_count_visib"));
+        v.K = image.K;
+        v.R = b.R;
+        v.t = b.t;
+        v.width = camera.width;
+        v.height = camera.height;
+        v.bbox = b.bbox;
+        v.visib_fract = b.visib_fract;
+        v.px_count_visib = b.px_count_visib;
         by_object[v.object].push_back(std::move(v));
       }
     }

@@ -20,6 +20,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "grop/crop.h"
@@ -62,6 +63,37 @@ struct BopLoadOptions {
   std::vector<int> object_ids;  // empty = every object
 };
 Dataset LoadBop(const BopLoadOptions& options);
+
+// The BOP files LoadBop reads, parsed from their text (`file` names each in errors; FormatError
+// for anything malformed: the fuzz targets in tests/fuzz call these).
+struct BopCamera {
+  int width = 0, height = 0;  // camera.json's image size, pixels
+};
+BopCamera ParseBopCamera(std::string_view text, const std::string& file);
+// models/models_info.json: the object ids it has.
+std::vector<int> ParseBopModelsInfo(std::string_view text, const std::string& file);
+
+// One annotated object instance in an image (scene_gt.json with scene_gt_info.json).
+struct BopInstance {
+  int obj_id = 0;
+  Mat3 R = Mat3::Identity();  // cam_R_m2c, made the nearest rotation
+  Vec3 t = Vec3::Zero();      // cam_t_m2c
+  std::optional<Box> bbox;    // bbox_visib, when not empty
+  double visib_fract = 1.0;
+  int px_count_visib = -1;
+};
+struct BopImage {
+  int id = 0;                          // the image id (the key of the scene's files)
+  Mat3 K = Mat3::Identity();           // scene_camera.json's cam_K
+  std::vector<BopInstance> instances;  // in scene_gt.json's order (its index is the mask's)
+};
+// One scene's scene_gt.json, scene_gt_info.json and scene_camera.json: every image of
+// scene_gt.json, sorted by id.
+struct BopSceneText {
+  std::string_view gt, gt_info, camera;
+  std::string gt_file, gt_info_file, camera_file;
+};
+std::vector<BopImage> ParseBopScene(const BopSceneText& scene);
 
 // Every object folder under `root` (or root/views_release) holding NNN.png + NNN.npy pairs.
 Dataset LoadZero123(const std::filesystem::path& root);

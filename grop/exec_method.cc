@@ -20,6 +20,7 @@
 
 #include "grop/error.h"
 #include "grop/results.h"
+#include "grop/runner.h"
 
 extern char** environ;
 
@@ -94,11 +95,73 @@ std::string Sanitize(const std::string& id) {
   return s.substr(0, 100);
 }
 
+// The first n bytes of s (cut at a UTF-8 character boundary, so that a message made of valid
+// UTF-8 stays valid), on one line.
 std::string Clip(const std::string& s, size_t n = 120) {
+  if (s.size() > n)
+    while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
   std::string t = s.size() > n ? s.substr(0, n) + "..." : s;
   for (char& c : t)
     if (c == '\n' || c == '\r') c = ' ';
   return t;
+}
+
+// An error row's prediction.
+Prediction AnswerError(std::string message) {
+  Prediction p;
+  p.status = Status::kError;
+  p.message = std::move(message);
+  return p;
+}
+
+// The fields of an answer object (ParseExecAnswer).
+Prediction ParseAnswerFields(const Json& a) {
+  Prediction p;
+  if (a.contains("status")) {
+    const Json& s = a["status"];
+    if (s == "ok")
+      p.status = Status::kOk;
+    else if (s == "fallback")
+      p.status = Status::kFallback;
+    else if (s == "error")
+      p.status = Status::kError;
+    else
+      return AnswerError("malformed answer: status " + Clip(s.dump()) +
+                         " is not one of \"ok\", \"fallback\", \"error\"");
+  }
+  if (a.contains("message")) {
+    if (!a["message"].is_string()) return AnswerError("malformed answer: message is not a string");
+    p.message = a["message"].get<std::string>();
+  }
+  if (p.status == Status::kError) {
+    p.message = "plugin: " + (p.message.empty() ? std::string("error") : p.message);
+    return p;
+  }
+  // A fallback row says why (docs/plugins.md); a plugin that does not gets this one.
+  if (p.status == Status::kFallback && p.message.empty())
+    p.message = "plugin: fallback, without a message";
+  if (!a.contains("R")) return AnswerError("malformed answer: no \"R\" (9 numbers, row-major)");
+  const Json& r = a["R"];
+  if (!r.is_array()) return AnswerError("malformed answer: R is not an array of 9 numbers");
+  if (r.size() != 9)
+    return AnswerError("malformed answer: R has " + std::to_string(r.size()) +
+                       " entries, expected 9 (row-major 3x3)");
+  double v[9];
+  for (size_t i = 0; i < 9; ++i) {
+    if (!r[i].is_number())
+      return AnswerError("malformed answer: R[" + std::to_string(i) +
+                         "] is not a number: " + Clip(r[i].dump()));
+    v[i] = r[i].get<double>();
+  }
+  p.R = Mat3FromRowMajor(v);
+  if (!a.contains("score") || a["score"].is_null()) {
+    p.score = std::nan("");
+  } else if (a["score"].is_number()) {
+    p.score = a["score"].get<double>();
+  } else {
+    return AnswerError("malformed answer: score is not a number: " + Clip(a["score"].dump()));
+  }
+  return p;
 }
 
 // One child process with pipes to its stdin and stdout.
@@ -172,11 +235,16 @@ class Child {
     return true;
   }
 
-  enum class Read { kLine, kEof, kTimeout, kTooLong };
-  // One line (without its newline); `timeout_s` <= 0 waits forever.
+  enum class Read { kLine, kEof, kTimeout, kTooLong, kStopped };
+  // One line (without its newline); `timeout_s` <= 0 waits forever. A stop request (Ctrl-C,
+  // SIGTERM: StopRequested) ends the wait at once with kStopped, in whichever thread the signal
+  // landed: the poll watches StopRequestFd beside the plugin's stdout. A line the plugin has
+  // already written by then is still returned.
   Read ReadLine(double timeout_s, std::string* line) {
     const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
     constexpr size_t kMax = 16 << 20;
+    const int stop_fd = StopRequestFd();
+    bool drained = false;  // after a stop: what was already in the pipe has been read
     for (;;) {
       if (const auto nl = buffer_.find('\n'); nl != std::string::npos) {
         *line = buffer_.substr(0, nl);
@@ -186,19 +254,26 @@ class Child {
       }
       if (buffer_.size() > kMax) return Read::kTooLong;
       int wait_ms = -1;
-      if (timeout_s > 0) {
+      if (StopRequested()) {
+        if (drained) return Read::kStopped;
+        drained = true;
+        wait_ms = 0;  // read what is there without waiting, then give up
+      } else if (timeout_s > 0) {
         const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
         if (left <= 0) return Read::kTimeout;
         wait_ms = static_cast<int>(std::ceil(left * 1000));
       }
-      pollfd p{from_, POLLIN, 0};
-      const int r = ::poll(&p, 1, wait_ms);
+      // Without the self-pipe (it could not be made), look at the stop flag every 100 ms.
+      if (stop_fd < 0 && (wait_ms < 0 || wait_ms > 100)) wait_ms = 100;
+      pollfd p[2] = {{from_, POLLIN, 0}, {stop_fd, POLLIN, 0}};
+      const int r = ::poll(p, stop_fd >= 0 ? 2 : 1, wait_ms);
       if (r < 0 && errno == EINTR) continue;
-      if (r == 0) return Read::kTimeout;
+      if (r < 0) return Read::kEof;     // cannot happen with valid descriptors
+      if (p[0].revents == 0) continue;  // a timeout or a stop: the checks above decide
       char buf[65536];
       const ssize_t n = ::read(from_, buf, sizeof buf);
       if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) return Read::kEof;
+      if (n <= 0) return StopRequested() ? Read::kStopped : Read::kEof;
       buffer_.append(buf, static_cast<size_t>(n));
     }
   }
@@ -278,7 +353,8 @@ class ExecMethod : public Method {
   }
 
   ~ExecMethod() override {
-    child_.Stop(2.0);
+    // EOF on its stdin asks the plugin to end; after Ctrl-C it gets less time before the kill.
+    child_.Stop(StopRequested() ? 0.5 : 2.0);
     if (log_fd_ >= 0) ::close(log_fd_);
     std::error_code ec;
     if (!keep_crops_) std::filesystem::remove_all(dir_, ec);
@@ -363,6 +439,11 @@ class ExecMethod : public Method {
     const std::string see = " (see " + log_path_.string() + ")";
     std::string line;
     const auto r = child_.ReadLine(startup_timeout_s_, &line);
+    if (r == Child::Read::kStopped) {
+      Note("stop requested: killing pid " + std::to_string(child_.pid()) + " before it was ready");
+      child_.Kill();
+      throw RunInterrupted("exec: stopped while the plugin was starting");
+    }
     if (r == Child::Read::kTimeout) {
       child_.Kill();
       char buf[96];
@@ -387,13 +468,6 @@ class ExecMethod : public Method {
     Note("pid " + std::to_string(child_.pid()) + " ready: " + Clip(line, 300));
   }
 
-  Prediction Error(std::string message) {
-    Prediction p;
-    p.status = Status::kError;
-    p.message = std::move(message);
-    return p;
-  }
-
   // The process is gone or untrustworthy: note why, restart, and give the pair's error row.
   Prediction Restart(const std::string& pair_id, const std::string& why, bool crash) {
     Note("pair " + pair_id + ": " + why + "; restarting");
@@ -405,7 +479,8 @@ class ExecMethod : public Method {
     }
     child_.Kill();
     StartChild();
-    return Error(why + "; the plugin was restarted (log: " + log_path_.filename().string() + ")");
+    return AnswerError(why + "; the plugin was restarted (log: " + log_path_.filename().string() +
+                       ")");
   }
 
   Prediction Exchange(const std::string& pair_id, const std::string& request) {
@@ -416,6 +491,14 @@ class ExecMethod : public Method {
     std::string line;
     for (;;) {
       const auto r = child_.ReadLine(timeout_s_, &line);
+      if (r == Child::Read::kStopped) {
+        // The pair is given up (no row: --resume runs it again) rather than waited for: a
+        // plugin may take minutes per pair, or never answer.
+        Note("stop requested: killing pid " + std::to_string(child_.pid()) + " during pair " +
+             pair_id);
+        child_.Kill();
+        throw RunInterrupted("exec: stopped while the plugin worked on pair " + pair_id);
+      }
       if (r == Child::Read::kTimeout) {
         char buf[96];
         std::snprintf(buf, sizeof buf, "no answer within the time limit of %g s; killed",
@@ -430,67 +513,10 @@ class ExecMethod : public Method {
         return Restart(pair_id, "malformed answer: a line of more than 16 MiB", false);
       if (line.find_first_not_of(" \t") != std::string::npos) break;  // skip blank lines
     }
-    Json a;
-    try {
-      a = Json::parse(line);
-    } catch (const Json::exception&) {
-      return Restart(pair_id, "malformed answer: not JSON: \"" + Clip(line) + "\"", false);
-    }
-    if (!a.is_object())
-      return Restart(pair_id, "malformed answer: not a JSON object: " + Clip(line), false);
-    if (a.contains("pair_id") && a["pair_id"] != pair_id)
-      return Restart(pair_id,
-                     "malformed answer: it is for pair " + Clip(a["pair_id"].dump()) +
-                         ", expected \"" + pair_id + "\"",
-                     false);
+    ExecAnswer answer = ParseExecAnswer(line, pair_id);
+    if (answer.resync) return Restart(pair_id, answer.prediction.message, false);
     consecutive_crashes_ = 0;
-    return Parse(a);
-  }
-
-  Prediction Parse(const Json& a) {
-    Prediction p;
-    if (a.contains("status")) {
-      const Json& s = a["status"];
-      if (s == "ok")
-        p.status = Status::kOk;
-      else if (s == "fallback")
-        p.status = Status::kFallback;
-      else if (s == "error")
-        p.status = Status::kError;
-      else
-        return Error("malformed answer: status " + Clip(s.dump()) +
-                     " is not one of \"ok\", \"fallback\", \"error\"");
-    }
-    if (a.contains("message")) {
-      if (!a["message"].is_string()) return Error("malformed answer: message is not a string");
-      p.message = a["message"].get<std::string>();
-    }
-    if (p.status == Status::kError) {
-      p.message = "plugin: " + (p.message.empty() ? std::string("error") : p.message);
-      return p;
-    }
-    if (!a.contains("R")) return Error("malformed answer: no \"R\" (9 numbers, row-major)");
-    const Json& r = a["R"];
-    if (!r.is_array()) return Error("malformed answer: R is not an array of 9 numbers");
-    if (r.size() != 9)
-      return Error("malformed answer: R has " + std::to_string(r.size()) +
-                   " entries, expected 9 (row-major 3x3)");
-    double v[9];
-    for (size_t i = 0; i < 9; ++i) {
-      if (!r[i].is_number())
-        return Error("malformed answer: R[" + std::to_string(i) +
-                     "] is not a number: " + Clip(r[i].dump()));
-      v[i] = r[i].get<double>();
-    }
-    p.R = Mat3FromRowMajor(v);
-    if (!a.contains("score") || a["score"].is_null()) {
-      p.score = std::nan("");
-    } else if (a["score"].is_number()) {
-      p.score = a["score"].get<double>();
-    } else {
-      return Error("malformed answer: score is not a number: " + Clip(a["score"].dump()));
-    }
-    return p;
+    return answer.prediction;
   }
 
   std::vector<std::string> argv_;
@@ -504,6 +530,31 @@ class ExecMethod : public Method {
 };
 
 }  // namespace
+
+ExecAnswer ParseExecAnswer(const std::string& line, const std::string& pair_id) {
+  ExecAnswer out;
+  Json a;
+  try {
+    a = Json::parse(line);
+  } catch (const Json::exception&) {
+    out.resync = true;
+    out.prediction = AnswerError("malformed answer: not JSON: \"" + Clip(line) + "\"");
+    return out;
+  }
+  if (!a.is_object()) {
+    out.resync = true;
+    out.prediction = AnswerError("malformed answer: not a JSON object: " + Clip(line));
+    return out;
+  }
+  if (a.contains("pair_id") && a["pair_id"] != pair_id) {
+    out.resync = true;
+    out.prediction = AnswerError("malformed answer: it is for pair " + Clip(a["pair_id"].dump()) +
+                                 ", expected \"" + pair_id + "\"");
+    return out;
+  }
+  out.prediction = ParseAnswerFields(a);
+  return out;
+}
 
 void RegisterExecMethod(MethodRegistry& registry) {
   MethodInfo info;

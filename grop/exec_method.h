@@ -19,6 +19,10 @@
 //   error row naming the field.
 // - The process's stderr, and grop's notes about starts, crashes and kills, go to
 //   `<results>.exec.log` beside the results file.
+// - Ctrl-C or SIGTERM (a stop request, runner.h) wakes every wait at once: a plugin that is still
+//   starting, or has not answered its pair yet, is killed (its process group) and reaped, and
+//   that pair gets no row (RunInterrupted), so `grop run --resume` runs it again; an idle plugin
+//   gets EOF on its stdin and half a second to exit before it is killed.
 #pragma once
 
 #include <string>
@@ -36,5 +40,16 @@ std::vector<std::string> SplitCommandLine(const std::string& command);
 
 // The exec protocol version, sent in every request as "protocol".
 inline constexpr int kExecProtocolVersion = 1;
+
+// One answer line of the exec protocol, read for pair `pair_id` (what ExecMethod does with each
+// line; exposed for tests/fuzz/fuzz_exec_answer.cc). `resync` is set when the line cannot be
+// trusted to be this pair's answer (not JSON, not an object, another pair's id): the process is
+// then restarted, and prediction.message says why. Otherwise `prediction` is the answer, or an
+// error row naming the field that was wrong. Never throws.
+struct ExecAnswer {
+  Prediction prediction;
+  bool resync = false;
+};
+ExecAnswer ParseExecAnswer(const std::string& line, const std::string& pair_id);
 
 }  // namespace grop

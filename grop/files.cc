@@ -39,19 +39,22 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view content
   size_t done = 0;
   while (done < content.size()) {
     const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string err = std::strerror(errno);
+    if (n <= 0) {
+      if (n < 0 && errno == EINTR) continue;
+      const std::string err = n < 0 ? std::strerror(errno) : "no progress";
       ::close(fd);
       ::unlink(tmp.c_str());
       throw IoError(path.string() + ": write failed: " + err);
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string err = std::strerror(errno);
+  // A full disk can show only here (delayed allocation, NFS): both are checked, and the
+  // descriptor is closed either way.
+  const int synced = ::fsync(fd) == 0 ? 0 : errno;
+  const int closed = ::close(fd) == 0 ? 0 : errno;
+  if (synced != 0 || closed != 0) {
     ::unlink(tmp.c_str());
-    throw IoError(path.string() + ": write failed: " + err);
+    throw IoError(path.string() + ": write failed: " + std::strerror(synced ? synced : closed));
   }
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string err = std::strerror(errno);

@@ -25,6 +25,13 @@ Json JsonIn::Parse(std::string_view text) const {
     else
       what += " at byte " + std::to_string(e.byte);
     throw FormatError(file_, "", what);
+  } catch (const Json::out_of_range& e) {
+    // A number beyond double's range (1e400): nlohmann's parser throws out_of_range 406 for it,
+    // which escaped as "[json.exception.out_of_range.406] ..." without the file (found by
+    // tests/fuzz/fuzz_options; every JSON file GROP reads goes through here).
+    std::string what = e.what();
+    if (const size_t end = what.find("] "); end != std::string::npos) what.erase(0, end + 2);
+    throw FormatError(file_, "", "not valid JSON: " + what);
   }
 }
 

@@ -112,9 +112,13 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
   Json merged = Json::array();
   for (size_t i = 0; i < shards.size(); ++i) {
     const Json& p = provs[i];
-    const std::string s = p.value("start_time", std::string()),
-                      e = p.value("end_time", Json()).is_string() ? p["end_time"].get<std::string>()
-                                                                  : std::string();
+    // Times that are not strings are ignored (value() with a string default threw json's
+    // type_error on "start_time": 5; tests/fuzz/fuzz_provenance).
+    auto text = [&](const char* key) {
+      const auto it = p.find(key);
+      return it != p.end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    const std::string s = text("start_time"), e = text("end_time");
     if (!s.empty() && (start.empty() || s < start)) start = s;
     if (e > end) end = e;
     merged.push_back({{"file", std::filesystem::absolute(shards[i]).lexically_normal().string()},

@@ -21,6 +21,15 @@ const char* TypeName(OptionSpec::Type t) {
   }
   return "?";
 }
+
+bool ValidUtf8(const std::string& s) {
+  try {
+    (void)Json(s).dump();
+    return true;
+  } catch (const Json::type_error&) {
+    return false;
+  }
+}
 }  // namespace
 
 OptionSpec OptionSpec::Int(std::string name, int64_t def, std::string help, double min,
@@ -84,8 +93,12 @@ void Options::Set(const std::string& key, const Json& value) {
   Json v = value;
   switch (s.type) {
     case OptionSpec::Type::kInt: {
-      if (v.is_number_float() && std::floor(v.get<double>()) == v.get<double>())
-        v = static_cast<int64_t>(v.get<double>());
+      // 3.0 is 3; a float or an unsigned beyond int64_t is refused (casting it was undefined
+      // behaviour, and 2^64 - 1 read back as -1; tests/fuzz/corpus/options/regression-*).
+      const double d = v.is_number() ? v.get<double>() : 0.0;
+      const bool fits = d >= -9223372036854775808.0 && d < 9223372036854775808.0;
+      if (v.is_number_float() && std::floor(d) == d && fits) v = static_cast<int64_t>(d);
+      if (v.is_number_unsigned() && !fits) bad(value.dump() + " does not fit in 64 bits");
       if (!v.is_number_integer()) bad("expected an integer, got " + value.dump());
       break;
     }
@@ -99,6 +112,9 @@ void Options::Set(const std::string& key, const Json& value) {
       break;
     case OptionSpec::Type::kString:
       if (!v.is_string()) bad("expected a string, got " + value.dump());
+      // Option values go into the provenance JSON, which cannot hold invalid UTF-8 (a --set from
+      // a Latin-1 shell); refused here rather than failing when the run writes its provenance.
+      if (!ValidUtf8(v.get<std::string>())) bad("not valid UTF-8");
       if (!s.choices.empty()) {
         bool ok = false;
         std::string all;

@@ -132,6 +132,15 @@ class MethodFatalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Thrown by a method's Begin or Predict when it gave up a blocking wait (a plugin that is starting
+// or computing) because a stop was requested (StopRequested(), runner.h: Ctrl-C or SIGTERM): the
+// runner writes no row for the pair, so `grop run --resume` runs it again, and ends the run as
+// interrupted rather than failed.
+class RunInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class Method {
  public:
   virtual ~Method() = default;

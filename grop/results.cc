@@ -1,5 +1,6 @@
 #include "grop/results.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <ctime>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "grop/error.h"
@@ -241,14 +243,18 @@ std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv) {
   return p.string() + ".json";
 }
 
+Json ParseProvenance(std::string_view text, const std::string& file) {
+  JsonIn in(file);
+  Json j = in.Parse(text);
+  in.Object(j, "");
+  return j;
+}
+
 std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv) {
   const auto p = ProvenancePath(results_csv);
   std::error_code ec;
   if (!std::filesystem::exists(p, ec)) return std::nullopt;
-  JsonIn in(p.string());
-  Json j = in.Parse(ReadFile(p));
-  in.Object(j, "");
-  return j;
+  return ParseProvenance(ReadFile(p), p.string());
 }
 
 Json BuildAndMachineInfo() {
@@ -281,28 +287,66 @@ std::string UtcTimestamp() {
   return buf;
 }
 
+namespace {
+
+// Writes all of `data` to `fd`; false with errno set when it cannot. A short write (the disk
+// filled up part-way) is retried, and the retry says why.
+bool WriteAll(int fd, std::string_view data) {
+  while (!data.empty()) {
+    const ssize_t n = ::write(fd, data.data(), data.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return false;
+    if (n == 0) {
+      errno = EIO;
+      return false;
+    }
+    data.remove_prefix(static_cast<size_t>(n));
+  }
+  return true;
+}
+
+}  // namespace
+
 ResultsAppender::ResultsAppender(const std::filesystem::path& path) : path_(path) {
-  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
   std::error_code ec;
+  if (path.has_parent_path()) {
+    std::filesystem::create_directories(path.parent_path(), ec);
+    if (ec) throw IoError(path.parent_path().string() + ": cannot create folder: " + ec.message());
+  }
   const bool fresh =
       !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
-  f_ = std::fopen(path.c_str(), "ab");
-  if (!f_) throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
-  if (fresh) {
-    std::fputs(kResultsHeader, f_);
-    std::fputc('\n', f_);
-    std::fflush(f_);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw IoError(path.string() + ": cannot open for appending: " + std::strerror(errno));
+  if (fresh && !WriteAll(fd_, std::string(kResultsHeader) + "\n")) {
+    const std::string err = std::strerror(errno);
+    // A torn header would make the file look like someone else's results: leave it empty.
+    [[maybe_unused]] const int rc = ::ftruncate(fd_, 0);
+    ::close(fd_);
+    fd_ = -1;
+    throw IoError(path.string() + ": write failed: " + err);
   }
 }
 
 ResultsAppender::~ResultsAppender() {
-  if (f_) std::fclose(f_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
 void ResultsAppender::Append(const ResultRow& row) {
-  const std::string line = FormatResultRow(row);
-  if (std::fwrite(line.data(), 1, line.size(), f_) != line.size() || std::fflush(f_) != 0)
-    throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+  if (!failed_.empty()) throw IoError(failed_);
+  if (fd_ < 0) throw IoError(path_.string() + ": write after close");
+  if (!WriteAll(fd_, FormatResultRow(row))) {
+    failed_ = path_.string() + ": write failed: " + std::strerror(errno);
+    throw IoError(failed_);
+  }
+}
+
+void ResultsAppender::Close() {
+  if (fd_ < 0) return;
+  const int rc = ::close(fd_);  // not retried on EINTR: Linux has closed the descriptor anyway
+  fd_ = -1;
+  if (rc != 0 && errno != EINTR)
+    throw IoError(path_.string() + ": write failed on close: " + std::strerror(errno));
 }
 
 }  // namespace grop

@@ -57,8 +57,11 @@ ResultsFile ReadResults(const std::filesystem::path& path);
 // `ours.csv` -> `ours.json`; a name not ending in .csv gets `.json` appended.
 std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv);
 
-// Reads the provenance beside a results file, if there is one.
+// Reads the provenance beside a results file, if there is one. Its consumers (`grop run --resume`,
+// `merge`, `eval`, `report`, `sweep`) check the fields they use: any JSON object reads.
 std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv);
+// The same from the file's text; `file` names it in errors (FormatError: not JSON, not an object).
+Json ParseProvenance(std::string_view text, const std::string& file);
 
 // Machine and build facts for provenance: program version, git revision, build type, hostname,
 // CPU model, logical cores.
@@ -66,19 +69,28 @@ Json BuildAndMachineInfo();
 // Current UTC time as ISO 8601 ("2026-12-13T10:26:26Z").
 std::string UtcTimestamp();
 
-// Appends rows to a results file, one flushed line per row, so a killed run loses nothing that
-// finished. Writes the header when the file is new or empty. Not thread-safe: callers serialise.
+// Appends rows to a results file, one line per row handed to the kernel at once (one write(),
+// no user-space buffer), so a killed run loses nothing that finished. Writes the header when the
+// file is new or empty. Not thread-safe: callers serialise.
+//
+// Errors (disk full, read-only file system, quota) throw IoError naming the file. A write that
+// fails part-way leaves at most a torn last line, which ReadResults reports and `grop run
+// --resume` cuts off; after a failure every later Append throws the same error without writing,
+// so a row can never be glued onto a torn one when space comes back.
 class ResultsAppender {
  public:
-  explicit ResultsAppender(const std::filesystem::path& path);
-  ~ResultsAppender();
+  explicit ResultsAppender(const std::filesystem::path& path);  // throws IoError
+  ~ResultsAppender();  // closes without checking: call Close to know
   ResultsAppender(const ResultsAppender&) = delete;
   ResultsAppender& operator=(const ResultsAppender&) = delete;
   void Append(const ResultRow& row);
+  // Closes the file, throwing IoError when the close reports a failed write (NFS, some disks).
+  void Close();
 
  private:
   std::filesystem::path path_;
-  std::FILE* f_ = nullptr;
+  int fd_ = -1;
+  std::string failed_;  // the first error, repeated by later Appends
 };
 
 }  // namespace grop

@@ -2,9 +2,12 @@
 
 #include "grop/allocator.h"
 
+#include <fcntl.h>
 #include <malloc.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -29,6 +32,21 @@ namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
 
+// The self-pipe behind StopRequestFd, made before main (a signal handler cannot make it): a stop
+// writes one byte, so every poll() that includes the read end wakes, in any thread, without the
+// race of checking a flag just before blocking. Never closed.
+struct StopPipe {
+  int fds[2] = {-1, -1};
+  StopPipe() {
+    if (::pipe2(fds, O_CLOEXEC | O_NONBLOCK) != 0) fds[0] = fds[1] = -1;
+  }
+};
+const StopPipe g_stop_pipe;
+
+extern "C" void OnStopSignal(int /*sig*/) {
+  RequestStop();  // SA_RESETHAND has put the default action back: a second signal kills
+}
+
 // Every pair allocates several fresh image buffers of about 1 MB; glibc serving them with mmap
 // tripled the time to load and crop a 640x480 view (9 ms -> 2.8 ms without), so the runner keeps
 // them in the heap (allocator.h), once per process.
@@ -50,6 +68,8 @@ ResultRow RunOne(Method& method, const PairInput& in, double time_limit_s) {
   try {
     p = method.Predict(in);
   } catch (const MethodFatalError&) {
+    throw;
+  } catch (const RunInterrupted&) {
     throw;
   } catch (const std::exception& e) {
     failure = std::string("exception: ") + e.what();
@@ -124,13 +144,42 @@ std::string Mismatch(const Json& prev, const Json& now) {
 }  // namespace
 
 void RequestStop() {
+  const int saved = errno;  // a signal handler must leave errno as it found it
   g_stop = 1;
+  if (g_stop_pipe.fds[1] >= 0) {
+    // Non-blocking: a full pipe (65536 requests) is readable already.
+    [[maybe_unused]] const ssize_t n = ::write(g_stop_pipe.fds[1], "s", 1);
+  }
+  errno = saved;
 }
 bool StopRequested() {
   return g_stop != 0;
 }
 void ClearStopRequest() {
   g_stop = 0;
+  char buf[256];
+  if (g_stop_pipe.fds[0] >= 0)
+    while (::read(g_stop_pipe.fds[0], buf, sizeof buf) > 0) {
+    }
+}
+int StopRequestFd() {
+  return g_stop_pipe.fds[0];
+}
+
+StopOnSignals::StopOnSignals() {
+  ClearStopRequest();
+  struct ::sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  // SA_RESTART: reads and writes in libraries (LibTorch, OpenCV) carry on after the handler
+  // instead of failing with EINTR; poll() still returns early, and waits watch StopRequestFd.
+  sa.sa_flags = SA_RESTART | SA_RESETHAND;
+  ::sigaction(SIGINT, &sa, &saved_[0]);
+  ::sigaction(SIGTERM, &sa, &saved_[1]);
+}
+StopOnSignals::~StopOnSignals() {
+  ::sigaction(SIGINT, &saved_[0], nullptr);
+  ::sigaction(SIGTERM, &saved_[1], nullptr);
 }
 
 void RunOptions::Check() const {
@@ -235,7 +284,13 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
     if (prev->contains("sessions") && (*prev)["sessions"].is_array())
       sessions = (*prev)["sessions"];
     const ResultsFile rf = ReadResults(o.out);
-    if (rf.truncated_tail_bytes) std::filesystem::resize_file(o.out, rf.complete_bytes);
+    if (rf.truncated_tail_bytes) {
+      std::error_code rec;
+      std::filesystem::resize_file(o.out, rf.complete_bytes, rec);
+      if (rec)
+        throw IoError(o.out.string() +
+                      ": cannot cut off its incomplete last line: " + rec.message());
+    }
     std::set<std::string> in_shard;
     for (size_t i = static_cast<size_t>(o.shard_index); i < list.pairs.size();
          i += static_cast<size_t>(o.shard_count))
@@ -262,12 +317,18 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   session["resumed"] = nonempty;
   session["already_done"] = summary.already_done;
   prov["status"] = "running";
-  prov["start_time"] = sessions.empty() ? start : sessions.front().value("start_time", start);
+  // The first session's start, when the previous provenance has one (any JSON reads: value()
+  // threw json's type_error on a session that is not an object; tests/fuzz/fuzz_provenance).
+  const Json* first = sessions.empty() ? nullptr : &sessions.front();
+  prov["start_time"] = first && first->is_object() && first->contains("start_time") &&
+                               (*first)["start_time"].is_string()
+                           ? (*first)["start_time"]
+                           : Json(start);
   prov["end_time"] = nullptr;
   const Json build = BuildAndMachineInfo();
   for (const auto& [k, v] : build.items()) prov[k] = v;
   prov["threads"] = workers;
-  auto write_prov = [&](const std::string& status) {
+  auto write_prov = [&](const std::string& status) {  // throws IoError
     Json s = session;
     s["status"] = status;
     if (status != "running") s["end_time"] = UtcTimestamp();
@@ -287,19 +348,29 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   };
 
   // Instances before anything is written: a method that cannot start fails the run cleanly.
+  // Loading weights or starting a plugin can take long: a stop request makes no more instances
+  // (a plugin that is starting gives up with RunInterrupted) and runs no pair, and the run ends
+  // as interrupted with the results file and provenance in place for --resume.
   std::vector<std::unique_ptr<Method>> instances;
-  for (int w = 0; w < workers; ++w) {
-    instances.push_back(method.create());
-    RunContext ctx;
-    ctx.results = o.out;
-    ctx.worker = w;
-    ctx.workers = workers;
-    ctx.time_limit_s = o.time_limit_s;
-    instances.back()->Begin(ctx);
+  bool stopped = false;
+  for (int w = 0; w < workers && !stopped; ++w) {
+    if (StopRequested()) break;
+    try {
+      instances.push_back(method.create());
+      RunContext ctx;
+      ctx.results = o.out;
+      ctx.worker = w;
+      ctx.workers = workers;
+      ctx.time_limit_s = o.time_limit_s;
+      instances.back()->Begin(ctx);
+    } catch (const RunInterrupted&) {
+      stopped = true;
+    }
   }
+  stopped = stopped || StopRequested();
 
   ResultsAppender appender(o.out);
-  write_prov("running");
+  write_prov(stopped ? "interrupted" : "running");
 
   const std::filesystem::path root = DatasetRoot(list);
   std::atomic<size_t> next{0};
@@ -314,28 +385,42 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
       const size_t k = next.fetch_add(1);
       if (k >= todo.size()) break;
       const Pair& pair = list.pairs[todo[k]];
+      ResultRow row;
       try {
         PairInput in;
         in.pair_id = pair.id;
         const bool full = method.info.wants_full_images;
         in.reference = MakeViewInput(root, pair.reference, crop_size, full);
         in.query = MakeViewInput(root, pair.query, crop_size, full);
-        const ResultRow row = RunOne(m, in, o.time_limit_s);
-        std::lock_guard lock(mu);
-        appender.Append(row);
-        ++summary.ran;
-        summary.ok += row.status == Status::kOk;
-        summary.fallback += row.status == Status::kFallback;
-        summary.error += row.status == Status::kError;
-        progress.Add(row.status == Status::kError);
+        row = RunOne(m, in, o.time_limit_s);
+      } catch (const RunInterrupted&) {
+        break;  // a stop was requested mid-pair: no row, --resume runs it again
       } catch (const std::exception& e) {
         std::lock_guard lock(mu);
         if (!fatal) fatal = "pair \"" + pair.id + "\": " + e.what();
         halt = true;
+        break;
       }
+      std::lock_guard lock(mu);
+      try {
+        appender.Append(row);
+      } catch (const IoError& e) {  // disk full, read-only: the message names the results file
+        if (!fatal)
+          fatal = std::string(e.what()) +
+                  "; the rows before it are kept, run again with --resume once it is fixed";
+        halt = true;
+        break;
+      }
+      ++summary.ran;
+      summary.ok += row.status == Status::kOk;
+      summary.fallback += row.status == Status::kFallback;
+      summary.error += row.status == Status::kError;
+      progress.Add(row.status == Status::kError);
     }
   };
-  if (workers == 1) {
+  if (stopped) {
+    // Stopped while the instances were made: no pair runs.
+  } else if (workers == 1) {
     work(0);
   } else {
     std::vector<std::thread> pool;
@@ -343,11 +428,24 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
     for (auto& t : pool) t.join();
   }
   instances.clear();  // ends plugin processes before the final provenance
+  if (!fatal) {
+    try {
+      appender.Close();  // a failed close (NFS, some full disks) is a lost write too
+    } catch (const IoError& e) {
+      fatal = e.what();
+    }
+  }
   if (!todo.empty()) progress.Finish();
   summary.interrupted = !fatal && summary.ran < todo.size();
   summary.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   if (fatal) {
-    write_prov("failed");
+    // On a full or read-only disk the provenance cannot be written either; the previous one
+    // (status "running") stays in place and still lets --resume check the results file.
+    try {
+      write_prov("failed");
+    } catch (const IoError& e) {
+      *fatal += std::string(" (and the provenance could not be updated: ") + e.what() + ")";
+    }
     throw std::runtime_error(*fatal);
   }
   write_prov(summary.interrupted ? "interrupted" : "complete");

@@ -22,10 +22,18 @@
 //   run) is cut off first. Results made with another method, other options, another pair list or
 //   another shard are refused with a message saying which. Without `resume`, an existing non-empty
 //   results file is refused.
-// - Interruption: RequestStop() (async-signal-safe; `grop run` calls it on SIGINT and SIGTERM)
-//   lets in-flight pairs finish and be written, starts no new one, and RunPairs returns with
-//   `interrupted` set.
+// - Interruption: RequestStop() (async-signal-safe; `grop run` calls it on SIGINT and SIGTERM,
+//   StopOnSignals below) lets in-flight pairs finish and be written, starts no new one, and
+//   RunPairs returns with `interrupted` set and the provenance says "interrupted". A stop that
+//   comes while the instances are made (weights loading, a plugin starting) makes no more of them
+//   and runs no pair. A method may give up an in-flight pair by throwing RunInterrupted (method.h;
+//   the `exec` method does when its plugin has not answered yet): that pair gets no row.
+// - Write errors (disk full, read-only folder, a failed flush or close) stop the run with one
+//   message naming the file; the rows written before stay whole (a torn last line is cut off by
+//   --resume), so --resume loses none once the cause is fixed.
 #pragma once
+
+#include <signal.h>
 
 #include <filesystem>
 #include <functional>
@@ -86,10 +94,33 @@ std::vector<size_t> SelectPairs(const PairList& list, int shard_index, int shard
 // when it had started.
 RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOptions& options);
 
-// Stop requests (async-signal-safe).
+// Stop requests. RequestStop is async-signal-safe; ClearStopRequest is not (call it before
+// signals can come).
 void RequestStop();
 bool StopRequested();
 void ClearStopRequest();
+
+// A file descriptor that is readable from the moment a stop is requested until ClearStopRequest
+// (the read end of a self-pipe that RequestStop writes to). Add it to a poll() set so that a
+// blocking wait wakes at once on Ctrl-C, whichever thread the signal was delivered to; never read
+// from it. -1 when the pipe could not be made (then poll with a short timeout and check
+// StopRequested).
+int StopRequestFd();
+
+// While one is alive, SIGINT and SIGTERM call RequestStop (the request is cleared first); the
+// handler then restores the default action, so a second signal kills at once. The previous
+// handlers come back when it is destroyed. For the main function of a command (`grop run`,
+// `grop sweep`, `grop train`).
+class StopOnSignals {
+ public:
+  StopOnSignals();
+  ~StopOnSignals();
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+
+ private:
+  struct ::sigaction saved_[2];  // SIGINT's and SIGTERM's handlers before
+};
 
 // Provenance format written beside results.
 inline constexpr const char* kProvenanceFormat = "grop-results-provenance";

@@ -59,9 +59,13 @@ Normalization UnitCubeNormalization(const Mesh& mesh) {
   Vec3f lo, hi;
   mesh.Bounds(&lo, &hi);
   Normalization n;
-  const double side = (hi - lo).cast<double>().maxCoeff();
+  // In double: in float, hi - lo and lo + hi overflow to infinity for coordinates beyond
+  // FLT_MAX / 2, and the normalised mesh came out NaN or collapsed to a point (tests/fuzz/
+  // fuzz_mesh checks that normalised positions are finite and fill the unit cube).
+  const Eigen::Vector3d l = lo.cast<double>(), h = hi.cast<double>();
+  const double side = (h - l).maxCoeff();
   n.scale = side > 0 ? 1.0 / side : 1.0;
-  n.center = (0.5 * (lo + hi)).cast<double>();
+  n.center = 0.5 * (l + h);
   return n;
 }
 

@@ -209,15 +209,6 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
   if (ext == ".glb" || ext == ".gltf") CheckGltfExtensions(path, ext);
   if (ext == ".ply") CheckPlyHeader(path);
 
-  LoadedMesh out;
-  auto warn = [&](const std::string& w) {
-    out.warnings.push_back(w);
-    if (options.warn)
-      options.warn(w);
-    else
-      std::cerr << "grop: warning: " << w << "\n";
-  };
-
   Assimp::Importer importer;
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                          aiProcess_GenSmoothNormals | aiProcess_PreTransformVertices |
@@ -232,6 +223,20 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
   }
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
     throw FormatError(file, "", "cannot read mesh: Assimp marked the scene incomplete");
+  return MeshFromScene(*scene, path, options);
+}
+
+LoadedMesh MeshFromScene(const aiScene& ai, const fs::path& path, const MeshLoadOptions& options) {
+  const std::string file = path.string();
+  const aiScene* scene = &ai;
+  LoadedMesh out;
+  auto warn = [&](const std::string& w) {
+    out.warnings.push_back(w);
+    if (options.warn)
+      options.warn(w);
+    else
+      std::cerr << "grop: warning: " << w << "\n";
+  };
 
   Mesh& mesh = out.mesh;
   mesh.name = file;

@@ -24,6 +24,8 @@
 
 #include "renderers/mesh.h"
 
+struct aiScene;  // <assimp/scene.h>
+
 namespace grop::render {
 
 struct MeshLoadOptions {
@@ -42,6 +44,13 @@ struct LoadedMesh {
 };
 
 LoadedMesh LoadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
+
+// What LoadMesh does with Assimp's scene once it is imported and post-processed (triangulated,
+// transforms baked in): materials and their textures (`path` locates external ones and names
+// the mesh in errors), the triangle primitives, the checks, the normalisation. Exposed so that
+// tests/fuzz/fuzz_mesh.cc can run it on scenes built from fuzz bytes. Throws FormatError.
+LoadedMesh MeshFromScene(const aiScene& scene, const std::filesystem::path& path,
+                         const MeshLoadOptions& options = {});
 
 // True for the extensions LoadMesh reads, case-insensitive: .obj .ply .glb .gltf .dae.
 bool IsMeshFile(const std::filesystem::path& path);

@@ -47,6 +47,8 @@ bool SameOption(const Json& a, const Json& b) {
   }
 }
 
+constexpr size_t kMaxCombinations = 10000;
+
 std::string Level(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2f", v);
@@ -131,6 +133,11 @@ SweepSpec ParseSweepSpec(std::string_view text, const std::string& file) {
       for (const auto& [key, values] : g->items()) {
         in.Array(values, path + ".grid." + key);
         if (values.empty()) in.Fail(path + ".grid." + key, "no values");
+        // A product that is not a sweep but a typo (or a fuzzer's input) would take all the
+        // memory before anything runs: at most kMaxCombinations runs of one method.
+        if (grid.size() * values.size() * variants.size() > kMaxCombinations)
+          in.Fail(path + ".grid", "expands to more than " + std::to_string(kMaxCombinations) +
+                                      " runs of the method (variants x grid values)");
         std::vector<std::pair<std::string, Json>> next;
         for (const auto& [label, opts] : grid)
           for (const Json& v : values) {

@@ -25,6 +25,11 @@ packages=(
   gnuplot-nox
   # The report test opens index.html in a real headless browser (skipped when absent).
   chromium
+  # tests/scripts/slurm_cluster_test.sh runs scripts/slurm_shards.sh on a private one-node Slurm
+  # cluster (slurmctld, slurmd, MUNGE); skipped when absent. The test starts the daemons itself.
+  slurm-wlm munge
+  # scripts/fuzz.sh: clang 14 and its compiler-rt (libFuzzer's -fsanitize=fuzzer, ASan, UBSan).
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

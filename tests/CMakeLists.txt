@@ -60,7 +60,7 @@ target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
 target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
 grop_add_test(grop_runner_test grop/runner_test.cc)
 target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
-grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc)
+grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
 grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
@@ -76,6 +76,13 @@ target_compile_definitions(grop_plugin_test PRIVATE
   GROP_CMAKE_COMMAND="${CMAKE_COMMAND}" GROP_BUILD_DIR="${CMAKE_BINARY_DIR}"
   GROP_CMAKE_GENERATOR="${CMAKE_GENERATOR}")
 add_dependencies(grop_plugin_test grop grop_core)
+
+# scripts/slurm_shards.sh on a private one-node Slurm cluster, with a requeue (issue 17, item 4):
+# about 30 s; skipped (77) without Slurm and MUNGE (scripts/setup.sh) or when not root.
+add_test(NAME grop_slurm_cluster_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_cluster_test.sh $<TARGET_FILE:grop>)
+set_tests_properties(grop_slurm_cluster_test PROPERTIES
+  LABELS slurm TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # The renderer library's tests need no `grop` binary (it links LibTorch and takes long to build);
 # `grop render` has its own target.

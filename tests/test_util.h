@@ -34,6 +34,14 @@ int SpawnGrop(const std::vector<std::string>& args, const std::filesystem::path&
               const std::filesystem::path& err);
 // Waits for a spawned process; its exit code, or 128 + signal.
 int WaitFor(int pid);
+// Like WaitFor, but for at most `timeout_s` seconds: a process still running then is killed
+// (SIGKILL), reaped, and -1 returned, so that a test of a stop that does not work fails instead
+// of hanging.
+int WaitForAtMost(int pid, double timeout_s);
+// Waits up to `timeout_s` seconds for `file` to exist and contain `text`; whether it did.
+bool WaitForText(const std::filesystem::path& file, const std::string& text, double timeout_s);
+// Whether a process with this pid exists (kill(pid, 0)); a child that was reaped does not.
+bool ProcessExists(int pid);
 
 // ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path SharedDataDir();

@@ -33,7 +33,10 @@ int RunEval(const EvalArgs& a) {
   report.warnings = warnings;
   for (const auto& w : warnings) std::cerr << "grop: warning: " << w << "\n";
   if (a.json)
-    std::cout << EvalReportToJson(report).dump(2) << "\n";
+    // Replacing invalid UTF-8 (a foreign tool's or a plugin's message in the results CSV), which
+    // JSON cannot hold, rather than failing on it.
+    std::cout << EvalReportToJson(report).dump(2, ' ', false, Json::error_handler_t::replace)
+              << "\n";
   else
     std::cout << FormatEvalReport(report);
   return 0;

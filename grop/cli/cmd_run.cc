@@ -2,7 +2,6 @@
 //          [--threads N] [--limit N] [--resume] [--shard I/N] [--time-limit S] [--plugin LIB ...]
 #include <unistd.h>
 
-#include <csignal>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -27,12 +26,10 @@ struct RunArgs {
   double time_limit_s = 0.0, progress_interval_s = 10.0;
 };
 
-extern "C" void OnStopSignal(int sig) {
-  RequestStop();
-  std::signal(sig, SIG_DFL);  // a second Ctrl-C kills at once
-}
-
 int RunRun(const RunArgs& a) {
+  // From the first moment: a signal while plugins and the pair list are read, weights load or a
+  // plugin starts is a clean stop too (RunPairs then runs no pair). A second one kills at once.
+  const StopOnSignals stop_on_signals;
   MethodRegistry registry;
   FillRegistry(registry, a.plugins);
   Json file_options;
@@ -57,12 +54,7 @@ int RunRun(const RunArgs& a) {
   const PairList list = ReadPairList(a.pairs);
   const RunMethod method = RunMethodFromRegistry(registry, a.method, options);
 
-  ClearStopRequest();
-  std::signal(SIGINT, OnStopSignal);
-  std::signal(SIGTERM, OnStopSignal);
   const RunSummary s = RunPairs(list, method, ro);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
 
   const size_t done = s.already_done + s.ran;
   if (s.interrupted) {

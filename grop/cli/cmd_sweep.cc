@@ -2,8 +2,8 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
-
 #include <thread>
+
 #include "grop/cli/commands.h"
 #include "grop/cli/method_setup.h"
 #include "grop/error.h"
@@ -26,6 +26,10 @@ reports::RunOneFn RunOne() {
   auto registry = std::make_shared<MethodRegistry>();
   FillRegistry(*registry, {});
   return [registry](const reports::SweepJob& job, const Json& run) {
+    // Stopped between two jobs: the next one is not started (no files for it).
+    if (StopRequested())
+      throw reports::SweepInterrupted("interrupted before " + reports::JobName(job) +
+                                      "; run the sweep again to continue");
     const PairList list = ReadPairList(job.pairs);
     const Json options = job.method.options;
     const Options o = registry->MakeOptions(job.method.name, {}, &options);
@@ -37,9 +41,10 @@ reports::RunOneFn RunOne() {
     ro.time_limit_s = run.value("time_limit_s", 0.0);
     ro.progress = &std::cerr;
     std::cerr << "sweep: " << reports::JobName(job) << "\n";
-    RunPairs(list, RunMethodFromRegistry(*registry, job.method.name, o), ro);
-    if (StopRequested())
-      throw reports::SweepInterrupted("sweep interrupted; run it again to continue");
+    const RunSummary s = RunPairs(list, RunMethodFromRegistry(*registry, job.method.name, o), ro);
+    if (s.interrupted || StopRequested())
+      throw reports::SweepInterrupted("interrupted in " + reports::JobName(job) + " (" +
+                                      job.results.string() + "); run the sweep again to continue");
   };
 }
 
@@ -57,7 +62,16 @@ int RunSweepCommand(const SweepArgs& a) {
     std::cout << done << " of " << jobs.size() << " jobs done\n";
     return 0;
   }
-  const auto summary = reports::RunSweep(spec, RunOne());
+  // Ctrl-C or SIGTERM stops the job that runs as `grop run` does (its finished rows kept, its
+  // provenance "interrupted") and starts no other; running the sweep again resumes it.
+  const StopOnSignals stop_on_signals;
+  reports::SweepSummary summary;
+  try {
+    summary = reports::RunSweep(spec, RunOne());
+  } catch (const reports::SweepInterrupted& e) {
+    std::cerr << "grop sweep: " << e.what() << "\n";
+    return 130;
+  }
   std::cout << spec.name << ": " << summary.done_before << " jobs already done, " << summary.ran
             << " run; report in " << (spec.out / "report").string() << "\n";
   return 0;

@@ -15,6 +15,7 @@
 #include "grop/files.h"
 #include "grop/learn/trainer.h"
 #include "grop/pair_list.h"
+#include "grop/runner.h"
 #include "grop/sha256.h"
 #include "methods/ours/method.h"
 #include "reports/plots.h"
@@ -208,6 +209,11 @@ Trainable TrainableMethod(const std::string& method) {
 }
 
 int RunTrain(TrainArgs a) {
+  // Ctrl-C or SIGTERM stops at the next step: the epoch in progress is given up and checkpoint.pt
+  // stays that of the last whole epoch (it is replaced atomically at each epoch's end), so
+  // --resume continues exactly; exit 130. A second signal kills at once (the files are still
+  // whole: every one of them is written to a temporary name and renamed).
+  const StopOnSignals stop_on_signals;
   // The training loop, the data and the fast verifier are CPU code; no GPU build of GROP has been
   // run, so CUDA is refused with the reason rather than tried.
   if (a.device == "cuda")
@@ -278,6 +284,11 @@ int RunTrain(TrainArgs a) {
             << (d.inplane_all ? " (each query turned in-plane, as in the test lists)" : "") << "\n";
   const auto s = learn::Train(*model, train, val, a.train);
   WriteValidationCurve(a.train.out);
+  if (s.interrupted) {
+    std::cerr << "grop train: interrupted; " << (a.train.out / "checkpoint.pt").string()
+              << " keeps the last whole epoch: run the same command with --resume to continue\n";
+    return 130;
+  }
   std::cout << "trained " << s.epochs_done << " epochs; best validation Acc@30 " << s.best_val_acc30
             << "% at epoch " << s.best_epoch << "; weights in "
             << (a.train.out / "weights.pt").string() << "\n";

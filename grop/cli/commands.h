@@ -11,7 +11,8 @@
 
 namespace grop::cli {
 
-// Returns the process exit code: 0 success, 1 failure (130: `grop run` was interrupted).
+// Returns the process exit code: 0 success, 1 failure (130: `grop run`, `grop sweep` or
+// `grop train` was stopped by SIGINT or SIGTERM, cleanly: run it again to continue).
 using Action = std::function<int()>;
 
 struct Command {

@@ -19,6 +19,7 @@
 #include "grop/files.h"
 #include "grop/learn/tensor.h"
 #include "grop/rotation.h"
+#include "grop/runner.h"  // StopRequested: Ctrl-C / SIGTERM under `grop train`
 
 namespace grop::learn {
 
@@ -343,6 +344,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
     double loss_sum = 0;
     net.train();
     for (size_t step = 0; step < steps; ++step) {
+      if (StopRequested()) break;
       Batch b = next.get();
       b.step = static_cast<int64_t>(epoch * steps + step);
       if (step + 1 < steps)
@@ -367,6 +369,13 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
                        o.epochs, step + 1, steps, loss_sum / (step + 1), hours());
       }
       if (o.max_hours > 0 && hours() > o.max_hours) break;
+    }
+    if (StopRequested()) {
+      // Ctrl-C or SIGTERM: the epoch is given up, so checkpoint.pt and weights.pt stay those of
+      // the last whole epoch (--resume continues at an epoch start, as if this one never began).
+      log << "interrupted in epoch " << epoch + 1 << "; --resume starts it again\n";
+      s.interrupted = true;
+      break;
     }
     const double acc = Acc30(&model, val, o.val_pairs, o.batch_size);
     const bool best = acc > s.best_val_acc30;

@@ -65,6 +65,7 @@ struct TrainSummary {
   int epochs_done = 0;
   double best_val_acc30 = -1;
   int best_epoch = -1;
+  bool interrupted = false;  // stopped by a stop request (runner.h) before o.epochs
 };
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);

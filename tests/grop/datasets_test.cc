@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -83,6 +84,22 @@ TEST(Npy, RejectsWhatItCannotReadNamingTheFile) {
   expect(NpyBytes(v, "<f8", "True"), "Fortran");
   const std::string full = NpyBytes(v);
   expect(full.substr(0, full.size() - 10), "truncated");
+}
+
+TEST(Npy, LongHeadersHugeSizesAndOverflowingShapesAreFormatErrors) {
+  // tests/fuzz/corpus/npy/regression-*: the std::regex reader crashed on a 65,000-character
+  // header, threw std::out_of_range on a size beyond 64 bits and wrapped a shape of 2^68 values
+  // to an empty array.
+  const std::vector<double> v(12, 0.0);
+  std::string long_header = NpyBytes(v, std::string(65000, 'x'));
+  EXPECT_THROW(ParseNpy(long_header, "long.npy"), FormatError);
+  EXPECT_THROW(ParseNpy(NpyBytes(v, "<f8", "False", "(99999999999999999999999,)"), "a.npy"),
+               FormatError);
+  EXPECT_THROW(ParseNpy(NpyBytes(v, "<f8", "False", "(4294967296, 4294967296, 16)"), "b.npy"),
+               FormatError);
+  EXPECT_THROW(ParseNpy(NpyBytes(v, "<f8", "False", "(3, x4)"), "c.npy"), FormatError);
+  EXPECT_EQ(ParseNpy(NpyBytes({7}, "<f8", "False", "()"), "d.npy").data, std::vector<double>{7});
+  EXPECT_EQ(ParseNpy(NpyBytes(v, "<f8", "False", "(12,)"), "e.npy").shape, std::vector<size_t>{12});
 }
 
 // Writes a Zero123-style object folder: NNN.png (RGBA, a dot per object point) + NNN.npy
@@ -233,6 +250,44 @@ TEST(Bop, BadRootsAndIdsGiveClearErrors) {
   } catch (const FormatError& e) {
     EXPECT_NE(std::string(e.what()).find("object id 3 is not in the dataset"), std::string::npos);
   }
+}
+
+TEST(Bop, SceneFilesAreCheckedFromTheirText) {
+  auto fails = [](const std::function<void()>& f, const std::string& want) {
+    try {
+      f();
+      ADD_FAILURE() << "accepted";
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_EQ(ParseBopCamera(R"({"width": 640, "height": 480})", "camera.json").width, 640);
+  fails([] { ParseBopCamera(R"({"width": 640, "height": 4294967296})", "camera.json"); },
+        "camera.json: height: 4294967296 is out of range");
+  EXPECT_EQ(ParseBopModelsInfo(R"({"5": {}, "1": {}})", "m.json"), (std::vector<int>{1, 5}));
+  fails([] { ParseBopModelsInfo(R"({"x1": {}})", "m.json"); }, "is not an id");
+  fails([] { ParseBopModelsInfo("[1, 2]", "m.json"); }, "expected an object");
+  const std::string inst =
+      R"([{"obj_id": 1, "cam_R_m2c": [1, 0, 0, 0, 1, 0, 0, 0, 1], "cam_t_m2c": [0, 0, 1]}])";
+  const std::string info =
+      R"([{"bbox_visib": [1, 2, 3, 4], "visib_fract": 0.5, "px_count_visib": 10}])";
+  const std::string cam = R"({"cam_K": [500, 0, 320, 0, 500, 240, 0, 0, 1]})";
+  const std::string gt = "{\"3\": " + inst + ", \"03\": " + inst + "}";
+  const std::string gi = "{\"3\": " + info + ", \"03\": " + info + "}";
+  const std::string sc = "{\"3\": " + cam + ", \"03\": " + cam + "}";
+  fails(
+      [&] {
+        ParseBopScene({gt, gi, sc, "gt.json", "info.json", "cam.json"});
+      },
+      "image 3 is listed twice (\"03\" and \"3\")");
+  const std::string gt1 = "{\"3\": " + inst + "}", gi1 = "{\"3\": " + info + "}",
+                    sc1 = "{\"3\": " + cam + "}";
+  const auto images = ParseBopScene({gt1, gi1, sc1, "gt.json", "info.json", "cam.json"});
+  ASSERT_EQ(images.size(), 1u);
+  EXPECT_EQ(images[0].id, 3);
+  ASSERT_EQ(images[0].instances.size(), 1u);
+  EXPECT_EQ(images[0].instances[0].px_count_visib, 10);
+  EXPECT_EQ(*images[0].instances[0].bbox, (Box{1, 2, 3, 4}));
 }
 
 TEST(Bop, MissingImageIsNamed) {

@@ -1,10 +1,15 @@
 // The `exec` method: command splitting, and grop run with Python plugins that behave (the example
-// in examples/) and that crash, hang, print garbage or answer a wrong R.
+// in examples/) and that crash, hang, print garbage or answer a wrong R, or are stopped (SIGTERM,
+// SIGINT) while they start or work on a pair.
 #include "grop/exec_method.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
 
+#include <chrono>
 #include <map>
+#include <regex>
+#include <thread>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -15,9 +20,16 @@
 namespace grop {
 namespace {
 
+using testing::CompleteRows;
+using testing::ProcessExists;
 using testing::RunGrop;
+using testing::SpawnGrop;
 using testing::TempDir;
+using testing::WaitForAtMost;
+using testing::WaitForText;
 using testing::WriteRunnablePairList;
+using testing::WriteText;
+using Clock = std::chrono::steady_clock;
 
 TEST(SplitCommandLine, SplitsLikeAShellWithoutExpansions) {
   using V = std::vector<std::string>;
@@ -143,6 +155,113 @@ TEST_F(Exec, QuotedArgumentsReachThePlugin) {
   const auto r = Run("python3 '" + (tmp / "with space" / "p.py").string() + "' \"short\" 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ExpectErrorsEvery(2, "R has 6 entries");
+}
+
+// A stop request while plugins start or work (issue 17): the plugin's mode comes from a file, so
+// that the --resume afterwards runs the same command (its options must match) with a plugin that
+// behaves.
+class ExecStop : public Exec {
+ protected:
+  std::string Cmd() const {
+    return "python3 " GROP_SOURCE_DIR "/tests/grop/misbehaving_plugin.py @" +
+           (tmp / "mode.txt").string();
+  }
+  std::vector<std::string> Args(int threads) const {
+    return {"run",
+            "--method",
+            "exec",
+            "--set",
+            "cmd=" + Cmd(),
+            "--pairs",
+            (tmp / "pairs.json").string(),
+            "--out",
+            (tmp / "r.csv").string(),
+            "--threads",
+            std::to_string(threads),
+            "--quiet"};
+  }
+  // Sends `sig` to a run `settle_ms` after `ready()` holds; returns the exit code and sets
+  // `stop_s` to the time from the signal to the exit (the run is killed after 20 s: -1). Reaching
+  // the stage may take long on a loaded machine (LibTorch's load, python's start: over 20 s once
+  // with the suite beside two builds and a training), so that wait allows a minute.
+  template <typename Ready>
+  int SignalWhen(int threads, int sig, Ready ready, int settle_ms, double* stop_s) {
+    const int pid = SpawnGrop(Args(threads), tmp / "o.txt", tmp / "e.txt");
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    while (!ready() && Clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_TRUE(ready()) << "the run never reached the stage to interrupt";
+    std::this_thread::sleep_for(std::chrono::milliseconds(settle_ms));
+    const auto t0 = Clock::now();
+    ::kill(pid, sig);
+    const int code = WaitForAtMost(pid, 20);
+    *stop_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return code;
+  }
+  // The plugin pids that grop's log says it started.
+  std::vector<int> StartedPids() const {
+    std::vector<int> pids;
+    const std::string log = ReadFile(tmp / "r.exec.log");
+    static const std::regex re("started pid ([0-9]+)");
+    for (std::sregex_iterator it(log.begin(), log.end(), re), end; it != end; ++it)
+      pids.push_back(std::stoi((*it)[1]));
+    return pids;
+  }
+  // After the stop: exit 130, the rows, provenance "interrupted", every plugin gone; then a
+  // --resume with a plugin that behaves completes the list and keeps the rows already there.
+  void ExpectCleanStopThenResume(int code, double stop_s, size_t rows) {
+    EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
+    EXPECT_LT(stop_s, 3.0);  // not startup_timeout_s (600 s) nor the pair's wait (forever)
+    EXPECT_NE(ReadFile(tmp / "e.txt").find("--resume"), std::string::npos);
+    const ResultsFile before = ReadResults(tmp / "r.csv");
+    EXPECT_EQ(before.rows.size(), rows);
+    EXPECT_EQ(before.truncated_tail_bytes, 0u);
+    EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
+    const std::vector<int> pids = StartedPids();
+    EXPECT_FALSE(pids.empty());
+    for (int pid : pids) EXPECT_FALSE(ProcessExists(pid)) << "plugin pid " << pid << " left";
+
+    WriteText(tmp / "mode.txt", "ok");
+    std::vector<std::string> resume = Args(2);
+    resume.push_back("--resume");
+    const auto r = RunGrop(resume);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto after = Rows();
+    ASSERT_EQ(after.size(), 6u);
+    for (const ResultRow& row : before.rows)
+      EXPECT_EQ(FormatResultRow(after.at(row.pair_id)), FormatResultRow(row)) << row.pair_id;
+    EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "complete");
+  }
+};
+
+// The known bug: a plugin that never prints its ready line kept grop waiting for
+// startup_timeout_s after SIGTERM. Now the wait wakes at once, the plugin is killed and reaped,
+// and no second worker's plugin is started.
+TEST_F(ExecStop, SigtermWhileThePluginStartsStopsAtOnce) {
+  WriteText(tmp / "mode.txt", "slowready");
+  double stop_s = 0;
+  const int code = SignalWhen(
+      2, SIGTERM, [&] { return WaitForText(tmp / "r.exec.log", "started in mode slowready", 0); },
+      100, &stop_s);
+  EXPECT_EQ(StartedPids().size(), 1u);
+  EXPECT_NE(ReadFile(tmp / "r.exec.log").find("before it was ready"), std::string::npos);
+  ExpectCleanStopThenResume(code, stop_s, 0);
+}
+
+// Two workers each wait for an answer that never comes (no time limit): SIGINT reaches one
+// thread, both waits wake (the stop pipe), both plugins are killed, the finished rows stay and
+// the two pairs in flight get no row.
+TEST_F(ExecStop, SigintWhileWaitingForAnswersStopsAtOnce) {
+  WriteText(tmp / "mode.txt", "hangfrom 3");
+  double stop_s = 0;
+  // Pairs are taken in list order: once p00000-p00002 have rows, the workers soon wait on p00003
+  // and p00004.
+  const int code = SignalWhen(
+      2, SIGINT, [&] { return CompleteRows(tmp / "r.csv") == 3; }, 300, &stop_s);
+  const std::string log = ReadFile(tmp / "r.exec.log");
+  EXPECT_NE(log.find("during pair p00003"), std::string::npos) << log;
+  EXPECT_NE(log.find("during pair p00004"), std::string::npos) << log;
+  ExpectCleanStopThenResume(code, stop_s, 3);
 }
 
 }  // namespace

@@ -50,5 +50,17 @@ TEST(Options, RejectUnknownKeysAndBadValuesNamingThem) {
   EXPECT_THROW(o.Merge(Json::parse(R"({"n": "7"})")), UsageError);
 }
 
+TEST(Options, IntegersBeyond64BitsAndStringsThatAreNotUtf8AreRefused) {
+  // tests/fuzz/corpus/options/regression-*: 1e300 was cast to int64_t (undefined), 2^64 - 1 read
+  // back as -1, and a Latin-1 string made the run's provenance unwritable.
+  Options o("m", {OptionSpec::Int("seed", 0, "any integer"), OptionSpec::String("path", "", "")});
+  EXPECT_THROW(o.Merge(Json::parse(R"({"seed": 1e300})")), UsageError);
+  EXPECT_THROW(o.Merge(Json::parse(R"({"seed": 18446744073709551615})")), UsageError);
+  EXPECT_THROW(o.SetFromString("path=caf\xe9"), UsageError);
+  o.Merge(Json::parse(R"({"seed": 3.0, "path": "caf\u00e9"})"));
+  EXPECT_EQ(o.Int("seed"), 3);
+  EXPECT_EQ(o.String("path"), "caf\xc3\xa9");
+}
+
 }  // namespace
 }  // namespace grop

@@ -119,6 +119,18 @@ class MalformedPairList : public ::testing::Test {
   }
 };
 
+TEST(PairList, ANumberBeyondDoubleIsAFormatErrorNamingTheFile) {
+  // nlohmann's parser throws out_of_range for 1e400, which escaped every JSON reader of GROP
+  // (tests/fuzz/corpus/*/regression-number-overflow*).
+  try {
+    ParsePairList(R"({"format": "grop-pairs", "version": 1e400})", "big.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("big.json: not valid JSON: number overflow", 0), 0u)
+        << e.what();
+  }
+}
+
 TEST_F(MalformedPairList, TruncatedJson) {
   const std::string t = Text(doc);
   ExpectRejected(t.substr(0, t.size() / 2), "", "truncated");

@@ -1,8 +1,10 @@
 // End-to-end tests of `grop run`, `grop methods` and `grop merge`: exit codes, SIGKILL and
-// SIGINT with --resume, shards and merge.
+// SIGINT with --resume (also while weights load, and under `grop sweep`), shards and merge.
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <unistd.h>
+
 #include <fstream>
 
 #include <chrono>
@@ -23,11 +25,24 @@ using testing::RunGrop;
 using testing::SpawnGrop;
 using testing::TempDir;
 using testing::WaitFor;
+using testing::WaitForAtMost;
 using testing::WriteRunnablePairList;
 using testing::WriteText;
 
 int Lines(const std::string& s) {
   return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+// Whether process `pid` has `file` open (Linux: /proc/PID/fd), to catch it while it reads it.
+bool HasOpen(int pid, const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto want = std::filesystem::canonical(file, ec);
+  for (const auto& e :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    std::error_code lec;
+    if (std::filesystem::read_symlink(e.path(), lec) == want) return true;
+  }
+  return false;
 }
 
 class RunCli : public ::testing::Test {
@@ -190,6 +205,83 @@ TEST_F(RunCli, CtrlCStopsCleanlyAndResumeFinishes) {
   resume.push_back("--resume");
   ASSERT_EQ(RunGrop(resume).exit_code, 0);
   EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), static_cast<size_t>(kPairs));
+}
+
+// SIGTERM while a learned method's weights load (eight instances, one after the other): no more
+// instances are made, no pair runs, the provenance says "interrupted" and exit is 130; --resume
+// then runs the pairs.
+TEST_F(RunCli, SigtermWhileWeightsLoadStopsBeforeAnyPair) {
+  const std::string weights = GROP_SOURCE_DIR "/methods/weights/regress-grop-synth/weights.pt";
+  const std::vector<std::string> m = {"--method", "regress", "--limit", "4"};
+  std::vector<std::string> args = Run("r.csv", m);
+  *(std::find(args.begin(), args.end(), "--threads") + 1) = "8";  // eight instances, eight loads
+  const int pid = SpawnGrop(args, tmp / "o.txt", tmp / "e.txt");
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  bool caught = false;
+  while (!(caught = HasOpen(pid, weights)) && std::chrono::steady_clock::now() < deadline &&
+         !std::filesystem::exists(tmp / "r.json"))
+    std::this_thread::sleep_for(1ms);
+  ::kill(pid, SIGTERM);
+  const int code = WaitForAtMost(pid, 30);
+  ASSERT_TRUE(caught) << "the weights were never seen open: the test could not stop the loading";
+  EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
+  EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 0u);
+  EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
+  auto resume = Run("r.csv", m);
+  resume.push_back("--resume");
+  const auto r = RunGrop(resume);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 4u);
+  EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "complete");
+}
+
+// `grop sweep` stops as `grop run` does: SIGTERM in the middle of its first job keeps that job's
+// rows with provenance "interrupted", starts no other job, exits 130; running it again finishes
+// every job with no row lost.
+TEST_F(RunCli, SigtermStopsASweepCleanlyAndRunningItAgainFinishes) {
+  const Json spec = {{"format", "grop-sweep"},
+                     {"version", 1},
+                     {"name", "stop"},
+                     {"out", (tmp / "sweep").string()},
+                     {"methods",
+                      {{{"name", "random"}, {"options", {{"delay_ms", 30}}}},
+                       {{"name", "identity"}, {"options", Json::object()}}}},
+                     {"pairs", {Pairs()}},
+                     {"run", {{"threads", 1}}},
+                     {"report", {{"seed", 1}, {"bootstrap", 20}}}};
+  WriteText(tmp / "spec.json", spec.dump());
+  auto results = [&] {
+    std::vector<std::filesystem::path> csv;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(tmp / "sweep", ec))
+      if (e.path().extension() == ".csv" && e.path().string().find("/report") == std::string::npos)
+        csv.push_back(e.path());
+    return csv;
+  };
+  const int pid = SpawnGrop({"sweep", (tmp / "spec.json").string()}, tmp / "o.txt", tmp / "e.txt");
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while ((results().empty() || CompleteRows(results()[0]) < 4) &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(5ms);
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(WaitForAtMost(pid, 30), 130) << ReadFile(tmp / "e.txt");
+  const std::string err = ReadFile(tmp / "e.txt");
+  EXPECT_NE(err.find("run the sweep again"), std::string::npos) << err;
+  const auto partial = results();
+  ASSERT_EQ(partial.size(), 1u);  // the second job never started
+  const ResultsFile before = ReadResults(partial[0]);
+  EXPECT_LT(before.rows.size(), static_cast<size_t>(kPairs));
+  EXPECT_EQ(Json::parse(ReadFile(ProvenancePath(partial[0])))["status"], "interrupted");
+
+  const auto r = RunGrop({"sweep", (tmp / "spec.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(results().size(), 2u);
+  for (const auto& f : results()) EXPECT_EQ(ReadResults(f).rows.size(), size_t{kPairs}) << f;
+  std::map<std::string, std::string> after;
+  for (const ResultRow& row : ReadResults(partial[0]).rows)
+    after[row.pair_id] = FormatResultRow(row);
+  for (const ResultRow& row : before.rows) EXPECT_EQ(after[row.pair_id], FormatResultRow(row));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "sweep" / "report" / "leaderboard.csv"));
 }
 
 TEST_F(RunCli, ShardsMergedEqualTheFullRunAndMergeRefusesBadSets) {

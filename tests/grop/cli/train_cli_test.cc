@@ -1,6 +1,10 @@
 // `grop train` end to end: every learned method is trained through the CLI with the same
 // options, its weights run through `grop run`, and bad --set values are one-line usage errors.
 #include <gtest/gtest.h>
+#include <signal.h>
+
+#include <chrono>
+#include <thread>
 
 #include "grop/files.h"
 #include "grop/pair_list.h"
@@ -164,6 +168,42 @@ TEST_F(TrainCli, InitStartsFromAnotherRunsWeightsAndRecordsThem) {
   EXPECT_NE(bad.err.find("--init " + w.string()), std::string::npos) << bad.err;
   EXPECT_EQ(Lines(bad.err), 1) << bad.err;
   EXPECT_FALSE(fs::exists(tmp / "stage3" / "checkpoint.pt"));
+}
+
+// SIGTERM in the middle of an epoch (issue 17): exit 130, the epoch in progress is given up, so
+// checkpoint.pt and weights.pt stay those of the last whole epoch; --resume continues from there
+// and each epoch is validated once.
+TEST_F(TrainCli, SigtermMidEpochKeepsTheLastWholeEpochAndResumeContinues) {
+  std::vector<std::string> args = Train("regress", "t");
+  for (size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--epochs") args[i + 1] = "2";
+    if (args[i] == "--steps-per-epoch") args[i + 1] = "100";  // a log line every 20 steps
+  }
+  const auto out = tmp / "t";
+  const int pid = testing::SpawnGrop(args, tmp / "o.txt", tmp / "e.txt");
+  // Epoch 1 is checkpointed once epoch 2 has logged its 20th step.
+  const bool mid = testing::WaitForText(out / "train.log", "epoch 2 step 20/100", 60);
+  const std::string ckpt = ReadFile(out / "checkpoint.pt"), weights = ReadFile(out / "weights.pt");
+  ::kill(pid, SIGTERM);
+  const int code = testing::WaitForAtMost(pid, 30);
+  ASSERT_TRUE(mid) << ReadFile(tmp / "e.txt");
+  EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
+  EXPECT_NE(ReadFile(tmp / "e.txt").find("--resume"), std::string::npos);
+  EXPECT_EQ(ReadFile(out / "checkpoint.pt"), ckpt);  // not a half epoch
+  EXPECT_EQ(ReadFile(out / "weights.pt"), weights);
+  std::string log = ReadFile(out / "train.log");
+  EXPECT_NE(log.find("interrupted in epoch 2"), std::string::npos) << log;
+  EXPECT_EQ(log.find("epoch 2 val_acc30"), std::string::npos) << log;
+
+  args.push_back("--resume");
+  const auto r = RunGrop(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  log = ReadFile(out / "train.log");
+  for (const char* line : {"epoch 1 val_acc30", "epoch 2 val_acc30"}) {
+    EXPECT_NE(log.find(line), std::string::npos) << line << "\n" << log;
+    EXPECT_EQ(log.find(line), log.rfind(line)) << line << "\n" << log;
+  }
+  EXPECT_NE(ReadFile(out / "checkpoint.pt"), ckpt);
 }
 
 TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (tests/fuzz/, one per parser of a user's file or a plugin's answer)
+# into build-fuzz/ with clang, AddressSanitizer and UndefinedBehaviorSanitizer, and runs each for
+# SECONDS (default 30) from its committed seed corpus (tests/fuzz/corpus/<name>/), printing the
+# executions each ran. Fails when one finds a crash, a leak, undefined behaviour, an unexpected
+# exception or an input that takes over 10 s; the input is then in build-fuzz/findings/<name>/
+# (replay it with build-fuzz/fuzz/fuzz_<name> FILE). README, "Fuzzing and sanitizers".
+#
+#   scripts/fuzz.sh [SECONDS]
+#   FUZZERS="npy results" scripts/fuzz.sh 60    # only these
+#
+# New inputs that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
+# repository). BUILD_DIR overrides build-fuzz; FUZZ_CXX the compiler (default clang++-14).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-30}
+[[ $seconds =~ ^[0-9]+$ && $seconds -gt 0 ]] || { echo "usage: scripts/fuzz.sh [SECONDS]" >&2; exit 2; }
+bash scripts/setup.sh
+BUILD_DIR=${BUILD_DIR:-build-fuzz}
+all=(pair_list results provenance sweep_spec options bop npy weights_config exec_answer mesh)
+read -r -a names <<<"${FUZZERS:-${all[*]}}"
+targets=()
+for n in "${names[@]}"; do targets+=("fuzz_$n"); done
+
+# -O1 with debug info and without NDEBUG (assertions on): fast enough to fuzz, readable traces.
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_CXX_COMPILER="${FUZZ_CXX:-clang++-14}" \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DGROP_FUZZ=ON -DGROP_BUILD_TESTS=OFF -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
+start=$SECONDS
+cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}"
+echo "fuzz: built ${#targets[@]} fuzzers in $((SECONDS - start)) s"
+
+# Sanitizer reports end the run with a stack trace; leaks are checked after every input.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+passed=0
+failed=0
+for n in "${names[@]}"; do
+  corpus=$BUILD_DIR/corpus/$n findings=$BUILD_DIR/findings/$n log=$BUILD_DIR/logs/fuzz_$n.log
+  mkdir -p "$corpus" "$findings" "$(dirname "$log")"
+  rc=0
+  # The first corpus folder receives new inputs; the committed seeds are read only.
+  "$BUILD_DIR/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "tests/fuzz/corpus/$n" \
+    >"$log" 2>&1 || rc=$?
+  execs=$(awk '/^stat::number_of_executed_units:/ {print $2}' "$log")
+  secs=$(awk '/^stat::average_exec_per_sec:/ {e = $2} END {print e}' "$log")
+  if ((rc == 0)); then
+    passed=$((passed + 1))
+    printf 'fuzz: %-15s ok: %s executions in %s s (%s/s)\n' "$n" "${execs:-?}" "$seconds" "${secs:-?}"
+  else
+    failed=$((failed + 1))
+    printf 'fuzz: %-15s FAILED (exit %d) after %s executions; input in %s, log %s:\n' "$n" "$rc" \
+      "${execs:-?}" "$findings" "$log"
+    grep -E 'ERROR|BUG|runtime error|SUMMARY|uncaught|terminate|what\(\)' "$log" | head -20 || true
+  fi
+done
+echo "fuzz: ${passed} passed, ${failed} failed"
+((failed == 0))

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# The test suite built with AddressSanitizer and UndefinedBehaviorSanitizer (README, "Fuzzing and
+# sanitizers"), in build-asan/. Any report (a heap overflow, a use after free, a leak, signed
+# overflow, a bad cast, ...) fails the test that made it.
+#
+#   scripts/test_asan.sh          # the test programs that do not link LibTorch (see below)
+#   SANITIZE_ALL=1 scripts/test_asan.sh   # every target and the whole ctest suite (-LE slow)
+#
+# By default it builds and runs the suites of grop_core, grop_pairs, grop_renderers and
+# grop_baselines: the parsers, geometry, evaluation, protocols, renderer and classical matchers.
+# Everything that links LibTorch (the learned methods, the `grop` binary and so every CLI test)
+# is left out: instrumented, it is most of a build that already takes 25 minutes on 2 cores.
+# BUILD_DIR overrides build-asan; CXX picks the compiler (default: the system's, as build.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+BUILD_DIR=${BUILD_DIR:-build-asan}
+subset=(grop_core_test grop_pairs_test grop_renderers_test grop_baselines_test)
+# -O1 -g, assertions on: sanitizer reports with readable traces at a tolerable speed.
+cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DGROP_SANITIZE=address,undefined \
+  -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1}
+# Leaks inside Debian's OSMesa are not ours (tests/sanitizers/lsan.supp says why).
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+start=$SECONDS
+if [[ ${SANITIZE_ALL:-0} == 1 ]]; then
+  cmake --build "$BUILD_DIR" -j "$(nproc)"
+  echo "test_asan: built everything in $((SECONDS - start)) s"
+  start=$SECONDS
+  ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$(nproc)" -LE slow
+else
+  cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${subset[@]}"
+  echo "test_asan: built ${subset[*]} in $((SECONDS - start)) s"
+  start=$SECONDS
+  # These programs directly (ctest would also list the tests of the targets not built).
+  failed=()
+  for t in "${subset[@]}"; do "$BUILD_DIR/tests/$t" || failed+=("$t"); done
+  if ((${#failed[@]})); then
+    echo "test_asan: failed: ${failed[*]}" >&2
+    exit 1
+  fi
+fi
+echo "test_asan: tests ran in $((SECONDS - start)) s"
