@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -334,24 +335,36 @@ TEST(OursObjective, InfoNceEqualsAHandComputation) {
   EXPECT_NEAR(InfoNce(s, pos, 0.1, w).item<double>(), (a + b) / 2, 1e-5);
 }
 
-TEST(OursObjective, GradientsReachEveryParameter) {
-  testing::TempDir tmp;
-  const PairList list = BoxPairs(tmp.path(), 1);
+// One training step of a tiny model with objective `tc` on four box pairs: every parameter gets a
+// gradient. Returns the model and its batch for further checks.
+std::pair<std::unique_ptr<OursLearned>, learn::Batch> StepReachesEveryParameter(
+    const OursTrainConfig& tc, const fs::path& dir) {
+  const PairList list = BoxPairs(dir, 1);
   learn::DataOptions d = Data(32);
   d.augment = false;
-  const learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
+  learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
   torch::manual_seed(1);
   OursConfig c = Tiny();
   c.mask = "none";
+  auto model = std::make_unique<OursLearned>(c, tc);
+  model->module().train();
+  const torch::Tensor loss = model->Loss(b);
+  EXPECT_TRUE(std::isfinite(loss.item<double>()));
+  loss.backward();
+  for (const auto& p : model->module().named_parameters()) {
+    EXPECT_TRUE(p.value().grad().defined()) << p.key();
+    if (p.value().grad().defined()) {
+      EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+    }
+  }
+  return {std::move(model), std::move(b)};
+}
+
+TEST(OursObjective, GradientsReachEveryParameter) {
+  testing::TempDir tmp;
   OursTrainConfig tc;
   tc.train_hypotheses = 32;
-  OursLearned model(c, tc);
-  model.module().train();
-  model.Loss(b).backward();
-  for (const auto& p : model.module().named_parameters()) {
-    ASSERT_TRUE(p.value().grad().defined()) << p.key();
-    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
-  }
+  StepReachesEveryParameter(tc, tmp.path());
 }
 
 TEST(OursWeights, ATruncatedFileIsAClearError) {
@@ -494,13 +507,6 @@ TEST(OursObjective, EachPositiveInfoNceEqualsAHandComputation) {
 // reports the score's shape about the ground truth once per call.
 TEST(OursObjective, MiningTrainsAndValidationReportsTheScoreAroundTheGroundTruth) {
   testing::TempDir tmp;
-  const PairList list = BoxPairs(tmp.path(), 1);
-  learn::DataOptions d = Data(32);
-  d.augment = false;
-  const learn::Batch b = learn::PairData(list, d).Make({0, 1, 2, 3}, 0);
-  torch::manual_seed(1);
-  OursConfig c = Tiny();
-  c.mask = "none";
   OursTrainConfig tc;
   tc.train_hypotheses = 32;
   tc.val_hypotheses = 64;
@@ -508,15 +514,8 @@ TEST(OursObjective, MiningTrainsAndValidationReportsTheScoreAroundTheGroundTruth
   tc.mined_fraction = 0.25;
   tc.mine_hypotheses = 256;
   tc.positive_loss = "each";
-  OursLearned model(c, tc);
-  model.module().train();
-  const torch::Tensor loss = model.Loss(b);
-  EXPECT_TRUE(std::isfinite(loss.item<double>()));
-  loss.backward();
-  for (const auto& p : model.module().named_parameters()) {
-    ASSERT_TRUE(p.value().grad().defined()) << p.key();
-    EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
-  }
+  auto [trained, b] = StepReachesEveryParameter(tc, tmp.path());
+  OursLearned& model = *trained;
   model.module().eval();
   torch::NoGradGuard ng;
   model.Predict(b);
