@@ -215,6 +215,8 @@ class Child {
       throw MethodFatalError("exec: cannot start \"" + argv[0] + "\": " + std::strerror(rc));
     }
     pid_ = pid;
+    // Non-blocking, so that Send can wait in poll() for room, a stop or its time limit.
+    ::fcntl(in[1], F_SETFL, ::fcntl(in[1], F_GETFL) | O_NONBLOCK);
     to_ = in[1];
     from_ = out[0];
     buffer_.clear();
@@ -223,16 +225,35 @@ class Child {
   bool Running() const { return pid_ > 0; }
   int pid() const { return pid_; }
 
-  // false when the pipe is closed (the process died).
-  bool Send(const std::string& line) {
+  enum class Sent { kSent, kClosed, kTimeout, kStopped };
+  // Writes the whole line to the plugin's stdin. kClosed when the pipe is closed (the process
+  // died). A plugin that stops reading fills the pipe (64 KiB) and would block a plain write():
+  // the wait polls the pipe beside StopRequestFd, so a stop (kStopped) or `timeout_s` (> 0;
+  // kTimeout) ends it as they end ReadLine's. The pipe is non-blocking (Start).
+  Sent Send(const std::string& line, double timeout_s) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    const int stop_fd = StopRequestFd();
     size_t done = 0;
     while (done < line.size()) {
       const ssize_t n = ::write(to_, line.data() + done, line.size() - done);
+      if (n > 0) {
+        done += static_cast<size_t>(n);
+        continue;
+      }
       if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) return false;
-      done += static_cast<size_t>(n);
+      if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) return Sent::kClosed;
+      if (StopRequested()) return Sent::kStopped;
+      int wait_ms = -1;
+      if (timeout_s > 0) {
+        const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+        if (left <= 0) return Sent::kTimeout;
+        wait_ms = static_cast<int>(std::ceil(left * 1000));
+      }
+      if (stop_fd < 0 && (wait_ms < 0 || wait_ms > 100)) wait_ms = 100;
+      pollfd p[2] = {{to_, POLLOUT, 0}, {stop_fd, POLLIN, 0}};
+      if (::poll(p, stop_fd >= 0 ? 2 : 1, wait_ms) < 0 && errno != EINTR) return Sent::kClosed;
     }
-    return true;
+    return Sent::kSent;
   }
 
   enum class Read { kLine, kEof, kTimeout, kTooLong, kStopped };
@@ -484,9 +505,25 @@ class ExecMethod : public Method {
   }
 
   Prediction Exchange(const std::string& pair_id, const std::string& request) {
-    if (!child_.Send(request)) {
-      const std::string how = child_.Reap();
-      return Restart(pair_id, "the plugin " + how + " before the request was sent", true);
+    switch (child_.Send(request, timeout_s_)) {
+      case Child::Sent::kSent:
+        break;
+      case Child::Sent::kClosed: {
+        const std::string how = child_.Reap();
+        return Restart(pair_id, "the plugin " + how + " before the request was sent", true);
+      }
+      case Child::Sent::kStopped:
+        Note("stop requested: killing pid " + std::to_string(child_.pid()) +
+             " while sending pair " + pair_id);
+        child_.Kill();
+        throw RunInterrupted("exec: stopped while sending pair " + pair_id + " to the plugin");
+      case Child::Sent::kTimeout: {
+        char buf[112];
+        std::snprintf(buf, sizeof buf,
+                      "the plugin did not read the request within the time limit of %g s; killed",
+                      timeout_s_);
+        return Restart(pair_id, buf, false);
+      }
     }
     std::string line;
     for (;;) {

@@ -122,6 +122,10 @@ class StopOnSignals {
   struct ::sigaction saved_[2];  // SIGINT's and SIGTERM's handlers before
 };
 
+// Unblocks SIGINT and SIGTERM in the calling thread (StopOnSignals does; grop's main blocks them
+// for `run`, `train` and `sweep` until then). For a command's path that installs no guard.
+void UnblockStopSignals();
+
 // Provenance format written beside results.
 inline constexpr const char* kProvenanceFormat = "grop-results-provenance";
 inline constexpr int kProvenanceVersion = 1;

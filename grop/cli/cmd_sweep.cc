@@ -51,6 +51,7 @@ reports::RunOneFn RunOne() {
 int RunSweepCommand(const SweepArgs& a) {
   const reports::SweepSpec spec = reports::ReadSweepSpec(a.spec);
   if (a.plan) {
+    UnblockStopSignals();  // only reads: a signal may end it as it ends any reader
     const auto jobs = reports::PlanSweep(spec);
     int done = 0;
     for (const auto& j : jobs) {

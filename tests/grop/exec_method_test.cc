@@ -209,12 +209,16 @@ class ExecStop : public Exec {
   }
   // After the stop: exit 130, the rows, provenance "interrupted", every plugin gone; then a
   // --resume with a plugin that behaves completes the list and keeps the rows already there.
-  void ExpectCleanStopThenResume(int code, double stop_s, size_t rows) {
+  // `rows` < 0: any number of rows below the list's.
+  void ExpectCleanStopThenResume(int code, double stop_s, int rows) {
     EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
     EXPECT_LT(stop_s, 3.0);  // not startup_timeout_s (600 s) nor the pair's wait (forever)
     EXPECT_NE(ReadFile(tmp / "e.txt").find("--resume"), std::string::npos);
     const ResultsFile before = ReadResults(tmp / "r.csv");
-    EXPECT_EQ(before.rows.size(), rows);
+    if (rows >= 0)
+      EXPECT_EQ(before.rows.size(), static_cast<size_t>(rows));
+    else
+      EXPECT_LT(before.rows.size(), pairs);
     EXPECT_EQ(before.truncated_tail_bytes, 0u);
     EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
     const std::vector<int> pids = StartedPids();
@@ -227,11 +231,12 @@ class ExecStop : public Exec {
     const auto r = RunGrop(resume);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const auto after = Rows();
-    ASSERT_EQ(after.size(), 6u);
+    ASSERT_EQ(after.size(), pairs);
     for (const ResultRow& row : before.rows)
       EXPECT_EQ(FormatResultRow(after.at(row.pair_id)), FormatResultRow(row)) << row.pair_id;
     EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "complete");
   }
+  size_t pairs = 6;  // in the list (Exec::SetUp)
 };
 
 // The known bug: a plugin that never prints its ready line kept grop waiting for
@@ -262,6 +267,22 @@ TEST_F(ExecStop, SigintWhileWaitingForAnswersStopsAtOnce) {
   EXPECT_NE(log.find("during pair p00003"), std::string::npos) << log;
   EXPECT_NE(log.find("during pair p00004"), std::string::npos) << log;
   ExpectCleanStopThenResume(code, stop_s, 3);
+}
+
+// A plugin that answers without reading its requests: grop's writes fill the plugin's stdin pipe
+// and the next one blocks. SIGTERM then stops at once (the write waits in poll() beside the stop
+// pipe, as the answer's read does), the plugin is killed and the pair being sent gets no row.
+TEST_F(ExecStop, SigtermWhileARequestCannotBeSentStopsAtOnce) {
+  pairs = 40;
+  WriteRunnablePairList(tmp.path(), static_cast<int>(pairs));
+  WriteText(tmp / "mode.txt", "deaf 40");
+  double stop_s = 0;
+  // Requests of a few hundred bytes: a one-page pipe holds about ten; then the write blocks.
+  const int code = SignalWhen(
+      1, SIGTERM, [&] { return CompleteRows(tmp / "r.csv") >= 3; }, 1000, &stop_s);
+  const std::string log = ReadFile(tmp / "r.exec.log");
+  EXPECT_NE(log.find("while sending pair"), std::string::npos) << log;
+  ExpectCleanStopThenResume(code, stop_s, -1);
 }
 
 }  // namespace

@@ -15,7 +15,9 @@ On every pair whose number (the digits of its id) is divisible by EVERY (default
 On every pair whose number is EVERY or more:
   hangfrom  sleep far past any time limit (never answer)
 At startup: noready (a wrong first line), dieearly (exit before the ready line), slowready (sleep
-far past any startup timeout before the ready line).
+far past any startup timeout before the ready line), deaf (shrink its stdin pipe to one page,
+answer pairs p00000 to p{EVERY-1} at once, in order, without ever reading a request, then sleep:
+grop's requests fill the pipe and its write blocks).
 Any other mode (e.g. "ok") behaves.
 Other pairs get the identity rotation with score 1. Startup note on stderr.
 """
@@ -38,6 +40,14 @@ if mode == "dieearly":
 if mode == "slowready":
     time.sleep(3600)
 print(json.dumps({"ready": True}), flush=True)
+if mode == "deaf":
+    import fcntl
+    fcntl.fcntl(0, 1031, 4096)  # F_SETPIPE_SZ (Linux): the smallest pipe, one page
+    for i in range(every):
+        pid = f"p{i:05d}"
+        print(json.dumps({"pair_id": pid, "R": [1, 0, 0, 0, 1, 0, 0, 0, 1], "score": 1.0}),
+              flush=True)
+    time.sleep(3600)
 for line in sys.stdin:
     req = json.loads(line)
     n = int(re.sub(r"\D", "", req["pair_id"]) or 0)

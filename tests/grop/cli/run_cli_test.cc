@@ -235,6 +235,30 @@ TEST_F(RunCli, SigtermWhileWeightsLoadStopsBeforeAnyPair) {
   EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "complete");
 }
 
+// SIGTERM while the program itself starts: `grop run` runs itself again (main.cc, for
+// OMP_WAIT_POLICY) and loads LibTorch's libraries a second time before any handler exists. The
+// signals are blocked until the command's guard is up, so this one waits and stops the run
+// cleanly (before: the default action, exit 143).
+TEST_F(RunCli, SigtermWhileTheProgramStartsStopsCleanly) {
+  if (std::getenv("OMP_WAIT_POLICY"))
+    GTEST_SKIP() << "OMP_WAIT_POLICY is set: grop does not run itself again";
+  const int pid = SpawnGrop(Run("r.csv", {"--method", "identity"}), tmp / "o.txt", tmp / "e.txt");
+  // The second start: its initial environment (what /proc shows) has the variable main set.
+  const auto second_start = [&] {
+    std::ifstream f("/proc/" + std::to_string(pid) + "/environ", std::ios::binary);
+    const std::string env((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    return env.find("OMP_WAIT_POLICY=PASSIVE") != std::string::npos;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (!second_start() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(100us);
+  ASSERT_TRUE(second_start()) << "the second start was never seen";
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(WaitForAtMost(pid, 30), 130) << ReadFile(tmp / "e.txt");
+  EXPECT_LT(ReadResults(tmp / "r.csv").rows.size(), static_cast<size_t>(kPairs));
+  EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
+}
+
 // `grop sweep` stops as `grop run` does: SIGTERM in the middle of its first job keeps that job's
 // rows with provenance "interrupted", starts no other job, exits 130; running it again finishes
 // every job with no row lost.
