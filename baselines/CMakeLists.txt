@@ -26,7 +26,7 @@ add_library(grop_learned_baselines
   learned/relpose.cc
 )
 target_compile_definitions(grop_learned_baselines PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(grop_learned_baselines PUBLIC grop_ours grop_learn)
+target_link_libraries(grop_learned_baselines PUBLIC grop_learned_config grop_ours grop_learn)
 
 # grop_xfeat_baselines: the feature-matching baselines on pretrained networks (`xfeat-lg`,
 # `xfeat-dense`): XFeat and LighterGlue (grop_nets, LibTorch) with the geometry above.

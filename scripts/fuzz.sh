@@ -7,9 +7,17 @@
 # (replay it with build-fuzz/fuzz/fuzz_<name> FILE). README, "Fuzzing and sanitizers".
 #
 #   scripts/fuzz.sh [SECONDS]
-#   FUZZERS="npy results" scripts/fuzz.sh 60    # only these
+#   FUZZERS="npy results" scripts/fuzz.sh 60        # only these
+#   SANITIZED_TESTS=grop_core_test scripts/fuzz.sh 30   # also these test programs (CI)
 #
-# New inputs that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
+# SANITIZED_TESTS names GoogleTest programs (tests/CMakeLists.txt) that are built in the same
+# instrumented build (their libraries' objects are the fuzzers' own: one compilation serves both)
+# and run before the fuzzers; any sanitizer report fails them. The programs that link LibTorch
+# cannot be among them: clang 14 does not compile LibTorch's headers as C++20 (scripts/test_asan.sh
+# builds those with GCC).
+#
+# The fuzzers run FUZZ_JOBS at a time (default: the cores), each for the full SECONDS. New inputs
+# that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
 # repository). BUILD_DIR overrides build-fuzz; FUZZ_CXX the compiler (default clang++-14).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,32 +25,69 @@ seconds=${1:-30}
 [[ $seconds =~ ^[0-9]+$ && $seconds -gt 0 ]] || { echo "usage: scripts/fuzz.sh [SECONDS]" >&2; exit 2; }
 bash scripts/setup.sh
 BUILD_DIR=${BUILD_DIR:-build-fuzz}
+jobs=${FUZZ_JOBS:-$(nproc)}
 all=(pair_list results provenance sweep_spec options bop npy weights_config exec_answer mesh)
 read -r -a names <<<"${FUZZERS:-${all[*]}}"
+read -r -a tests <<<"${SANITIZED_TESTS:-}"
 targets=()
 for n in "${names[@]}"; do targets+=("fuzz_$n"); done
 
-# -O1 with debug info and without NDEBUG (assertions on): fast enough to fuzz, readable traces.
+# -O1 without NDEBUG (assertions on): fast enough to fuzz. -gline-tables-only gives sanitizer
+# traces with file and line at a fraction of full debug info's compile time.
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_CXX_COMPILER="${FUZZ_CXX:-clang++-14}" \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
-  -DGROP_FUZZ=ON -DGROP_BUILD_TESTS=OFF -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DGROP_FUZZ=ON -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
 start=$SECONDS
-cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}"
-echo "fuzz: built ${#targets[@]} fuzzers in $((SECONDS - start)) s"
+cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${tests[@]}"
+echo "fuzz: built ${#targets[@]} fuzzers ${tests[*]:+and ${tests[*]} }in $((SECONDS - start)) s"
 
 # Sanitizer reports end the run with a stack trace; leaks are checked after every input.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-passed=0
-failed=0
-for n in "${names[@]}"; do
-  corpus=$BUILD_DIR/corpus/$n findings=$BUILD_DIR/findings/$n log=$BUILD_DIR/logs/fuzz_$n.log
+if ((${#tests[@]})); then
+  start=$SECONDS
+  failed_tests=()
+  for t in "${tests[@]}"; do
+    # Leaks inside Debian's OSMesa are not ours (tests/sanitizers/lsan.supp says why).
+    ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 \
+      LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0 \
+      "$BUILD_DIR/tests/$t" --gtest_brief=1 || failed_tests+=("$t")
+  done
+  if ((${#failed_tests[@]})); then
+    echo "fuzz: sanitized tests failed: ${failed_tests[*]}" >&2
+    exit 1
+  fi
+  echo "fuzz: sanitized tests ${tests[*]} passed in $((SECONDS - start)) s"
+fi
+
+# One fuzzer: its exit status in logs/fuzz_NAME.rc (the runs go FUZZ_JOBS at a time).
+fuzz_one() {
+  local n=$1 corpus=$BUILD_DIR/corpus/$1 findings=$BUILD_DIR/findings/$1
+  local log=$BUILD_DIR/logs/fuzz_$1.log rc=0
   mkdir -p "$corpus" "$findings" "$(dirname "$log")"
-  rc=0
   # The first corpus folder receives new inputs; the committed seeds are read only.
   "$BUILD_DIR/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "tests/fuzz/corpus/$n" \
     >"$log" 2>&1 || rc=$?
+  echo "$rc" >"$BUILD_DIR/logs/fuzz_$n.rc"
+}
+start=$SECONDS
+running=0
+for n in "${names[@]}"; do
+  rm -f "$BUILD_DIR/logs/fuzz_$n.rc"
+  fuzz_one "$n" &
+  running=$((running + 1))
+  if ((running >= jobs)); then
+    wait -n || true
+    running=$((running - 1))
+  fi
+done
+wait
+passed=0
+failed=0
+for n in "${names[@]}"; do
+  log=$BUILD_DIR/logs/fuzz_$n.log
+  rc=$(cat "$BUILD_DIR/logs/fuzz_$n.rc" 2>/dev/null || echo 1)
   execs=$(awk '/^stat::number_of_executed_units:/ {print $2}' "$log")
   secs=$(awk '/^stat::average_exec_per_sec:/ {e = $2} END {print e}' "$log")
   if ((rc == 0)); then
@@ -51,9 +96,9 @@ for n in "${names[@]}"; do
   else
     failed=$((failed + 1))
     printf 'fuzz: %-15s FAILED (exit %d) after %s executions; input in %s, log %s:\n' "$n" "$rc" \
-      "${execs:-?}" "$findings" "$log"
+      "${execs:-?}" "$BUILD_DIR/findings/$n" "$log"
     grep -E 'ERROR|BUG|runtime error|SUMMARY|uncaught|terminate|what\(\)' "$log" | head -20 || true
   fi
 done
-echo "fuzz: ${passed} passed, ${failed} failed"
+echo "fuzz: ${passed} passed, ${failed} failed; the runs took $((SECONDS - start)) s, ${jobs} at a time"
 ((failed == 0))

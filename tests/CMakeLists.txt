@@ -31,6 +31,11 @@ target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
+# The learned methods' configurations and the config.json beside their weights, without
+# LibTorch (grop_learned_config): builds in seconds.
+grop_add_test(grop_learned_config_test methods/ours_config_test.cc baselines/learned_config_test.cc
+  grop/learn/weights_file_test.cc)
+target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
 grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
   grop/learn/data_test.cc)
 target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)

@@ -1,45 +1,6 @@
 #include "baselines/learned/pair_encoder.h"
 
-#include <stdexcept>
-#include <string>
-
 namespace grop::baselines {
-
-int PairEncoderConfig::FeatureDim() const {
-  const int s = backbone.feature_size / volume_pool;
-  if (encoder == "xfeat")
-    return 2 * kXFeatAdapterChannels * (backbone.feature_size / 2) * (backbone.feature_size / 2);
-  return encoder == "cnn" ? 2 * backbone.enc_channels : 2 * backbone.c3d_out * s * s * s;
-}
-
-void PairEncoderConfig::Check() const {
-  if (encoder != "cnn" && encoder != "ours" && encoder != "xfeat")
-    throw std::invalid_argument("encoder must be cnn, ours or xfeat");
-  backbone.Check();
-  if (encoder == "xfeat" && backbone.encoder != "xfeat")
-    throw std::invalid_argument("encoder xfeat needs the backbone's encoder to be xfeat");
-  if (encoder == "xfeat" && backbone.feature_size % 2)
-    throw std::invalid_argument("encoder xfeat needs an even feature_size");
-  if (volume_pool < 1 || backbone.feature_size % volume_pool != 0)
-    throw std::invalid_argument("volume_pool must be a positive divisor of feature_size (" +
-                                std::to_string(backbone.feature_size) + ")");
-}
-
-Json PairEncoderConfig::ToJson() const {
-  return {{"encoder", encoder}, {"volume_pool", volume_pool}, {"backbone", backbone.ToJson()}};
-}
-
-PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
-  PairEncoderConfig c;
-  if (j.contains("encoder")) c.encoder = j.at("encoder").get<std::string>();
-  if (j.contains("volume_pool")) c.volume_pool = j.at("volume_pool").get<int>();
-  if (j.contains("backbone")) c.backbone = ours::OursConfig::FromJson(j.at("backbone"));
-  // encoder xfeat is the backbone's image encoder with XFeat's weights: implied, not a second
-  // setting to keep in step.
-  if (c.encoder == "xfeat") c.backbone.encoder = "xfeat";
-  c.Check();
-  return c;
-}
 
 PairEncoderImpl::PairEncoderImpl(const PairEncoderConfig& c) : config(c) {
   c.Check();

@@ -25,30 +25,13 @@
 
 #include <string>
 
+#include "baselines/learned/config.h"
 #include "grop/error.h"
 #include "grop/json_fields.h"
 #include "grop/learn/trainer.h"
 #include "methods/ours/model.h"
 
 namespace grop::baselines {
-
-inline constexpr int kXFeatAdapterChannels = 128;
-
-struct PairEncoderConfig {
-  std::string encoder = "cnn";  // "cnn", "ours" or "xfeat"
-  ours::OursConfig backbone;    // sizes of the shared backbone (ours' defaults)
-  int volume_pool = 2;          // encoder "ours": average pooling of each volume (divides S)
-
-  int FeatureDim() const;  // length of the pair feature vector
-  void Check() const;      // throws std::invalid_argument naming the field
-  Json ToJson() const;
-  // Reads {"encoder", "volume_pool", "backbone"} keys of `j` (other keys are the caller's).
-  static PairEncoderConfig FromJson(const Json& j);
-  // Whether `key` of a "net" object is one of FromJson's (the caller reads the others).
-  static bool Reads(const std::string& key) {
-    return key == "encoder" || key == "volume_pool" || key == "backbone";
-  }
-};
 
 struct PairEncoderImpl : torch::nn::Module {
   explicit PairEncoderImpl(const PairEncoderConfig& c);

@@ -1,6 +1,5 @@
 #include "baselines/learned/regress.h"
 
-#include <stdexcept>
 #include <tuple>
 
 #include "grop/error.h"
@@ -27,36 +26,6 @@ torch::Tensor Rotation6D(const torch::Tensor& x) {
 torch::Tensor GeodesicLoss(const torch::Tensor& pred, const torch::Tensor& gt) {
   const torch::Tensor tr = pred.transpose(1, 2).matmul(gt).diagonal(0, 1, 2).sum(-1);
   return torch::acos(((tr - 1) / 2).clamp(-1 + 1e-6, 1 - 1e-6)).mean();
-}
-
-void RegressConfig::Check() const {
-  pair.Check();
-  if (hidden < 1) throw std::invalid_argument("hidden must be positive");
-}
-
-Json RegressConfig::ToJson() const {
-  Json net = pair.ToJson();
-  net["hidden"] = hidden;
-  return {{"method", "regress"}, {"net", net}};
-}
-
-RegressConfig RegressConfig::FromJson(const Json& j) {
-  RegressConfig c;
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (it.key() != "method" && it.key() != "net")
-      throw std::invalid_argument("unknown key \"" + it.key() + "\"");
-  if (j.contains("net")) {
-    const Json& n = j.at("net");
-    c.pair = PairEncoderConfig::FromJson(n);
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      if (it.key() == "hidden")
-        c.hidden = it->get<int>();
-      else if (!PairEncoderConfig::Reads(it.key()))
-        throw std::invalid_argument("unknown key \"net." + it.key() + "\"");
-    }
-  }
-  c.Check();
-  return c;
 }
 
 RegressNetImpl::RegressNetImpl(const RegressConfig& c) : config(c) {

@@ -9,6 +9,7 @@
 
 #include <memory>
 
+#include "baselines/learned/config.h"
 #include "baselines/learned/pair_encoder.h"
 #include "grop/learn/trainer.h"
 #include "grop/method.h"
@@ -23,15 +24,6 @@ torch::Tensor Rotation6D(const torch::Tensor& x);
 // Mean geodesic angle (radians) between rotations [B, 3, 3]; the cosine is clamped inside
 // (-1, 1) so that the gradient stays finite at 0 and 180 degrees.
 torch::Tensor GeodesicLoss(const torch::Tensor& pred, const torch::Tensor& gt);
-
-struct RegressConfig {
-  PairEncoderConfig pair;
-  int hidden = 256;
-
-  void Check() const;
-  Json ToJson() const;  // {"method", "net"}
-  static RegressConfig FromJson(const Json& j);
-};
 
 struct RegressNetImpl : torch::nn::Module {
   explicit RegressNetImpl(const RegressConfig& c);

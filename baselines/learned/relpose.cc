@@ -27,63 +27,6 @@ torch::Tensor RelPoseNll(const torch::Tensor& scores) {
   return -torch::log_softmax(scores, 1).select(1, 0).mean();
 }
 
-void RelPoseConfig::Check() const {
-  pair.Check();
-  if (embed_dim < 1 || freqs < 1 || layers < 0)
-    throw std::invalid_argument("embed_dim and freqs must be positive, layers at least 0");
-  if (train_queries < 2) throw std::invalid_argument("train_queries must be at least 2");
-  if (val_rotations < 1) throw std::invalid_argument("val_rotations must be positive");
-}
-
-Json RelPoseConfig::ToJson() const {
-  Json net = pair.ToJson();
-  net["embed_dim"] = embed_dim;
-  net["freqs"] = freqs;
-  net["layers"] = layers;
-  return {{"method", "relpose"},
-          {"net", net},
-          {"objective",
-           {{"train_queries", train_queries}, {"val_rotations", val_rotations}, {"seed", seed}}}};
-}
-
-RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
-  RelPoseConfig c;
-  for (auto it = j.begin(); it != j.end(); ++it)
-    if (it.key() != "method" && it.key() != "net" && it.key() != "objective")
-      throw std::invalid_argument("unknown key \"" + it.key() + "\"");
-  if (j.contains("net")) {
-    const Json& n = j.at("net");
-    c.pair = PairEncoderConfig::FromJson(n);
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string& k = it.key();
-      if (k == "embed_dim")
-        c.embed_dim = it->get<int>();
-      else if (k == "freqs")
-        c.freqs = it->get<int>();
-      else if (k == "layers")
-        c.layers = it->get<int>();
-      else if (!PairEncoderConfig::Reads(k))
-        throw std::invalid_argument("unknown key \"net." + k + "\"");
-    }
-  }
-  if (j.contains("objective")) {
-    const Json& o = j.at("objective");
-    for (auto it = o.begin(); it != o.end(); ++it) {
-      const std::string& k = it.key();
-      if (k == "train_queries")
-        c.train_queries = it->get<int>();
-      else if (k == "val_rotations")
-        c.val_rotations = it->get<int>();
-      else if (k == "seed")
-        c.seed = it->get<uint64_t>();
-      else
-        throw std::invalid_argument("unknown key \"objective." + k + "\"");
-    }
-  }
-  c.Check();
-  return c;
-}
-
 RelPoseNetImpl::RelPoseNetImpl(const RelPoseConfig& c) : config(c) {
   c.Check();
   encoder = register_module("encoder", PairEncoder(c.pair));

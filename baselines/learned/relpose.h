@@ -18,6 +18,7 @@
 
 #include <memory>
 
+#include "baselines/learned/config.h"
 #include "baselines/learned/pair_encoder.h"
 #include "grop/learn/trainer.h"
 #include "grop/method.h"
@@ -32,20 +33,6 @@ torch::Tensor RotationPositionalEncoding(const torch::Tensor& rots, int freqs);
 // RelPose's loss: mean over the batch of -log_softmax(scores [B, M], dim 1)[:, 0] (the ground
 // truth is entry 0 of every row).
 torch::Tensor RelPoseNll(const torch::Tensor& scores);
-
-struct RelPoseConfig {
-  PairEncoderConfig pair;
-  int embed_dim = 256;       // E
-  int freqs = 8;             // L: frequencies 2^0 .. 2^7 (144 numbers for 9 entries)
-  int layers = 2;            // hidden E -> E layers of the energy MLP
-  int train_queries = 4096;  // rotations per pair in training, the ground truth included
-  int val_rotations = 4096;  // grid for validation accuracy in training
-  uint64_t seed = 0;         // of the training queries
-
-  void Check() const;
-  Json ToJson() const;                           // {"method", "net", "objective"}
-  static RelPoseConfig FromJson(const Json& j);  // the object ToJson writes
-};
 
 struct RelPoseNetImpl : torch::nn::Module {
   explicit RelPoseNetImpl(const RelPoseConfig& c);

@@ -19,6 +19,7 @@
 
 #include "grop/json_fields.h"
 #include "grop/learn/data.h"
+#include "grop/learn/weights_file.h"
 #include "grop/method.h"
 
 namespace grop::learn {
@@ -69,16 +70,6 @@ struct TrainSummary {
 };
 
 TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const TrainOptions& o);
-
-// The weights a learned method runs with and the model configuration stored beside them
-// (config.json's "model", written by Train). `weights` empty means `default_path` (the shipped
-// weights); errors name the method and say how to get weights.
-struct TrainedWeights {
-  std::filesystem::path weights;
-  Json model;
-};
-TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
-                             const std::string& default_path);
 
 // The `weights`, `checkpoint` and `threads` options every learned method declares (read back
 // with WeightsPath, LocateWeights and SetMethodThreads).

@@ -63,10 +63,12 @@ class OursMethod : public Method {
                        " is RelPose* (grop's builtin registry runs it through relpose)");
     const learn::TrainedWeights w =
         learn::LocateWeights("ours", learn::WeightsPath("ours", o), VariantWeightsPath(o));
+    const std::string config = (w.weights.parent_path() / "config.json").string();
+    const Json& net = JsonIn(config).Get(w.model, "net", "model");
     try {
-      config_ = OursConfig::FromJson(w.model.at("net"));
+      config_ = OursConfig::FromJson(net);
     } catch (const std::exception& e) {
-      throw FormatError((w.weights.parent_path() / "config.json").string(), "model.net", e.what());
+      throw FormatError(config, "model.net", e.what());
     }
     // The ablation options name the variant the weights must be: a mismatch is an error, never a
     // silent run of another model.
@@ -428,77 +430,6 @@ std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfi
   }
   while (static_cast<int>(h.size()) < m) h.push_back(RandomRotation(rng));
   return h;
-}
-
-Json OursTrainConfig::ToJson() const {
-  return {{"train_hypotheses", train_hypotheses},
-          {"val_hypotheses", val_hypotheses},
-          {"temperature", temperature},
-          {"positive_deg", positive_deg},
-          {"max_gt_deg", max_gt_deg},
-          {"near_fraction", near_fraction},
-          {"near_deg", near_deg},
-          {"peer_fraction", peer_fraction},
-          {"positive_samples", positive_samples},
-          {"mined_fraction", mined_fraction},
-          {"mine_hypotheses", mine_hypotheses},
-          {"positive_loss", positive_loss},
-          {"seed", seed}};
-}
-
-OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
-  OursTrainConfig o;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    if (k == "train_hypotheses")
-      o.train_hypotheses = it->get<int>();
-    else if (k == "val_hypotheses")
-      o.val_hypotheses = it->get<int>();
-    else if (k == "temperature")
-      o.temperature = it->get<double>();
-    else if (k == "positive_deg")
-      o.positive_deg = it->get<double>();
-    else if (k == "max_gt_deg")
-      o.max_gt_deg = it->get<double>();
-    else if (k == "near_fraction")
-      o.near_fraction = it->get<double>();
-    else if (k == "near_deg")
-      o.near_deg = it->get<double>();
-    else if (k == "peer_fraction")
-      o.peer_fraction = it->get<double>();
-    else if (k == "positive_samples")
-      o.positive_samples = it->get<int>();
-    else if (k == "mined_fraction")
-      o.mined_fraction = it->get<double>();
-    else if (k == "mine_hypotheses")
-      o.mine_hypotheses = it->get<int>();
-    else if (k == "positive_loss")
-      o.positive_loss = it->get<std::string>();
-    else if (k == "seed")
-      o.seed = it->get<uint64_t>();
-    else
-      throw std::invalid_argument("unknown key \"objective." + k + "\"");
-  }
-  if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
-  if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
-  if (!(o.near_fraction >= 0 && o.near_fraction <= 1))
-    throw std::invalid_argument("near_fraction must be in [0, 1]");
-  if (!(o.peer_fraction >= 0 && o.peer_fraction <= 1 && o.near_fraction + o.peer_fraction <= 1))
-    throw std::invalid_argument("peer_fraction must be in [0, 1 - near_fraction]");
-  if (o.positive_samples < 0 || o.positive_samples >= o.train_hypotheses)
-    throw std::invalid_argument("positive_samples must be in [0, train_hypotheses)");
-  if (!(o.mined_fraction >= 0 && o.mined_fraction < 1))
-    throw std::invalid_argument("mined_fraction must be in [0, 1)");
-  if (o.positive_loss != "any" && o.positive_loss != "each")
-    throw std::invalid_argument("positive_loss must be \"any\" or \"each\"");
-  if (o.mine_hypotheses < 1) throw std::invalid_argument("mine_hypotheses must be positive");
-  if (!(o.near_deg > 0 && o.near_deg <= 180))
-    throw std::invalid_argument("near_deg must be in (0, 180]");
-  return o;
-}
-
-Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective) {
-  return {{"method", "ours"}, {"net", net.ToJson()}, {"objective", objective.ToJson()}};
 }
 
 }  // namespace grop::ours

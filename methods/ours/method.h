@@ -20,6 +20,7 @@
 #include "grop/learn/trainer.h"
 #include "grop/method.h"
 #include "grop/random.h"
+#include "methods/ours/config.h"
 #include "methods/ours/model.h"
 
 namespace grop::ours {
@@ -59,51 +60,6 @@ std::unique_ptr<Method> CreateOursMethod(const Options& options);
 torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
                       double temperature, const torch::Tensor& weights, bool each_positive = false);
 
-struct OursTrainConfig {
-  int train_hypotheses = 1024;  // per pair (paper: 9,000; fewer for CPU training)
-  int val_hypotheses = 4096;    // per pair for validation accuracy
-  double temperature = 0.1;
-  double positive_deg = 15.0;
-  double max_gt_deg = 90.0;
-  // Hard negatives, an option beside the paper (default off): this share of a pair's training
-  // hypotheses (after the ground truth) is drawn within near_deg of the ground truth
-  // (RotationsNear), the rest uniformly. With few hypotheses per pair (256 here against the
-  // paper's 9,000) uniform negatives are nearly all far from the identity while the ground
-  // truths are within max_gt_deg of it, which an identity prior can exploit (README, "Learned
-  // methods"); negatives near the ground truth take that shortcut away. Those within
-  // positive_deg count as positives, as any hypothesis does.
-  double near_fraction = 0.0;
-  double near_deg = 45.0;
-  // Negatives from the ground truths' own distribution (default off): this share of a pair's
-  // hypotheses is drawn within near_deg of the ground truth of another pair of the batch, so
-  // that a prior over rotations (the ground truths sit near the identity: view pairs under 90
-  // degrees) no longer separates the ground truth from its negatives; only the images do.
-  double peer_fraction = 0.0;
-  // Sampled positives instead of the exact ground truth (default 0: the ground truth itself, as
-  // the shipped weights were trained). With k > 0 the first k hypotheses are rotations drawn
-  // within positive_deg of the ground truth (RotationsNear) and the ground truth itself is not
-  // among them, as with the paper's 9,000 uniform hypotheses (about 8.5 fall within 15 degrees).
-  // The exact ground truth as the one positive lets a verifier score a delta at the ground truth
-  // that no finite search set hits; sampled positives ask for a peak as wide as positive_deg.
-  int positive_samples = 0;
-  // Mined hard negatives (default 0): this share of a pair's hypotheses are the highest-scoring
-  // of `mine_hypotheses` uniform rotations farther than positive_deg from the ground truth, scored
-  // by the current model (the fast verifier, no gradient) on the step's own volumes. These are the
-  // rotations the search would answer wrongly with (inference scores 50,000 hypotheses; an
-  // InfoNCE over 256 uniform ones never meets them).
-  double mined_fraction = 0.0;
-  int mine_hypotheses = 4096;
-  // The loss over the positives: "any" (paper Eq. 6: the positives' summed probability, which
-  // one high positive satisfies; with the exact ground truth among them the verifier can score a
-  // peak far narrower than any search's spacing) or "each" (InfoNce's each_positive: every
-  // positive above the negatives, so the score must be high over all of positive_deg; use with
-  // positive_samples).
-  std::string positive_loss = "any";
-  uint64_t seed = 0;
-  Json ToJson() const;
-  static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
-};
-
 // The m training hypotheses of one pair before mining: the ground truth first (or, with
 // positive_samples k > 0, k rotations within positive_deg of it), then round(near_fraction *
 // (m - 1)) within near_deg of it, then round(peer_fraction * (m - 1)) each within near_deg of a
@@ -120,9 +76,6 @@ int MinedHypotheses(const OursTrainConfig& t);
 // t.positive_deg from gt, best first (ties by draw order).
 std::vector<Mat3> MineHardNegatives(const ScoreFn& score, const Mat3& gt, int n,
                                     const OursTrainConfig& t, Rng& rng);
-
-// config.json's "model" for `ours`: {"method": "ours", "net": ..., "objective": ...}.
-Json OursModelJson(const OursConfig& net, const OursTrainConfig& objective);
 
 class OursLearned : public learn::LearnedModel {
  public:

@@ -1,105 +1,11 @@
 #include "methods/ours/model.h"
 
 #include <cmath>
-#include <stdexcept>
 
 namespace grop::ours {
 
 namespace nn = torch::nn;
 namespace F = torch::nn::functional;
-
-void OursConfig::Check() const {
-  auto bad = [](const std::string& what) { throw std::invalid_argument("ours config: " + what); };
-  if (feature_size < 1) bad("feature_size must be >= 1");
-  if (encoder != "cnn" && encoder != "xfeat") bad("encoder must be cnn or xfeat");
-  if (encoder == "xfeat") {
-    if (enc_channels != 64) bad("encoder xfeat gives 64 channels: enc_channels must be 64");
-    if (input_size % 32) bad("encoder xfeat needs input_size a multiple of 32");
-    const int cells = input_size / 8;
-    if (cells % feature_size || ((cells / feature_size) & (cells / feature_size - 1)))
-      bad("encoder xfeat: input_size / 8 must be a power-of-2 multiple of feature_size");
-  }
-  if (input_size % feature_size) bad("input_size must be a multiple of feature_size");
-  const int stride = input_size / feature_size;
-  if (stride < 1 || (stride & (stride - 1))) bad("input_size / feature_size must be a power of 2");
-  if (dim != c3d * feature_size) bad("dim must equal c3d * feature_size (C = C3d x D)");
-  if (heads < 1 || dim % heads) bad("dim must be divisible by heads");
-  if (enc_channels < 1 || c3d_out < 1 || agg_dim < 1 || blocks < 0 || ffn_mult < 1)
-    bad("sizes must be positive");
-  if (mask != "3d" && mask != "2d" && mask != "none") bad("mask must be 3d, 2d or none");
-  if (turns < 1 || turns > 36) bad("turns must be in [1, 36]");
-  if (mask_ratio < 0 || mask_ratio >= 1 || mask_prob < 0 || mask_prob > 1)
-    bad("mask_ratio in [0, 1) and mask_prob in [0, 1]");
-}
-
-Json OursConfig::ToJson() const {
-  return {{"encoder", encoder},
-          {"freeze_encoder", freeze_encoder},
-          {"input_size", input_size},
-          {"feature_size", feature_size},
-          {"enc_channels", enc_channels},
-          {"dim", dim},
-          {"heads", heads},
-          {"blocks", blocks},
-          {"ffn_mult", ffn_mult},
-          {"c3d", c3d},
-          {"c3d_out", c3d_out},
-          {"agg_dim", agg_dim},
-          {"attention", attention},
-          {"aggregation", aggregation},
-          {"mask", mask},
-          {"mask_ratio", mask_ratio},
-          {"mask_prob", mask_prob},
-          {"turns", turns}};
-}
-
-OursConfig OursConfig::FromJson(const Json& j) {
-  OursConfig c;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    const Json& v = it.value();
-    if (k == "encoder")
-      c.encoder = v.get<std::string>();
-    else if (k == "freeze_encoder")
-      c.freeze_encoder = v.get<bool>();
-    else if (k == "input_size")
-      c.input_size = v.get<int>();
-    else if (k == "feature_size")
-      c.feature_size = v.get<int>();
-    else if (k == "enc_channels")
-      c.enc_channels = v.get<int>();
-    else if (k == "dim")
-      c.dim = v.get<int>();
-    else if (k == "heads")
-      c.heads = v.get<int>();
-    else if (k == "blocks")
-      c.blocks = v.get<int>();
-    else if (k == "ffn_mult")
-      c.ffn_mult = v.get<int>();
-    else if (k == "c3d")
-      c.c3d = v.get<int>();
-    else if (k == "c3d_out")
-      c.c3d_out = v.get<int>();
-    else if (k == "agg_dim")
-      c.agg_dim = v.get<int>();
-    else if (k == "attention")
-      c.attention = v.get<bool>();
-    else if (k == "aggregation")
-      c.aggregation = v.get<bool>();
-    else if (k == "mask")
-      c.mask = v.get<std::string>();
-    else if (k == "mask_ratio")
-      c.mask_ratio = v.get<double>();
-    else if (k == "mask_prob")
-      c.mask_prob = v.get<double>();
-    else if (k == "turns")
-      c.turns = v.get<int>();
-    else
-      throw std::invalid_argument("ours config: unknown key \"" + k + "\"");
-  }
-  c.Check();
-  return c;
-}
 
 torch::Tensor TurnQueries(const torch::Tensor& qry, int turns) {
   std::vector<torch::Tensor> out;

@@ -26,44 +26,10 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "methods/ours/config.h"
 #include "nets/xfeat.h"
 
 namespace grop::ours {
-
-struct OursConfig {
-  // The image encoder: "cnn" (CnnEncoder's CNN, trained from scratch) or "xfeat" (the pretrained
-  // XFeat backbone of nets/xfeat.h with its published weights: its 64-channel descriptor map at
-  // 1/8 of input_size, average-pooled to feature_size and L2-normalised per cell; needs
-  // enc_channels = 64 and input_size a multiple of 32 with input_size / 8 a power-of-2 multiple
-  // of feature_size, e.g. 256 -> 32 x 32 cells -> 8 x 8).
-  std::string encoder = "cnn";
-  bool freeze_encoder = false;  // encoder weights fixed (no gradient through it)
-  int input_size = 128;         // encoder input side, px (crops are resized to it; paper: 256)
-  int feature_size = 8;         // H_f = W_f = D_f of the feature map and volume
-  int enc_channels = 256;       // encoder output channels (paper: 768 from MiDaS DPT)
-  int dim = 256;                // token dimension C = c3d * feature_size
-  int heads = 4;                // attention heads (dim / heads per head; paper: 4 x 64)
-  int blocks = 4;               // 3D reasoning blocks
-  int ffn_mult = 2;             // GEGLU hidden size = ffn_mult * dim
-  int c3d = 32;                 // C3d after the reshape
-  int c3d_out = 16;             // channels after the 3D residual block
-  int agg_dim = 32;             // C2d of the aggregation module
-  bool attention = true;        // ablation "without attention layers": false
-  bool aggregation = true;      // ablation "without aggregation": cosine on the raw volumes
-  std::string mask = "3d";      // "3d" (paper), "2d" (mask RGB patches), "none"
-  double mask_ratio = 0.25;     // fraction of voxels (or 2D patches) zeroed
-  double mask_prob = 0.5;       // fraction of training samples that are masked
-  // Test-time in-plane turns (inference and validation, not the training loss): the query is
-  // also verified turned about the crop's centre by 360 k / turns degrees, k < turns, each turn's
-  // best hypothesis composed back (R = RotZ(theta_k)^T R'_k) and the best-scoring turn kept, so
-  // that the verifier only has to cover in-plane turns of +-180 / turns degrees (a model trained
-  // with `grop train --inplane-max-deg 45` and turns = 4). 1: the query as it is (the paper).
-  int turns = 1;
-
-  void Check() const;  // throws std::invalid_argument with the field
-  Json ToJson() const;
-  static OursConfig FromJson(const Json& j);  // unknown keys are an error
-};
 
 // The image encoder, [B, 3, S, S] (normalised crops) -> [B, enc_channels, feature_size,
 // feature_size]. encoder "cnn": stride-2 stages of (3x3 conv, BN, ReLU, 3x3 conv, BN, ReLU) from

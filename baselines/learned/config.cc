@@ -1,0 +1,156 @@
+#include "baselines/learned/config.h"
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "grop/learn/config_fields.h"
+
+namespace grop::baselines {
+
+namespace {
+
+constexpr int64_t kIntMax = std::numeric_limits<int>::max();
+
+// FeatureDim() without overflow: INT64_MAX when beyond it.
+int64_t FeatureLength(const PairEncoderConfig& c) {
+  const int64_t f = c.backbone.feature_size;
+  if (c.encoder == "xfeat") return learn::SizeProduct({2, kXFeatAdapterChannels, f / 2, f / 2});
+  if (c.encoder == "cnn") return learn::SizeProduct({2, c.backbone.enc_channels});
+  const int64_t s = c.volume_pool > 0 ? f / c.volume_pool : 0;
+  return learn::SizeProduct({2, c.backbone.c3d_out, s, s, s});
+}
+
+}  // namespace
+
+int PairEncoderConfig::FeatureDim() const {
+  // Check() bounds it to int.
+  return static_cast<int>(FeatureLength(*this));
+}
+
+void PairEncoderConfig::Check() const {
+  if (encoder != "cnn" && encoder != "ours" && encoder != "xfeat")
+    throw std::invalid_argument("encoder must be cnn, ours or xfeat");
+  backbone.Check();
+  if (encoder == "xfeat" && backbone.encoder != "xfeat")
+    throw std::invalid_argument("encoder xfeat needs the backbone's encoder to be xfeat");
+  if (encoder == "xfeat" && backbone.feature_size % 2)
+    throw std::invalid_argument("encoder xfeat needs an even feature_size");
+  if (volume_pool < 1 || backbone.feature_size % volume_pool != 0)
+    throw std::invalid_argument("volume_pool must be a positive divisor of feature_size (" +
+                                std::to_string(backbone.feature_size) + ")");
+  if (FeatureLength(*this) > kIntMax)
+    throw std::invalid_argument("sizes too large: the pair feature's length must fit an int");
+}
+
+Json PairEncoderConfig::ToJson() const {
+  return {{"encoder", encoder}, {"volume_pool", volume_pool}, {"backbone", backbone.ToJson()}};
+}
+
+PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
+  // `j` is "net" of config.json's "model": the keys are named by their path in it.
+  const learn::ConfigFields in("");
+  in.Object(j, "net");
+  PairEncoderConfig c;
+  if (j.contains("encoder")) c.encoder = in.String(j.at("encoder"), "net.encoder");
+  if (j.contains("volume_pool")) c.volume_pool = in.Int(j.at("volume_pool"), "net.volume_pool");
+  if (j.contains("backbone")) c.backbone = ours::OursConfig::FromJson(j.at("backbone"));
+  // encoder xfeat is the backbone's image encoder with XFeat's weights: implied, not a second
+  // setting to keep in step.
+  if (c.encoder == "xfeat") c.backbone.encoder = "xfeat";
+  c.Check();
+  return c;
+}
+
+void RegressConfig::Check() const {
+  pair.Check();
+  if (hidden < 1) throw std::invalid_argument("hidden must be positive");
+}
+
+Json RegressConfig::ToJson() const {
+  Json net = pair.ToJson();
+  net["hidden"] = hidden;
+  return {{"method", "regress"}, {"net", net}};
+}
+
+RegressConfig RegressConfig::FromJson(const Json& j) {
+  const learn::ConfigFields in("");
+  RegressConfig c;
+  for (auto it = in.Object(j, "").begin(); it != j.end(); ++it)
+    if (it.key() != "method" && it.key() != "net") in.UnknownKey(it.key());
+  if (j.contains("net")) {
+    const Json& n = j.at("net");
+    c.pair = PairEncoderConfig::FromJson(n);
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      if (it.key() == "hidden")
+        c.hidden = in.Int(*it, "net.hidden");
+      else if (!PairEncoderConfig::Reads(it.key()))
+        in.UnknownKey("net." + it.key());
+    }
+  }
+  c.Check();
+  return c;
+}
+
+void RelPoseConfig::Check() const {
+  pair.Check();
+  if (embed_dim < 1 || freqs < 1 || layers < 0)
+    throw std::invalid_argument("embed_dim and freqs must be positive, layers at least 0");
+  // The rotation encoding's length, computed in int by RelPoseNet.
+  if (learn::SizeProduct({18, freqs}) > kIntMax)
+    throw std::invalid_argument("freqs too large: 18 * freqs must fit an int");
+  if (train_queries < 2) throw std::invalid_argument("train_queries must be at least 2");
+  if (val_rotations < 1) throw std::invalid_argument("val_rotations must be positive");
+}
+
+Json RelPoseConfig::ToJson() const {
+  Json net = pair.ToJson();
+  net["embed_dim"] = embed_dim;
+  net["freqs"] = freqs;
+  net["layers"] = layers;
+  return {{"method", "relpose"},
+          {"net", net},
+          {"objective",
+           {{"train_queries", train_queries}, {"val_rotations", val_rotations}, {"seed", seed}}}};
+}
+
+RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
+  const learn::ConfigFields in("");
+  RelPoseConfig c;
+  for (auto it = in.Object(j, "").begin(); it != j.end(); ++it)
+    if (it.key() != "method" && it.key() != "net" && it.key() != "objective")
+      in.UnknownKey(it.key());
+  if (j.contains("net")) {
+    const Json& n = j.at("net");
+    c.pair = PairEncoderConfig::FromJson(n);
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string& k = it.key();
+      if (k == "embed_dim")
+        c.embed_dim = in.Int(*it, "net.embed_dim");
+      else if (k == "freqs")
+        c.freqs = in.Int(*it, "net.freqs");
+      else if (k == "layers")
+        c.layers = in.Int(*it, "net.layers");
+      else if (!PairEncoderConfig::Reads(k))
+        in.UnknownKey("net." + k);
+    }
+  }
+  if (j.contains("objective")) {
+    const Json& o = in.Object(j.at("objective"), "objective");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      const std::string& k = it.key();
+      if (k == "train_queries")
+        c.train_queries = in.Int(*it, "objective.train_queries");
+      else if (k == "val_rotations")
+        c.val_rotations = in.Int(*it, "objective.val_rotations");
+      else if (k == "seed")
+        c.seed = in.Uint64(*it, "objective.seed");
+      else
+        in.UnknownKey("objective." + k);
+    }
+  }
+  c.Check();
+  return c;
+}
+
+}  // namespace grop::baselines

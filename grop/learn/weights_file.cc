@@ -1,0 +1,30 @@
+#include "grop/learn/weights_file.h"
+
+#include "grop/error.h"
+#include "grop/files.h"
+
+namespace grop::learn {
+
+namespace fs = std::filesystem;
+
+TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
+                             const std::string& default_path) {
+  TrainedWeights t;
+  t.weights = weights.empty() ? fs::path(default_path) : fs::path(weights);
+  if (!fs::exists(t.weights))
+    throw UsageError(method + ": no weights at " + t.weights.string() +
+                     "; train them with `grop train --method " + method +
+                     "` (README) or pass --set weights=PATH");
+  const fs::path config = t.weights.parent_path() / "config.json";
+  if (!fs::exists(config))
+    throw UsageError(method + ": no config.json beside " + t.weights.string());
+  JsonIn in(config.string());
+  const Json cfg = in.Parse(ReadFile(config));
+  t.model = in.Object(in.Get(cfg, "model", ""), "model");
+  const std::string trained = in.String(in.Get(t.model, "method", "model"), "model.method");
+  if (trained != method)
+    in.Fail("model.method", "weights of \"" + trained + "\", not of \"" + method + "\"");
+  return t;
+}
+
+}  // namespace grop::learn

@@ -1,0 +1,113 @@
+// The learned baselines' configurations (baselines/learned/config.h) without LibTorch: values
+// that do not fit their field are errors naming the key, the pair feature's length is checked
+// without overflow, and what reads back is what was written.
+#include "baselines/learned/config.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace grop::baselines {
+namespace {
+
+template <typename Config>
+std::string ErrorOf(const Json& j) {
+  try {
+    (void)Config::FromJson(j);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LearnedConfigJson, RoundTrips) {
+  RelPoseConfig r;
+  r.pair.encoder = "ours";
+  r.seed = 9;
+  EXPECT_EQ(RelPoseConfig::FromJson(r.ToJson()).ToJson(), r.ToJson());
+  RegressConfig g;
+  g.hidden = 64;
+  EXPECT_EQ(RegressConfig::FromJson(g.ToJson()).ToJson(), g.ToJson());
+}
+
+// tests/fuzz/corpus/weights_config/known-bug-relpose-float-int-cast.json: 3e9 in an int field.
+TEST(LearnedConfigJson, AnIntegerOutOfItsRangeNamesTheKey) {
+  Json j = RelPoseConfig{}.ToJson();
+  j["net"]["embed_dim"] = 3e9;
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j),
+            "\"net.embed_dim\": expected an integer in [-2147483648, 2147483647], got "
+            "3000000000.0");
+  j = RelPoseConfig{}.ToJson();
+  j["net"]["volume_pool"] = 1.5;
+  EXPECT_NE(ErrorOf<RelPoseConfig>(j).find("\"net.volume_pool\": expected an integer"),
+            std::string::npos);
+  j = RelPoseConfig{}.ToJson();
+  j["net"]["backbone"]["turns"] = 1e10;
+  EXPECT_NE(ErrorOf<RelPoseConfig>(j).find("ours config: \"turns\": expected an integer"),
+            std::string::npos);
+  Json g = RegressConfig{}.ToJson();
+  g["net"]["hidden"] = int64_t{1} << 40;
+  EXPECT_NE(ErrorOf<RegressConfig>(g).find("\"net.hidden\": expected an integer"),
+            std::string::npos);
+}
+
+TEST(LearnedConfigJson, ANegativeOrFractionalSeedIsAnError) {
+  for (const Json& bad : {Json(-1.5), Json(-3), Json(2.25)}) {
+    Json j = RelPoseConfig{}.ToJson();
+    j["objective"]["seed"] = bad;
+    EXPECT_EQ(
+        ErrorOf<RelPoseConfig>(j),
+        "\"objective.seed\": expected an integer in [0, 18446744073709551615], got " + bad.dump());
+  }
+}
+
+TEST(LearnedConfigJson, AWrongTypeNamesTheKey) {
+  Json j = RelPoseConfig{}.ToJson();
+  j["net"]["freqs"] = "8";
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j),
+            "\"net.freqs\": expected an integer in [-2147483648, 2147483647], got string");
+  j = RelPoseConfig{}.ToJson();
+  j["net"]["encoder"] = 1;
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"net.encoder\": expected a string, got 1");
+  j = RelPoseConfig{}.ToJson();
+  j["net"] = "cnn";
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"net\": expected an object, got string");
+  j = RelPoseConfig{}.ToJson();
+  j["objective"] = 4096;
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"objective\": expected an object, got 4096");
+  Json g = RegressConfig{}.ToJson();
+  g["net"]["hidden"] = nullptr;
+  EXPECT_EQ(ErrorOf<RegressConfig>(g),
+            "\"net.hidden\": expected an integer in [-2147483648, 2147483647], got null");
+  g = RegressConfig{}.ToJson();
+  g["net"]["bogus"] = 1;
+  EXPECT_EQ(ErrorOf<RegressConfig>(g), "unknown key \"net.bogus\"");
+}
+
+// The pair feature's length (2 * c3d_out * (feature_size / volume_pool)^3 for encoder=ours,
+// 2 * enc_channels for cnn) is bounded to int, computed without overflow.
+TEST(LearnedConfigJson, AHugePairFeatureIsRefusedWithoutOverflow) {
+  PairEncoderConfig p;
+  p.encoder = "ours";
+  p.volume_pool = 1;
+  p.backbone.c3d_out = 3000000;  // 2 * 3e6 * 8^3 = 3.1e9
+  EXPECT_THROW(p.Check(), std::invalid_argument);
+  p.backbone.c3d_out = 2000;
+  EXPECT_NO_THROW(p.Check());
+  EXPECT_EQ(p.FeatureDim(), 2 * 2000 * 512);
+  PairEncoderConfig c;
+  c.backbone.enc_channels = 1100000000;
+  try {
+    c.Check();
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sizes too large"), std::string::npos) << e.what();
+  }
+  RelPoseConfig r;
+  r.freqs = 200000000;  // 18 * freqs past int
+  EXPECT_THROW(r.Check(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace grop::baselines
