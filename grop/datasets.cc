@@ -348,14 +348,16 @@ Dataset LoadRenderFolders(const fs::path& root) {
       const auto t = in.Numbers(in.Get(vj_i, "t", path), 3, path + ".t");
       v.t = Vec3(t[0], t[1], t[2]);
       cv::Size size;
+      // Sizes in [1, INT_MAX]: 0 or a negative size was accepted, and 2^32 + 1 read as 1
+      // (tests/fuzz/fuzz_views, regression-* in its corpus).
       if (vj_i.contains("width") && vj_i.contains("height")) {
-        size = {static_cast<int>(in.Integer(vj_i["width"], path + ".width")),
-                static_cast<int>(in.Integer(vj_i["height"], path + ".height"))};
+        size = {IntIn(in, vj_i["width"], path + ".width", 1, kMaxInt),
+                IntIn(in, vj_i["height"], path + ".height", 1, kMaxInt)};
       } else if (doc.contains("width") && doc.contains("height")) {
-        size = {static_cast<int>(in.Integer(doc["width"], "width")),
-                static_cast<int>(in.Integer(doc["height"], "height"))};
+        size = {IntIn(in, doc["width"], "width", 1, kMaxInt),
+                IntIn(in, doc["height"], "height", 1, kMaxInt)};
       } else if (doc.contains("size") && doc["size"].is_number()) {
-        const int s = static_cast<int>(in.Integer(doc["size"], "size"));
+        const int s = IntIn(in, doc["size"], "size", 1, kMaxInt);
         size = {s, s};
       } else {
         size = ImageSize(dir / image);

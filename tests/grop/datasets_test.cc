@@ -310,5 +310,30 @@ TEST(Bop, MissingImageIsNamed) {
   }
 }
 
+// views.json's image sizes (found by tests/fuzz/fuzz_views): a size below 1 was accepted, and one
+// beyond int was cast (2^32 + 1 read as 1). Both are errors naming the file and the field.
+TEST(RenderFolders, ImageSizesOutsideOneToIntMaxAreErrorsNamingTheField) {
+  TempDir tmp;
+  fs::create_directories(tmp / "obj");
+  auto views = [](const std::string& width) {
+    return "{\"views\": [{\"image\": \"000.png\", \"K\": [1,0,0,0,1,0,0,0,1], "
+           "\"R\": [1,0,0,0,1,0,0,0,1], \"t\": [0,0,2], \"width\": " +
+           width + ", \"height\": 4}]}";
+  };
+  WriteFileAtomic(tmp / "obj/views.json", views("4"));
+  EXPECT_EQ(LoadRenderFolders(tmp.path()).views.at(0).width, 4);
+  for (const std::string w : {"0", "-3", "4294967297"}) {
+    WriteFileAtomic(tmp / "obj/views.json", views(w));
+    try {
+      LoadRenderFolders(tmp.path());
+      ADD_FAILURE() << "width " << w << " was accepted";
+    } catch (const FormatError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("views.json: views[0].width"), std::string::npos) << m;
+      EXPECT_NE(m.find("out of range"), std::string::npos) << m;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace grop
