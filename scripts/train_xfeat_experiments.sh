@@ -5,7 +5,7 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum |
-#        regress-xfeat | relpose-xfeat
+#        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each | relpose-xfeat-each-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -88,6 +88,18 @@ case "$run" in
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
       --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+  relpose-xfeat-selfpairs-each)
+    # relpose's stage 1 as ours-xfeat-selfpairs-each (not yet run): self pairs, frozen XFeat, 8
+    # positives sampled within 15 degrees, each held above the negatives. relpose has no
+    # test-time turns, so its queries are turned over the whole circle (U(-180, 180)).
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set positive_samples=8 --max-hours 0.5 "$@" ;;
+  relpose-xfeat-each-curriculum)
+    # relpose's stage 2 on ours' budget (12 x 250 steps of 8), --init from its stage 1 (not yet run).
+    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set positive_samples=8 --init out/train/relpose-xfeat-selfpairs-each/weights.pt "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

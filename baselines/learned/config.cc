@@ -101,6 +101,10 @@ void RelPoseConfig::Check() const {
     throw std::invalid_argument("freqs too large: 18 * freqs must fit an int");
   if (train_queries < 2) throw std::invalid_argument("train_queries must be at least 2");
   if (val_rotations < 1) throw std::invalid_argument("val_rotations must be positive");
+  if (positive_samples < 0 || positive_samples >= train_queries)
+    throw std::invalid_argument("positive_samples must be in [0, train_queries)");
+  if (!(positive_deg > 0 && positive_deg <= 180))
+    throw std::invalid_argument("positive_deg must be in (0, 180]");
 }
 
 Json RelPoseConfig::ToJson() const {
@@ -111,7 +115,11 @@ Json RelPoseConfig::ToJson() const {
   return {{"method", "relpose"},
           {"net", net},
           {"objective",
-           {{"train_queries", train_queries}, {"val_rotations", val_rotations}, {"seed", seed}}}};
+           {{"train_queries", train_queries},
+            {"val_rotations", val_rotations},
+            {"seed", seed},
+            {"positive_samples", positive_samples},
+            {"positive_deg", positive_deg}}}};
 }
 
 RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
@@ -145,6 +153,10 @@ RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
         c.val_rotations = in.Int(*it, "objective.val_rotations");
       else if (k == "seed")
         c.seed = in.Uint64(*it, "objective.seed");
+      else if (k == "positive_samples")
+        c.positive_samples = in.Int(*it, "objective.positive_samples");
+      else if (k == "positive_deg")
+        c.positive_deg = in.Number(*it, "objective.positive_deg");
       else
         in.UnknownKey("objective." + k);
     }

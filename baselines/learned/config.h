@@ -47,6 +47,16 @@ struct RelPoseConfig {
   int train_queries = 4096;  // rotations per pair in training, the ground truth included
   int val_rotations = 4096;  // grid for validation accuracy in training
   uint64_t seed = 0;         // of the training queries
+  // Sampled positives (default 0: the exact ground truth as query 0 and the negative log-softmax
+  // of its score, RelPose's objective). With k > 0 a pair's first k queries are rotations drawn
+  // within positive_deg of its ground truth (RotationsNear) and the loss holds each of them
+  // above the negatives (ours::InfoNce with each_positive, temperature 1: the mean over the
+  // positives of -log(e^p / (e^p + sum over the negatives))); shared queries within positive_deg
+  // count as positives too. The fix that made `ours` learn (README, "Making the learned methods
+  // learn"): with the exact ground truth as the only positive an energy can peak far more
+  // narrowly than the inference grid's spacing.
+  int positive_samples = 0;
+  double positive_deg = 15.0;
 
   void Check() const;
   Json ToJson() const;                           // {"method", "net", "objective"}

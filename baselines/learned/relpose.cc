@@ -1,11 +1,15 @@
 #include "baselines/learned/relpose.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <tuple>
 
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
+#include "grop/rotation.h"
+#include "methods/ours/method.h"
 
 #ifndef GROP_SOURCE_DIR
 #define GROP_SOURCE_DIR "."
@@ -58,16 +62,38 @@ RelPoseLearned::RelPoseLearned(const RelPoseConfig& c) : PairLearned(c) {
 
 torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
   const int64_t b = batch.ref.size(0);
-  // One set of random queries per step, shared by the batch; each pair's ground truth is its
-  // own entry 0.
+  const int k = config_.positive_samples;
+  // One set of random queries per step, shared by the batch, after each pair's own first
+  // queries: its ground truth (k = 0) or k rotations near it.
   Rng rng(config_.seed, "relpose/train/" + std::to_string(batch.step));
   const torch::Tensor shared =
-      learn::RotationsToTensor(RandomRotations(config_.train_queries - 1, rng));
-  const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - 1, E]
-  const torch::Tensor e_gt = net_->RotationEmbedding(batch.R_gt);  // [B, E]
+      learn::RotationsToTensor(RandomRotations(config_.train_queries - std::max(1, k), rng));
+  const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - max(1, k), E]
+  const torch::Tensor pair_e = net_->PairEmbedding(batch.ref, batch.qry);
+  if (k == 0) {
+    const torch::Tensor e_gt = net_->RotationEmbedding(batch.R_gt);  // [B, E]
+    const torch::Tensor rot_e =
+        torch::cat({e_gt.unsqueeze(1), e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);
+    return RelPoseNll(net_->Scores(pair_e, rot_e));
+  }
+  std::vector<Mat3> near;
+  for (int64_t i = 0; i < b; ++i) {
+    // Drawn from each pair's own stream after the shared draws (the order the seed fixes).
+    const std::vector<Mat3> r =
+        RotationsNear(learn::TensorToRotation(batch.R_gt[i]), k, config_.positive_deg, rng);
+    near.insert(near.end(), r.begin(), r.end());
+  }
+  const torch::Tensor e_near =
+      net_->RotationEmbedding(learn::RotationsToTensor(near)).view({b, k, -1});  // [B, k, E]
   const torch::Tensor rot_e =
-      torch::cat({e_gt.unsqueeze(1), e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);
-  return RelPoseNll(net_->Scores(net_->PairEmbedding(batch.ref, batch.qry), rot_e));
+      torch::cat({e_near, e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);  // [B, M, E]
+  // Positives: the k near ones, and any shared query within positive_deg of the ground truth
+  // (trace(R_gt^T R) > 1 + 2 cos(positive_deg)).
+  const torch::Tensor gt = batch.R_gt.to(shared.dtype());
+  const torch::Tensor tr = torch::einsum("bij,mij->bm", {gt, shared});
+  const double min_tr = 1.0 + 2.0 * std::cos(config_.positive_deg * M_PI / 180.0);
+  const torch::Tensor positive = torch::cat({torch::ones({b, k}, torch::kBool), tr > min_tr}, 1);
+  return ours::InfoNce(net_->Scores(pair_e, rot_e), positive, 1.0, torch::ones({b}), true);
 }
 
 std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {

@@ -173,6 +173,11 @@ void FillLaterDefaults(Json& key) {
     if (!obj.contains("mine_hypotheses")) obj["mine_hypotheses"] = 4096;
     if (!obj.contains("positive_loss")) obj["positive_loss"] = "any";
   }
+  if (key["model"].contains("objective") && key["model"]["objective"].contains("train_queries")) {
+    Json& obj = key["model"]["objective"];  // relpose's (baselines/learned/config.h)
+    if (!obj.contains("positive_samples")) obj["positive_samples"] = 0;
+    if (!obj.contains("positive_deg")) obj["positive_deg"] = 15.0;
+  }
   Json& net = key["model"]["net"];
   for (Json* n : {&net, net.contains("backbone") ? &net["backbone"] : nullptr}) {
     if (!n || !n->is_object() || !n->contains("input_size")) continue;

@@ -25,10 +25,28 @@ TEST(LearnedConfigJson, RoundTrips) {
   RelPoseConfig r;
   r.pair.encoder = "ours";
   r.seed = 9;
+  r.positive_samples = 8;
+  r.positive_deg = 20;
   EXPECT_EQ(RelPoseConfig::FromJson(r.ToJson()).ToJson(), r.ToJson());
   RegressConfig g;
   g.hidden = 64;
   EXPECT_EQ(RegressConfig::FromJson(g.ToJson()).ToJson(), g.ToJson());
+}
+
+// The sampled positives (objective.positive_samples, positive_deg): absent in the shipped weights'
+// config.json, read as RelPose's own objective (0: the exact ground truth); out of range, refused.
+TEST(LearnedConfigJson, RelPoseSampledPositivesDefaultToTheGroundTruthAndAreChecked) {
+  Json j = RelPoseConfig{}.ToJson();
+  j["objective"].erase("positive_samples");
+  j["objective"].erase("positive_deg");
+  const RelPoseConfig c = RelPoseConfig::FromJson(j);
+  EXPECT_EQ(c.positive_samples, 0);
+  EXPECT_EQ(c.positive_deg, 15.0);
+  j["objective"]["positive_samples"] = 4096;  // train_queries: none would be left as negatives
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "positive_samples must be in [0, train_queries)");
+  j["objective"]["positive_samples"] = 8;
+  j["objective"]["positive_deg"] = 0;
+  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "positive_deg must be in (0, 180]");
 }
 
 // tests/fuzz/corpus/weights_config/known-bug-relpose-float-int-cast.json: 3e9 in an int field.

@@ -134,6 +134,24 @@ TEST(LearnedBaselines, AFewTrainingStepsLowerTheLoss) {
   ExpectLossFalls<RegressLearned>(TinyRegress(), b, 0.8);
 }
 
+// RelPose with sampled positives, each held above the negatives (objective.positive_samples):
+// the loss is finite, falls on one batch, and reaches every parameter.
+TEST(LearnedBaselines, RelPoseWithSampledPositivesTrains) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8, 11, 13});
+  RelPoseConfig c = TinyRelPose();
+  c.positive_samples = 4;
+  ExpectLossFalls<RelPoseLearned>(c, b, 0.8);
+  torch::manual_seed(0);
+  RelPoseLearned model(c);
+  model.Loss(b).backward();
+  for (const auto& p : model.module().named_parameters())
+    if (p.value().requires_grad()) {
+      ASSERT_TRUE(p.value().grad().defined()) << p.key();
+      EXPECT_GT(p.value().grad().abs().sum().item<double>(), 0.0) << p.key();
+    }
+}
+
 TEST(LearnedBaselines, RelPoseStarOnTheOursBackboneTrains) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8});
