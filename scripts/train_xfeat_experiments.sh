@@ -5,7 +5,8 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum |
-#        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each | relpose-xfeat-each-curriculum
+#        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
+#        relpose-xfeat-selfpairs-gt | relpose-xfeat-each-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -95,6 +96,12 @@ case "$run" in
     "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
       --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
       "${xfeat[@]}" --set positive_samples=8 --max-hours 0.5 "$@" ;;
+  relpose-xfeat-selfpairs-gt)
+    # The control: relpose-xfeat-selfpairs-each with RelPose's own objective (the exact ground
+    # truth as the only positive, its negative log-softmax).
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --max-hours 0.5 "$@" ;;
   relpose-xfeat-each-curriculum)
     # relpose's stage 2 on ours' budget (12 x 250 steps of 8), --init from its stage 1 (not yet run).
     "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
