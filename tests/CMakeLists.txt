@@ -37,8 +37,8 @@ grop_add_test(grop_learned_config_test methods/ours_config_test.cc baselines/lea
   grop/learn/weights_file_test.cc)
 target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
 grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
-  grop/learn/data_test.cc)
-target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs)
+  methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc)
+target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
 grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
 target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines grop_builtin_methods
                       grop_pairs)

@@ -1,0 +1,38 @@
+// The shipped `ours` weights (methods/weights/ours-grop-synth/) do what they were shipped for:
+// on the easiest case, a rendered unseen test object whose query is its reference view turned
+// about the optical axis, they recover the turn. The README measures 95.5% Acc@15 on the sanity
+// mini list with the defaults (50,000 hypotheses); here 24 turns spread over the circle on six
+// test objects, with 5,000 hypotheses to keep the test short, must be within 15 degrees on at
+// least two thirds of the pairs (the first budget's weights, at the identity's level, got about
+// one in ten). A weights file that loads but was broken in training or shipping fails this.
+#include <gtest/gtest.h>
+
+#include "baselines/rendered_views.h"
+#include "methods/ours/method.h"
+
+namespace grop::ours {
+namespace {
+
+TEST(OursShippedWeights, RecoverInPlaneTurnsOfUnseenObjects) {
+  Options opts("ours", OursMethodInfo().options);
+  opts.Set("hypotheses", 5000);
+  auto method = CreateOursMethod(opts);  // the shipped weights
+  int within = 0, n = 0;
+  for (int64_t object = 0; object < 6; ++object) {
+    const testing::RenderedObject obj(object, /*fine_detail=*/false);
+    for (const double roll : {-150.0, -60.0, 35.0, 120.0}) {
+      const testing::RenderedScene s = testing::MakeRenderedScene(
+          obj, "turn-" + std::to_string(object) + "-" + std::to_string(roll), 0.0,
+          Vec3(0.3, 1.0, 0.2), roll, testing::CropK(380, 127.5, 127.5));
+      const double err = GeodesicAngleDeg(method->Predict(s.pair).R, s.R_gt);
+      within += err < 15.0;
+      ++n;
+      std::printf("object %lld turn %+.0f: error %.1f deg\n", static_cast<long long>(object), roll,
+                  err);
+    }
+  }
+  EXPECT_GE(3 * within, 2 * n) << within << " of " << n << " within 15 degrees";
+}
+
+}  // namespace
+}  // namespace grop::ours
