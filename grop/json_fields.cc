@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 
@@ -78,6 +79,9 @@ double JsonIn::Number(const Json& v, const std::string& path) const {
 }
 
 int64_t JsonIn::Integer(const Json& v, const std::string& path) const {
+  // An unsigned beyond INT64_MAX (18446744073709551615) would wrap to a negative.
+  if (v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX))
+    Fail(path, "expected an integer, got " + v.dump() + " (beyond 64-bit signed)");
   if (v.is_number_integer()) return v.get<int64_t>();
   if (v.is_number_float()) {
     const double d = v.get<double>();

@@ -131,6 +131,20 @@ TEST(PairList, ANumberBeyondDoubleIsAFormatErrorNamingTheFile) {
   }
 }
 
+// JsonIn::Integer, under every integer field: 2^64 - 1 read as -1 before.
+TEST(JsonIn, AnIntegerBeyondInt64IsAnErrorNotAWrap) {
+  const JsonIn in("f.json");
+  EXPECT_EQ(in.Integer(Json::parse("9223372036854775807"), "n"), INT64_MAX);
+  EXPECT_EQ(in.Integer(Json::parse("-3"), "n"), -3);
+  try {
+    in.Integer(Json::parse("18446744073709551615"), "n");
+    ADD_FAILURE() << "accepted";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("f.json: n: expected an integer"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(MalformedPairList, TruncatedJson) {
   const std::string t = Text(doc);
   ExpectRejected(t.substr(0, t.size() / 2), "", "truncated");
