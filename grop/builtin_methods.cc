@@ -35,8 +35,14 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
     // RelPose* is relpose on the 3D-aware backbone: weights of plain RelPose (encoder=cnn) would
     // run another model under this name.
     const learn::TrainedWeights w = learn::LocateWeights("relpose", weights, weights);
-    const Json& net = w.model.contains("net") ? w.model.at("net") : Json::object();
-    const std::string encoder = net.value("encoder", std::string("cnn"));
+    // Read as relpose itself reads it (baselines::LoadTrained), so that a malformed config.json
+    // is an error naming the file and field, not a JSON type error.
+    std::string encoder;
+    try {
+      encoder = baselines::RelPoseConfig::FromJson(w.model).pair.encoder;
+    } catch (const std::exception& e) {
+      throw FormatError((w.weights.parent_path() / "config.json").string(), "model", e.what());
+    }
     if (encoder != "ours")
       throw UsageError(
           "ours: head=energy (RelPose*) needs relpose weights trained with "

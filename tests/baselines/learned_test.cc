@@ -305,6 +305,20 @@ TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
   } catch (const UsageError& e) {
     EXPECT_NE(std::string(e.what()).find("encoder=cnn"), std::string::npos) << e.what();
   }
+
+  // A config.json whose encoder is not a string is an error naming the file and the field.
+  const auto config = tmp / "relpose" / "config.json";
+  Json j = Json::parse(ReadFile(config));
+  j["model"]["net"]["encoder"] = 7;
+  testing::WriteText(config, j.dump());
+  try {
+    registry.Create("ours", wrong);
+    FAIL() << "no error";
+  } catch (const std::exception& e) {  // the registry prefixes the method's name
+    const std::string m = e.what();
+    EXPECT_NE(m.find(config.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("net.encoder"), std::string::npos) << m;
+  }
 }
 
 }  // namespace
