@@ -27,6 +27,17 @@ set(GROP_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list for every ta
 # libFuzzer targets (tests/fuzz/, scripts/fuzz.sh): clang only; instruments every target for
 # coverage and, unless GROP_SANITIZE says otherwise, with ASan + UBSan.
 option(GROP_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+# Unity build (CMake's UNITY_BUILD): each target's sources compile in batches of up to 16 files,
+# so that the heavy headers they all include (LibTorch's torch/torch.h alone is some 20 s of
+# parsing a file, then OpenCV, Eigen, nlohmann-json, CLI11, GoogleTest) are parsed once a batch
+# instead of once a file: it halves a clean build's compiler time (README, "Build and test
+# times"). The price: names in anonymous namespaces must be unique within a target, and editing
+# one file recompiles its batch; -DGROP_UNITY_BUILD=OFF compiles file by file for development.
+option(GROP_UNITY_BUILD "Compile each target's sources in batches (faster clean builds)" ON)
+if(GROP_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+endif()
 
 add_compile_options(-Wall -Wextra)
 if(GROP_WERROR)

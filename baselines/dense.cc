@@ -9,12 +9,6 @@
 
 namespace grop::baselines {
 
-namespace {
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-}  // namespace
-
 void DenseOptions::Check() const {
   auto bad = [](const std::string& m) { throw UsageError("dense: " + m); };
   if (grid_stride < 1) bad("grid_stride must be >= 1 pixel");
@@ -102,7 +96,7 @@ Correspondences DenseMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
   Correspondences c;
   auto t0 = std::chrono::steady_clock::now();
   const Grid gr = Extract(rgb_ref);
-  c.extract_s = Seconds(t0);
+  c.extract_s = SecondsSince(t0);
   c.features_ref = static_cast<int>(gr.points.size());
   // The grid descriptors are upright, so a query turned in-plane by more than about 45 degrees
   // against the reference matches little. With quarter_turns the query is also matched turned
@@ -121,11 +115,11 @@ Correspondences DenseMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
     if (k == 3) cv::rotate(rgb_query, turned, cv::ROTATE_90_COUNTERCLOCKWISE);
     t0 = std::chrono::steady_clock::now();
     const Grid gq = Extract(turned);
-    c.extract_s += Seconds(t0);
+    c.extract_s += SecondsSince(t0);
     t0 = std::chrono::steady_clock::now();
     std::vector<cv::Point2d> ref, query;
     Refine(gr, gq, MatchCoarse(gr, gq), &ref, &query);
-    c.match_s += Seconds(t0);
+    c.match_s += SecondsSince(t0);
     if (k > 0 && query.size() <= c.query.size()) continue;
     for (cv::Point2d& q : query) {  // turned-crop pixel -> query-crop pixel
       const cv::Point2d t = q;

@@ -14,10 +14,6 @@ namespace {
 
 const std::vector<std::string> kDetectors = {"sift", "rootsift", "orb", "akaze", "kaze", "brisk"};
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 }  // namespace
 
 void RootSift(cv::Mat& d) {
@@ -128,7 +124,7 @@ Correspondences SparseMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat&
   Correspondences c;
   auto t0 = std::chrono::steady_clock::now();
   const Features fr = Extract(rgb_ref), fq = Extract(rgb_query);
-  c.extract_s = Seconds(t0);
+  c.extract_s = SecondsSince(t0);
   c.features_ref = static_cast<int>(fr.keypoints.size());
   c.features_query = static_cast<int>(fq.keypoints.size());
   t0 = std::chrono::steady_clock::now();
@@ -136,7 +132,7 @@ Correspondences SparseMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat&
     c.ref.emplace_back(fr.keypoints[i].pt.x, fr.keypoints[i].pt.y);
     c.query.emplace_back(fq.keypoints[j].pt.x, fq.keypoints[j].pt.y);
   }
-  c.match_s = Seconds(t0);
+  c.match_s = SecondsSince(t0);
   return c;
 }
 

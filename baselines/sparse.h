@@ -17,6 +17,7 @@
 // and pass the ratio test in that direction, which makes the matches symmetric in the two views.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -48,6 +49,11 @@ struct Correspondences {
   double extract_s = 0;  // feature extraction (detection and description), both crops
   double match_s = 0;    // matching (and refinement for dense)
 };
+
+// Wall-clock seconds since `t0`: the matchers' extract_s and match_s.
+inline double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 class SparseMatcher {
  public:

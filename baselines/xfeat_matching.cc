@@ -14,10 +14,6 @@
 namespace grop::baselines {
 namespace {
 
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // CV_8UC3 RGB -> [3, H, W] float in [0, 1].
 torch::Tensor RgbTensor(const cv::Mat& rgb) {
   CV_Assert(rgb.type() == CV_8UC3 && rgb.isContinuous());
@@ -189,11 +185,11 @@ Correspondences XFeatMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
   };
   const nets::XFeatKeypoints ref = features(0);
   c.features_ref = static_cast<int>(ref.xy.size(0));
-  c.extract_s = Seconds(t0);
+  c.extract_s = SecondsSince(t0);
   for (int k = 0; k < turns; ++k) {
     t0 = std::chrono::steady_clock::now();
     const nets::XFeatKeypoints q = features(1 + k);
-    c.extract_s += Seconds(t0);
+    c.extract_s += SecondsSince(t0);
     t0 = std::chrono::steady_clock::now();
     std::vector<std::pair<int, int>> matches;
     if (ref.xy.size(0) > 0 && q.xy.size(0) > 0) {
@@ -238,7 +234,7 @@ Correspondences XFeatMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
         mq.push_back(to_crop(pq[j]));
       }
     }
-    c.match_s += Seconds(t0);
+    c.match_s += SecondsSince(t0);
     if (k > 0 && mq.size() <= c.query.size()) continue;
     for (cv::Point2d& p : mq) p = Unturn(p, turn[k]);
     c.ref = std::move(mr);

@@ -1,6 +1,7 @@
 #include "renderers/procedural.h"
 
 #include <cmath>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 #include "grop/error.h"
@@ -10,8 +11,6 @@
 namespace grop::render {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 cv::Scalar RandomColor(Rng& rng) {
   // HSV with decent saturation and value, converted by hand (no OpenCV colour tables).
@@ -47,7 +46,8 @@ cv::Mat MakeTexture(int size, Rng& rng) {
   cv::Mat tex(size, size, CV_8UC4);
   const cv::Scalar a = RandomColor(rng), b = RandomColor(rng);
   if (rng.Uniform() < 0.5) {  // stripes at a random angle and frequency
-    const double ang = rng.Uniform(0, kPi), freq = rng.Uniform(3, 12), duty = rng.Uniform(0.2, 0.6);
+    const double ang = rng.Uniform(0, std::numbers::pi), freq = rng.Uniform(3, 12),
+                 duty = rng.Uniform(0.2, 0.6);
     const double c = std::cos(ang), s = std::sin(ang);
     for (int y = 0; y < size; ++y)
       for (int x = 0; x < size; ++x) {
@@ -155,7 +155,7 @@ Primitive Cylinder(double top_radius) {
   b.Grid(
       kSeg, 1,
       [&](double u, double v, Vec3* p, Vec3* n) {
-        const double a = 2 * kPi * u, r = 0.5 + (top_radius - 0.5) * v;
+        const double a = 2 * std::numbers::pi * u, r = 0.5 + (top_radius - 0.5) * v;
         *p = Vec3(r * std::cos(a), r * std::sin(a), v - 0.5);
         *n = Vec3(std::cos(a), std::sin(a), slope);
       },
@@ -167,7 +167,7 @@ Primitive Cylinder(double top_radius) {
     const uint32_t c = b.Vertex(Vec3(0, 0, z), n, 0.25 + 0.5 * cap, 0.125);
     const uint32_t first = static_cast<uint32_t>(b.p.VertexCount());
     for (int i = 0; i <= kSeg; ++i) {
-      const double a = 2 * kPi * i / kSeg;
+      const double a = 2 * std::numbers::pi * i / kSeg;
       b.Vertex(Vec3(r * std::cos(a), r * std::sin(a), z), n, 0.25 + 0.5 * cap + 0.2 * std::cos(a),
                0.125 + 0.1 * std::sin(a));
     }
@@ -179,7 +179,7 @@ Primitive Cylinder(double top_radius) {
 Primitive Sphere() {
   Builder b;
   b.Grid(32, 16, [](double u, double v, Vec3* p, Vec3* n) {
-    const double a = 2 * kPi * u, e = kPi * (v - 0.5);
+    const double a = 2 * std::numbers::pi * u, e = std::numbers::pi * (v - 0.5);
     *n = Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
     *p = 0.5 * *n;
   });
@@ -190,7 +190,7 @@ Primitive Torus(double minor) {
   Builder b;
   const double major = 0.5 - minor;
   b.Grid(32, 16, [&](double u, double v, Vec3* p, Vec3* n) {
-    const double a = 2 * kPi * u, c = 2 * kPi * v;
+    const double a = 2 * std::numbers::pi * u, c = 2 * std::numbers::pi * v;
     *n = Vec3(std::cos(c) * std::cos(a), std::cos(c) * std::sin(a), std::sin(c));
     *p = Vec3(major * std::cos(a), major * std::sin(a), 0) + minor * *n;
   });

@@ -5,6 +5,7 @@
 #include <exception>
 #include <map>
 #include <mutex>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
@@ -21,8 +22,6 @@ namespace grop::render {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::string ViewStem(int i) {
   char b[16];
@@ -150,7 +149,7 @@ std::vector<ObjectSpec> MeshObjects(const fs::path& dir) {
 
 GivenView ProtocolView(const RenderJob& job, const std::string& object, int view) {
   Rng rng(job.seed, "grop-render/" + object + "/view-" + std::to_string(view));
-  const double cz = rng.Uniform(-1, 1), az = rng.Uniform(0, 2 * kPi);
+  const double cz = rng.Uniform(-1, 1), az = rng.Uniform(0, 2 * std::numbers::pi);
   const double sz = std::sqrt(std::max(0.0, 1 - cz * cz));
   const Vec3 dir(sz * std::cos(az), sz * std::sin(az), cz);
   const double dist = rng.Uniform(job.camera.distance_min, job.camera.distance_max);
@@ -288,7 +287,7 @@ int RenderViewFolder(Renderer& renderer, const ObjectSpec& object, const RenderJ
         {"size", job.size},
         {"distance", {job.camera.distance_min, job.camera.distance_max}},
         {"focal_px_at_512", job.camera.focal_px_at_512},
-        {"fov_deg", 2 * std::atan(256.0 / job.camera.focal_px_at_512) * 180 / kPi},
+        {"fov_deg", 2 * std::atan(256.0 / job.camera.focal_px_at_512) * 180 / std::numbers::pi},
         {"principal_point", "image centre, (size - 1) / 2"},
         {"up", "object +z up in the image"},
         {"light_box", {{"min", Vec(job.camera.light_min)}, {"max", Vec(job.camera.light_max)}}},

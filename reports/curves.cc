@@ -17,7 +17,7 @@ int ColourOf(const Report& r, const std::string& key) {
   return static_cast<int>(it - r.method_keys.begin());
 }
 
-std::string Num(double v) {
+std::string CsvNum(double v) {
   return std::isfinite(v) ? Fixed(v, 4) : "";
 }
 
@@ -74,8 +74,8 @@ std::vector<Figure> MakeFigures(const Report& r) {
     csv << "\n";
     for (const AngleBin& b : s.angle_bins) {
       if (b.count) counts.points.push_back({0.5 * (b.lo_deg + b.hi_deg), double(b.count), 0, 0});
-      csv << Num(b.lo_deg) << "," << Num(b.hi_deg) << "," << b.count;
-      for (double v : b.acc30_pct) csv << "," << Num(v);
+      csv << CsvNum(b.lo_deg) << "," << CsvNum(b.hi_deg) << "," << b.count;
+      for (double v : b.acc30_pct) csv << "," << CsvNum(v);
       csv << "\n";
     }
     a.series.push_back(counts);
@@ -124,8 +124,8 @@ std::vector<Figure> MakeFigures(const Report& r) {
       ccsv << "," << CsvField("pct_at_most " + r.inputs.runs[row.run].label);
     ccsv << "\n";
     for (size_t k = 0; !curves.empty() && k < curves[0].size(); ++k) {
-      ccsv << Num(curves[0][k].x);
-      for (const auto& cv : curves) ccsv << "," << Num(cv[k].y);
+      ccsv << CsvNum(curves[0][k].x);
+      for (const auto& cv : curves) ccsv << "," << CsvNum(cv[k].y);
       ccsv << "\n";
     }
     cdf.csv = ccsv.str();
@@ -155,9 +155,10 @@ std::vector<Figure> MakeFigures(const Report& r) {
           << CsvField("acc30_hi " + label);
     csv << "\n";
     for (size_t li = 0; li < fam.lists.size(); ++li) {
-      csv << Num(fam.levels[li]) << "," << CsvField(r.inputs.lists[fam.lists[li]].name);
+      csv << CsvNum(fam.levels[li]) << "," << CsvField(r.inputs.lists[fam.lists[li]].name);
       for (const auto& pts : fam.acc30)
-        csv << "," << Num(pts[li].value) << "," << Num(pts[li].ci.lo) << "," << Num(pts[li].ci.hi);
+        csv << "," << CsvNum(pts[li].value) << "," << CsvNum(pts[li].ci.lo) << ","
+            << CsvNum(pts[li].ci.hi);
       csv << "\n";
     }
     for (size_t m = 0; m < fam.keys.size(); ++m) {

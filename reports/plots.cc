@@ -41,7 +41,7 @@ std::string Quote(const std::string& s) {  // gnuplot single-quoted string: only
   return o + "'";
 }
 
-std::string Num(double v) {
+std::string GnuplotNum(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
@@ -79,8 +79,9 @@ std::string GnuplotScript(const PlotSpec& s) {
   for (size_t i = 0; i < s.series.size(); ++i) {
     o << "$d" << i << " << EOD\n";
     for (const PlotPoint& p : s.series[i].points) {
-      o << Num(p.x) << " " << Num(p.y);
-      if (s.series[i].style == PlotSeries::kErrorLines) o << " " << Num(p.ylo) << " " << Num(p.yhi);
+      o << GnuplotNum(p.x) << " " << GnuplotNum(p.y);
+      if (s.series[i].style == PlotSeries::kErrorLines)
+        o << " " << GnuplotNum(p.ylo) << " " << GnuplotNum(p.yhi);
       o << "\n";
     }
     o << "EOD\n";
@@ -88,8 +89,8 @@ std::string GnuplotScript(const PlotSpec& s) {
   o << "set title " << Quote(s.title) << "\n"
     << "set xlabel " << Quote(s.xlabel) << "\n"
     << "set ylabel " << Quote(s.ylabel) << "\n"
-    << "set xrange [" << Num(s.xmin) << ":" << Num(s.xmax) << "]\n"
-    << "set yrange [" << Num(s.ymin) << ":" << Num(s.ymax) << "]\n"
+    << "set xrange [" << GnuplotNum(s.xmin) << ":" << GnuplotNum(s.xmax) << "]\n"
+    << "set yrange [" << GnuplotNum(s.ymin) << ":" << GnuplotNum(s.ymax) << "]\n"
     << "set grid xtics ytics lc rgb '#dddddd'\n"
     << "set key outside right top box opaque\n"
     << "set border 3\nset xtics nomirror out\nset ytics nomirror out\n";
@@ -102,12 +103,12 @@ std::string GnuplotScript(const PlotSpec& s) {
     }
   if (bars) {
     o << "set border 11\nset y2label " << Quote(s.y2label) << "\nset y2tics nomirror out\n"
-      << "set y2range [0:" << Num(std::max(1.0, std::ceil(max_count * 2.2))) << "]\n"
-      << "set boxwidth " << Num(s.bar_width) << " absolute\n";
+      << "set y2range [0:" << GnuplotNum(std::max(1.0, std::ceil(max_count * 2.2))) << "]\n"
+      << "set boxwidth " << GnuplotNum(s.bar_width) << " absolute\n";
   }
   for (size_t i = 0; i < s.xlines.size(); ++i)
-    o << "set arrow " << i + 1 << " from " << Num(s.xlines[i]) << ", graph 0 to "
-      << Num(s.xlines[i]) << ", graph 1 nohead dt 2 lc rgb '#888888'\n";
+    o << "set arrow " << i + 1 << " from " << GnuplotNum(s.xlines[i]) << ", graph 0 to "
+      << GnuplotNum(s.xlines[i]) << ", graph 1 nohead dt 2 lc rgb '#888888'\n";
   std::ostringstream plot;
   bool first = true;
   for (size_t i = 0; i < s.series.size(); ++i) {

@@ -11,8 +11,6 @@ namespace grop::reports {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 // Figures of one stratum's values (reorders `e`).
 Figures StratumFigures(std::vector<double>& e) {
   Figures f;

@@ -17,12 +17,16 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "grop/pair_list.h"
 
 namespace grop::reports {
+
+// "No value": an empty sample's figures, a bin without pairs (printed as empty cells).
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The figures a leaderboard reports for one list, in eval.h's units (degrees, percent).
 struct Figures {

@@ -1,14 +1,33 @@
 // Helpers shared by GROP's tests: temporary folders, running the `grop` binary, synthetic lists.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "grop/pair_list.h"
 
 namespace grop::testing {
+
+// The number of '\n' in `s`: lines of a results file or of a program's output.
+inline int CountLines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
+
+// The message of `Config::FromJson(j)`'s std::invalid_argument (empty when `j` reads): the learned
+// methods' configuration tests compare it with the exact line a user would see.
+template <typename Config, typename Json>
+std::string FromJsonErrorOf(const Json& j) {
+  try {
+    (void)Config::FromJson(j);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
 
 // A fresh empty folder under the system temp dir, removed when the object dies.
 class TempDir {

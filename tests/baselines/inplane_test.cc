@@ -45,10 +45,7 @@ ViewInput CropOf(const cv::Mat& image, const Mat3& K) {
   return v;
 }
 
-struct Scene {
-  PairInput pair;
-  Mat3 R_gt;
-};
+using Scene = grop::testing::RenderedScene;  // a pair and its R_gt
 
 // A self pair of the sanity list's kind: the reference view of `object` at pose R (2 units
 // away), and the same view with the full image turned by `deg` about the principal point.

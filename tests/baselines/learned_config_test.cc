@@ -8,18 +8,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "test_util.h"
+
 namespace grop::baselines {
 namespace {
-
-template <typename Config>
-std::string ErrorOf(const Json& j) {
-  try {
-    (void)Config::FromJson(j);
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(LearnedConfigJson, RoundTrips) {
   RelPoseConfig r;
@@ -43,31 +35,35 @@ TEST(LearnedConfigJson, RelPoseSampledPositivesDefaultToTheGroundTruthAndAreChec
   EXPECT_EQ(c.positive_samples, 0);
   EXPECT_EQ(c.positive_deg, 15.0);
   j["objective"]["positive_samples"] = 4096;  // train_queries: none would be left as negatives
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "positive_samples must be in [0, train_queries)");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
+            "positive_samples must be in [0, train_queries)");
   j["objective"]["positive_samples"] = 8;
   j["objective"]["positive_deg"] = 0;
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "positive_deg must be in (0, 180]");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j), "positive_deg must be in (0, 180]");
 }
 
 // tests/fuzz/corpus/weights_config/known-bug-relpose-float-int-cast.json: 3e9 in an int field.
 TEST(LearnedConfigJson, AnIntegerOutOfItsRangeNamesTheKey) {
   Json j = RelPoseConfig{}.ToJson();
   j["net"]["embed_dim"] = 3e9;
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j),
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
             "\"net.embed_dim\": expected an integer in [-2147483648, 2147483647], got "
             "3000000000.0");
   j = RelPoseConfig{}.ToJson();
   j["net"]["volume_pool"] = 1.5;
-  EXPECT_NE(ErrorOf<RelPoseConfig>(j).find("\"net.volume_pool\": expected an integer"),
+  EXPECT_NE(grop::testing::FromJsonErrorOf<RelPoseConfig>(j).find(
+                "\"net.volume_pool\": expected an integer"),
             std::string::npos);
   j = RelPoseConfig{}.ToJson();
   j["net"]["backbone"]["turns"] = 1e10;
-  EXPECT_NE(ErrorOf<RelPoseConfig>(j).find("ours config: \"turns\": expected an integer"),
+  EXPECT_NE(grop::testing::FromJsonErrorOf<RelPoseConfig>(j).find(
+                "ours config: \"turns\": expected an integer"),
             std::string::npos);
   Json g = RegressConfig{}.ToJson();
   g["net"]["hidden"] = int64_t{1} << 40;
-  EXPECT_NE(ErrorOf<RegressConfig>(g).find("\"net.hidden\": expected an integer"),
-            std::string::npos);
+  EXPECT_NE(
+      grop::testing::FromJsonErrorOf<RegressConfig>(g).find("\"net.hidden\": expected an integer"),
+      std::string::npos);
 }
 
 TEST(LearnedConfigJson, ANegativeOrFractionalSeedIsAnError) {
@@ -75,7 +71,7 @@ TEST(LearnedConfigJson, ANegativeOrFractionalSeedIsAnError) {
     Json j = RelPoseConfig{}.ToJson();
     j["objective"]["seed"] = bad;
     EXPECT_EQ(
-        ErrorOf<RelPoseConfig>(j),
+        grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
         "\"objective.seed\": expected an integer in [0, 18446744073709551615], got " + bad.dump());
   }
 }
@@ -83,24 +79,27 @@ TEST(LearnedConfigJson, ANegativeOrFractionalSeedIsAnError) {
 TEST(LearnedConfigJson, AWrongTypeNamesTheKey) {
   Json j = RelPoseConfig{}.ToJson();
   j["net"]["freqs"] = "8";
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j),
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
             "\"net.freqs\": expected an integer in [-2147483648, 2147483647], got string");
   j = RelPoseConfig{}.ToJson();
   j["net"]["encoder"] = 1;
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"net.encoder\": expected a string, got 1");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
+            "\"net.encoder\": expected a string, got 1");
   j = RelPoseConfig{}.ToJson();
   j["net"] = "cnn";
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"net\": expected an object, got string");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
+            "\"net\": expected an object, got string");
   j = RelPoseConfig{}.ToJson();
   j["objective"] = 4096;
-  EXPECT_EQ(ErrorOf<RelPoseConfig>(j), "\"objective\": expected an object, got 4096");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
+            "\"objective\": expected an object, got 4096");
   Json g = RegressConfig{}.ToJson();
   g["net"]["hidden"] = nullptr;
-  EXPECT_EQ(ErrorOf<RegressConfig>(g),
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(g),
             "\"net.hidden\": expected an integer in [-2147483648, 2147483647], got null");
   g = RegressConfig{}.ToJson();
   g["net"]["bogus"] = 1;
-  EXPECT_EQ(ErrorOf<RegressConfig>(g), "unknown key \"net.bogus\"");
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(g), "unknown key \"net.bogus\"");
 }
 
 // The pair feature's length (2 * c3d_out * (feature_size / volume_pool)^3 for encoder=ours,

@@ -7,6 +7,7 @@
 
 #include "grop/error.h"
 #include "grop/random.h"
+#include "rendered_views.h"
 
 namespace grop::baselines {
 namespace {
@@ -19,13 +20,7 @@ struct TwoViews {
   Mat3 R_gt() const { return R_query * R_ref.transpose(); }
 };
 
-Mat3 CropK(double f, double cx, double cy) {
-  Mat3 K = Mat3::Identity();
-  K(0, 0) = K(1, 1) = f;
-  K(0, 2) = cx;
-  K(1, 2) = cy;
-  return K;
-}
+using grop::testing::CropK;
 
 // Angle between two rotations, precise near zero (the acos of the trace loses digits below about
 // 1e-6 degrees; the quaternion's atan2 does not).

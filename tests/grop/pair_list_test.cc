@@ -13,8 +13,8 @@ using testing::MakeSyntheticPairList;
 using testing::TempDir;
 
 // Expects parsing `text` to fail with a message that names the file and contains `field`.
-void ExpectRejected(const std::string& text, const std::string& field,
-                    const std::string& what = "") {
+void ExpectPairListRejected(const std::string& text, const std::string& field,
+                            const std::string& what = "") {
   try {
     ParsePairList(text, "bad.json");
     ADD_FAILURE() << "accepted; expected an error on " << field;
@@ -147,61 +147,61 @@ TEST(JsonIn, AnIntegerBeyondInt64IsAnErrorNotAWrap) {
 
 TEST_F(MalformedPairList, TruncatedJson) {
   const std::string t = Text(doc);
-  ExpectRejected(t.substr(0, t.size() / 2), "", "truncated");
+  ExpectPairListRejected(t.substr(0, t.size() / 2), "", "truncated");
 }
 
 TEST_F(MalformedPairList, WrongFormatOrVersion) {
   Json d = doc;
   d["version"] = 2;
-  ExpectRejected(Text(d), "version", "unsupported version 2");
+  ExpectPairListRejected(Text(d), "version", "unsupported version 2");
   d = doc;
   d["format"] = "other";
-  ExpectRejected(Text(d), "format");
+  ExpectPairListRejected(Text(d), "format");
 }
 
 TEST_F(MalformedPairList, MissingFields) {
   for (const char* key : {"name", "dataset", "protocol", "averaging", "pairs", "format"}) {
     Json d = doc;
     d.erase(key);
-    ExpectRejected(Text(d), key, "missing field");
+    ExpectPairListRejected(Text(d), key, "missing field");
   }
   for (const char* key : {"id", "object", "reference", "query", "R_gt", "angle_deg"}) {
     Json d = doc;
     d["pairs"][2].erase(key);
-    ExpectRejected(Text(d), std::string("pairs[2].") + key, "missing field");
+    ExpectPairListRejected(Text(d), std::string("pairs[2].") + key, "missing field");
   }
   for (const char* key : {"image", "K", "R", "bbox"}) {
     Json d = doc;
     d["pairs"][1]["query"].erase(key);
-    ExpectRejected(Text(d), std::string("pairs[1].query.") + key, "missing field");
+    ExpectPairListRejected(Text(d), std::string("pairs[1].query.") + key, "missing field");
   }
   Json d = doc;
   d["dataset"].erase("root");
-  ExpectRejected(Text(d), "dataset.root", "missing field");
+  ExpectPairListRejected(Text(d), "dataset.root", "missing field");
 }
 
 TEST_F(MalformedPairList, WrongArrayLengthsAndTypes) {
   Json d = doc;
   d["pairs"][3]["reference"]["K"].erase(8);
-  ExpectRejected(Text(d), "pairs[3].reference.K", "expected 9 numbers, got 8");
+  ExpectPairListRejected(Text(d), "pairs[3].reference.K", "expected 9 numbers, got 8");
   d = doc;
   d["pairs"][0]["query"]["bbox"].push_back(1);
-  ExpectRejected(Text(d), "pairs[0].query.bbox", "expected 4 numbers, got 5");
+  ExpectPairListRejected(Text(d), "pairs[0].query.bbox", "expected 4 numbers, got 5");
   d = doc;
   d["pairs"][0]["R_gt"][4] = "x";
-  ExpectRejected(Text(d), "pairs[0].R_gt[4]", "expected a number");
+  ExpectPairListRejected(Text(d), "pairs[0].R_gt[4]", "expected a number");
   d = doc;
   d["pairs"] = Json::object();
-  ExpectRejected(Text(d), "pairs", "expected an array");
+  ExpectPairListRejected(Text(d), "pairs", "expected an array");
   d = doc;
   d["averaging"] = "mean";
-  ExpectRejected(Text(d), "averaging");
+  ExpectPairListRejected(Text(d), "averaging");
 }
 
 TEST_F(MalformedPairList, DuplicatePairId) {
   Json d = doc;
   d["pairs"][3]["id"] = d["pairs"][1]["id"];
-  ExpectRejected(Text(d), "pairs[3].id", "duplicate id");
+  ExpectPairListRejected(Text(d), "pairs[3].id", "duplicate id");
 }
 
 TEST_F(MalformedPairList, InconsistentGroundTruth) {
@@ -209,19 +209,19 @@ TEST_F(MalformedPairList, InconsistentGroundTruth) {
   // The inverse instead of query-from-reference.
   Mat3 gt = JsonIn("").Mat3At(d["pairs"][0]["R_gt"], "");
   d["pairs"][0]["R_gt"] = JsonFromMat3(gt.transpose());
-  ExpectRejected(Text(d), "pairs[0].R_gt", "query.R * reference.R^T");
+  ExpectPairListRejected(Text(d), "pairs[0].R_gt", "query.R * reference.R^T");
   d = doc;
   d["pairs"][1]["angle_deg"] = d["pairs"][1]["angle_deg"].get<double>() * 3.14159 / 180;
-  ExpectRejected(Text(d), "pairs[1].angle_deg", "is not the angle");
+  ExpectPairListRejected(Text(d), "pairs[1].angle_deg", "is not the angle");
   d = doc;
   d["pairs"][2]["reference"]["R"][0] = 3.0;
-  ExpectRejected(Text(d), "pairs[2].reference.R", "not a rotation");
+  ExpectPairListRejected(Text(d), "pairs[2].reference.R", "not a rotation");
 }
 
 TEST_F(MalformedPairList, CountMismatch) {
   Json d = doc;
   d["count"] = 99;
-  ExpectRejected(d.dump(), "count", "99 but the list holds 4");
+  ExpectPairListRejected(d.dump(), "count", "99 but the list holds 4");
 }
 
 }  // namespace

@@ -16,7 +16,8 @@ std::string Csv(const std::string& body) {
   return std::string(kResultsHeader) + "\n" + body;
 }
 
-void ExpectRejected(const std::string& text, const std::string& where, const std::string& what) {
+void ExpectResultsRejected(const std::string& text, const std::string& where,
+                           const std::string& what) {
   try {
     ParseResults(text, "r.csv");
     ADD_FAILURE() << "accepted; expected an error at " << where;
@@ -81,12 +82,12 @@ TEST(Results, KeepsBadRotationsAsProblemsInsteadOfThrowing) {
 }
 
 TEST(Results, StructuralErrorsNameFileLineAndColumn) {
-  ExpectRejected("", "line 1", "empty file");
-  ExpectRejected("id,R\nx,y\n", "line 1", "header is");
-  ExpectRejected(Csv("p1,1 0 0 0 1 0 0 0 1,1,1,ok\n"), "line 2", "expected 6 columns");
-  ExpectRejected(Csv("p1,1 0 0 0 1 0 0 0 1,1,1,good,\n"), "line 2, column status", "good");
-  ExpectRejected(Csv("p1,,abc,1,error,\n"), "line 2, column score", "not a number");
-  ExpectRejected(Csv("p1,,1,1,ok,\n,,1,1,ok,\n"), "line 3, column pair_id", "empty pair id");
+  ExpectResultsRejected("", "line 1", "empty file");
+  ExpectResultsRejected("id,R\nx,y\n", "line 1", "header is");
+  ExpectResultsRejected(Csv("p1,1 0 0 0 1 0 0 0 1,1,1,ok\n"), "line 2", "expected 6 columns");
+  ExpectResultsRejected(Csv("p1,1 0 0 0 1 0 0 0 1,1,1,good,\n"), "line 2, column status", "good");
+  ExpectResultsRejected(Csv("p1,,abc,1,error,\n"), "line 2, column score", "not a number");
+  ExpectResultsRejected(Csv("p1,,1,1,ok,\n,,1,1,ok,\n"), "line 3, column pair_id", "empty pair id");
 }
 
 TEST(Results, ProvenanceSitsBesideTheCsv) {

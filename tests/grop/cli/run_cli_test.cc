@@ -29,10 +29,6 @@ using testing::WaitForAtMost;
 using testing::WriteRunnablePairList;
 using testing::WriteText;
 
-int Lines(const std::string& s) {
-  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
-}
-
 // Whether process `pid` has `file` open (Linux: /proc/PID/fd), to catch it while it reads it.
 bool HasOpen(int pid, const std::filesystem::path& file) {
   std::error_code ec;
@@ -83,7 +79,7 @@ TEST_F(RunCli, UsageErrorsExitTwoWithOneLine) {
                          {{"--method", "random", "--threads", "-1"}, "--threads"}}) {
     const auto r = RunGrop(Run("r.csv", c.extra));
     EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
   }
   WriteText(tmp / "opts.json", R"({"seed": "three"})");
@@ -137,7 +133,7 @@ TEST_F(RunCli, BadWeightsFilesExitTwoNamingTheFileAndWriteNothing) {
             ""}}) {
     const auto r = RunGrop(Run("w.csv", c.extra));
     EXPECT_EQ(r.exit_code, 2) << r.err;
-    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find(c.file), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(tmp / "w.csv"));
@@ -349,7 +345,7 @@ TEST_F(RunCli, ShardsMergedEqualTheFullRunAndMergeRefusesBadSets) {
                (tmp / "other.csv").string()});
   EXPECT_EQ(e.exit_code, 1);
   EXPECT_NE(e.err.find("options"), std::string::npos) << e.err;
-  EXPECT_EQ(Lines(e.err), 1) << e.err;
+  EXPECT_EQ(testing::CountLines(e.err), 1) << e.err;
   EXPECT_FALSE(std::filesystem::exists(tmp / "bad.csv"));
 }
 

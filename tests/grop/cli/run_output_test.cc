@@ -37,10 +37,6 @@ using testing::TempDir;
 using testing::WaitForAtMost;
 using testing::WriteRunnablePairList;
 
-int Lines(const std::string& s) {
-  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
-}
-
 class RunOutput : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -132,7 +128,7 @@ TEST_F(RunOutput, DiskFullStopsWithOneLineAndResumeLosesNoRow) {
   const int code = WaitForAtMost(pid, 30);
   const std::string err = ReadFile(tmp / "e.txt");
   EXPECT_EQ(code, 1) << err;
-  EXPECT_EQ(Lines(err), 1) << err;
+  EXPECT_EQ(testing::CountLines(err), 1) << err;
   EXPECT_EQ(err.rfind("grop: error: " + (dir / "r.csv").string() + ": write failed: No space", 0),
             0u)
       << err;
@@ -145,7 +141,7 @@ TEST_F(RunOutput, DiskFullStopsWithOneLineAndResumeLosesNoRow) {
   // it, and no whole row lost.
   auto again = RunGrop(Run({"--resume"}));
   EXPECT_EQ(again.exit_code, 1) << again.err;
-  EXPECT_EQ(Lines(again.err), 1) << again.err;
+  EXPECT_EQ(testing::CountLines(again.err), 1) << again.err;
   EXPECT_NE(again.err.find((dir / "r.json").string() + ": write failed: No space"),
             std::string::npos)
       << again.err;
@@ -171,7 +167,7 @@ TEST_F(RunOutput, ReadOnlyResultsFolderStopsWithOneLineAndResumeLosesNoRow) {
   ReadOnly(true);
   auto r = RunGrop(Run({"--resume"}));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
   EXPECT_EQ(r.err.rfind("grop: error: " + (dir / "r.csv").string() + ": cannot open", 0), 0u)
       << r.err;
   EXPECT_EQ(ReadFile(dir / "r.csv"), csv);
@@ -187,7 +183,7 @@ TEST_F(RunOutput, ReadOnlyResultsFolderStopsWithOneLineAndResumeLosesNoRow) {
   ReadOnly(true);
   r = RunGrop(Run({"--resume"}));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find((dir / "r.csv").string() + ": cannot cut off its incomplete last line"),
             std::string::npos)
       << r.err;
