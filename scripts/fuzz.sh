@@ -41,17 +41,12 @@ start=$SECONDS
 cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${tests[@]}"
 echo "fuzz: built ${#targets[@]} fuzzers ${tests[*]:+and ${tests[*]} }in $((SECONDS - start)) s"
 
-# Sanitizer reports end the run with a stack trace; leaks are checked after every input.
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 if ((${#tests[@]})); then
   start=$SECONDS
   failed_tests=()
   for t in "${tests[@]}"; do
-    # Leaks inside Debian's OSMesa are not ours (tests/sanitizers/lsan.supp says why).
-    ASAN_OPTIONS=detect_leaks=1:strict_string_checks=1 \
-      LSAN_OPTIONS=suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0 \
-      "$BUILD_DIR/tests/$t" --gtest_brief=1 || failed_tests+=("$t")
+    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t" --gtest_brief=1) ||
+      failed_tests+=("$t")
   done
   if ((${#failed_tests[@]})); then
     echo "fuzz: sanitized tests failed: ${failed_tests[*]}" >&2
@@ -59,6 +54,10 @@ if ((${#tests[@]})); then
   fi
   echo "fuzz: sanitized tests ${tests[*]} passed in $((SECONDS - start)) s"
 fi
+
+# Sanitizer reports end a fuzzer's run with a stack trace; leaks are checked after every input.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 # One fuzzer: its exit status in logs/fuzz_NAME.rc (the runs go FUZZ_JOBS at a time).
 fuzz_one() {

@@ -23,10 +23,7 @@ subset=(grop_core_test grop_pairs_test grop_renderers_test grop_baselines_test)
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DGROP_SANITIZE=address,undefined \
   -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1}
-# Leaks inside Debian's OSMesa are not ours (tests/sanitizers/lsan.supp says why).
-export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/sanitizers/lsan.supp:print_suppressions=0}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+source scripts/sanitizer_options.sh
 start=$SECONDS
 if [[ ${SANITIZE_ALL:-0} == 1 ]]; then
   cmake --build "$BUILD_DIR" -j "$(nproc)"
