@@ -21,6 +21,29 @@ int64_t FeatureLength(const PairEncoderConfig& c) {
   return learn::SizeProduct({2, c.backbone.c3d_out, s, s, s});
 }
 
+// The plain fields beside the pair encoder's in "net", and under "objective".
+const learn::FieldTable<RegressConfig>& RegressNetFields() {
+  static const learn::FieldTable<RegressConfig> t = {{"hidden", &RegressConfig::hidden}};
+  return t;
+}
+
+const learn::FieldTable<RelPoseConfig>& RelPoseNetFields() {
+  using C = RelPoseConfig;
+  static const learn::FieldTable<C> t = {
+      {"embed_dim", &C::embed_dim}, {"freqs", &C::freqs}, {"layers", &C::layers}};
+  return t;
+}
+
+const learn::FieldTable<RelPoseConfig>& RelPoseObjectiveFields() {
+  using C = RelPoseConfig;
+  static const learn::FieldTable<C> t = {{"train_queries", &C::train_queries},
+                                         {"val_rotations", &C::val_rotations},
+                                         {"seed", &C::seed},
+                                         {"positive_samples", &C::positive_samples},
+                                         {"positive_deg", &C::positive_deg}};
+  return t;
+}
+
 }  // namespace
 
 int PairEncoderConfig::FeatureDim() const {
@@ -69,7 +92,7 @@ void RegressConfig::Check() const {
 
 Json RegressConfig::ToJson() const {
   Json net = pair.ToJson();
-  net["hidden"] = hidden;
+  RegressNetFields().Write(*this, net);
   return {{"method", "regress"}, {"net", net}};
 }
 
@@ -81,12 +104,10 @@ RegressConfig RegressConfig::FromJson(const Json& j) {
   if (j.contains("net")) {
     const Json& n = j.at("net");
     c.pair = PairEncoderConfig::FromJson(n);
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      if (it.key() == "hidden")
-        c.hidden = in.Int(*it, "net.hidden");
-      else if (!PairEncoderConfig::Reads(it.key()))
+    for (auto it = n.begin(); it != n.end(); ++it)
+      if (!RegressNetFields().Read(in, it.key(), *it, "net." + it.key(), c) &&
+          !PairEncoderConfig::Reads(it.key()))
         in.UnknownKey("net." + it.key());
-    }
   }
   c.Check();
   return c;
@@ -109,17 +130,10 @@ void RelPoseConfig::Check() const {
 
 Json RelPoseConfig::ToJson() const {
   Json net = pair.ToJson();
-  net["embed_dim"] = embed_dim;
-  net["freqs"] = freqs;
-  net["layers"] = layers;
-  return {{"method", "relpose"},
-          {"net", net},
-          {"objective",
-           {{"train_queries", train_queries},
-            {"val_rotations", val_rotations},
-            {"seed", seed},
-            {"positive_samples", positive_samples},
-            {"positive_deg", positive_deg}}}};
+  RelPoseNetFields().Write(*this, net);
+  Json objective = Json::object();
+  RelPoseObjectiveFields().Write(*this, objective);
+  return {{"method", "relpose"}, {"net", net}, {"objective", objective}};
 }
 
 RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
@@ -131,35 +145,16 @@ RelPoseConfig RelPoseConfig::FromJson(const Json& j) {
   if (j.contains("net")) {
     const Json& n = j.at("net");
     c.pair = PairEncoderConfig::FromJson(n);
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string& k = it.key();
-      if (k == "embed_dim")
-        c.embed_dim = in.Int(*it, "net.embed_dim");
-      else if (k == "freqs")
-        c.freqs = in.Int(*it, "net.freqs");
-      else if (k == "layers")
-        c.layers = in.Int(*it, "net.layers");
-      else if (!PairEncoderConfig::Reads(k))
-        in.UnknownKey("net." + k);
-    }
+    for (auto it = n.begin(); it != n.end(); ++it)
+      if (!RelPoseNetFields().Read(in, it.key(), *it, "net." + it.key(), c) &&
+          !PairEncoderConfig::Reads(it.key()))
+        in.UnknownKey("net." + it.key());
   }
   if (j.contains("objective")) {
     const Json& o = in.Object(j.at("objective"), "objective");
-    for (auto it = o.begin(); it != o.end(); ++it) {
-      const std::string& k = it.key();
-      if (k == "train_queries")
-        c.train_queries = in.Int(*it, "objective.train_queries");
-      else if (k == "val_rotations")
-        c.val_rotations = in.Int(*it, "objective.val_rotations");
-      else if (k == "seed")
-        c.seed = in.Uint64(*it, "objective.seed");
-      else if (k == "positive_samples")
-        c.positive_samples = in.Int(*it, "objective.positive_samples");
-      else if (k == "positive_deg")
-        c.positive_deg = in.Number(*it, "objective.positive_deg");
-      else
-        in.UnknownKey("objective." + k);
-    }
+    for (auto it = o.begin(); it != o.end(); ++it)
+      if (!RelPoseObjectiveFields().Read(in, it.key(), *it, "objective." + it.key(), c))
+        in.UnknownKey("objective." + it.key());
   }
   c.Check();
   return c;

@@ -12,6 +12,8 @@
 #include <initializer_list>
 #include <string>
 #include <utility>
+#include <variant>
+#include <vector>
 
 #include "grop/json_fields.h"
 
@@ -37,6 +39,61 @@ class ConfigFields {
 
  private:
   std::string prefix_;
+};
+
+// A configuration's plain fields, each named once with its member: FromJson reads through it and
+// ToJson writes through it, so a key cannot be read under one name and written under another.
+//   static const FieldTable<OursConfig> kFields = {{"dim", &OursConfig::dim}, ...};
+template <typename C>
+class FieldTable {
+ public:
+  using Member = std::variant<int C::*, uint64_t C::*, double C::*, bool C::*, std::string C::*>;
+  struct Field {
+    const char* key;
+    Member member;
+  };
+  FieldTable(std::initializer_list<Field> fields) : fields_(fields) {}
+
+  bool Has(const std::string& key) const {
+    for (const Field& f : fields_)
+      if (key == f.key) return true;
+    return false;
+  }
+  // Reads `v` into the member of `key` (errors name it `name`, e.g. "objective.seed"); false when
+  // the table has no such key.
+  bool Read(const ConfigFields& in, const std::string& key, const Json& v, const std::string& name,
+            C& c) const {
+    for (const Field& f : fields_) {
+      if (key != f.key) continue;
+      std::visit([&](auto m) { Assign(in, v, name, c.*m); }, f.member);
+      return true;
+    }
+    return false;
+  }
+  // Sets j[key] for every field.
+  void Write(const C& c, Json& j) const {
+    for (const Field& f : fields_) std::visit([&](auto m) { j[f.key] = c.*m; }, f.member);
+  }
+
+ private:
+  static void Assign(const ConfigFields& in, const Json& v, const std::string& n, int& out) {
+    out = in.Int(v, n);
+  }
+  static void Assign(const ConfigFields& in, const Json& v, const std::string& n, uint64_t& out) {
+    out = in.Uint64(v, n);
+  }
+  static void Assign(const ConfigFields& in, const Json& v, const std::string& n, double& out) {
+    out = in.Number(v, n);
+  }
+  static void Assign(const ConfigFields& in, const Json& v, const std::string& n, bool& out) {
+    out = in.Bool(v, n);
+  }
+  static void Assign(const ConfigFields& in, const Json& v, const std::string& n,
+                     std::string& out) {
+    out = in.String(v, n);
+  }
+
+  std::vector<Field> fields_;
 };
 
 // The product of non-negative sizes, or INT64_MAX when it overflows: for the checks that the

@@ -37,90 +37,69 @@ void OursConfig::Check() const {
     bad("mask_ratio in [0, 1) and mask_prob in [0, 1]");
 }
 
+namespace {
+
+const learn::FieldTable<OursConfig>& OursNetFields() {
+  static const learn::FieldTable<OursConfig> t = {{"encoder", &OursConfig::encoder},
+                                                  {"freeze_encoder", &OursConfig::freeze_encoder},
+                                                  {"input_size", &OursConfig::input_size},
+                                                  {"feature_size", &OursConfig::feature_size},
+                                                  {"enc_channels", &OursConfig::enc_channels},
+                                                  {"dim", &OursConfig::dim},
+                                                  {"heads", &OursConfig::heads},
+                                                  {"blocks", &OursConfig::blocks},
+                                                  {"ffn_mult", &OursConfig::ffn_mult},
+                                                  {"c3d", &OursConfig::c3d},
+                                                  {"c3d_out", &OursConfig::c3d_out},
+                                                  {"agg_dim", &OursConfig::agg_dim},
+                                                  {"attention", &OursConfig::attention},
+                                                  {"aggregation", &OursConfig::aggregation},
+                                                  {"mask", &OursConfig::mask},
+                                                  {"mask_ratio", &OursConfig::mask_ratio},
+                                                  {"mask_prob", &OursConfig::mask_prob},
+                                                  {"turns", &OursConfig::turns}};
+  return t;
+}
+
+const learn::FieldTable<OursTrainConfig>& OursObjectiveFields() {
+  using T = OursTrainConfig;
+  static const learn::FieldTable<T> t = {{"train_hypotheses", &T::train_hypotheses},
+                                         {"val_hypotheses", &T::val_hypotheses},
+                                         {"temperature", &T::temperature},
+                                         {"positive_deg", &T::positive_deg},
+                                         {"max_gt_deg", &T::max_gt_deg},
+                                         {"near_fraction", &T::near_fraction},
+                                         {"near_deg", &T::near_deg},
+                                         {"peer_fraction", &T::peer_fraction},
+                                         {"positive_samples", &T::positive_samples},
+                                         {"mined_fraction", &T::mined_fraction},
+                                         {"mine_hypotheses", &T::mine_hypotheses},
+                                         {"positive_loss", &T::positive_loss},
+                                         {"seed", &T::seed}};
+  return t;
+}
+
+}  // namespace
+
 Json OursConfig::ToJson() const {
-  return {{"encoder", encoder},
-          {"freeze_encoder", freeze_encoder},
-          {"input_size", input_size},
-          {"feature_size", feature_size},
-          {"enc_channels", enc_channels},
-          {"dim", dim},
-          {"heads", heads},
-          {"blocks", blocks},
-          {"ffn_mult", ffn_mult},
-          {"c3d", c3d},
-          {"c3d_out", c3d_out},
-          {"agg_dim", agg_dim},
-          {"attention", attention},
-          {"aggregation", aggregation},
-          {"mask", mask},
-          {"mask_ratio", mask_ratio},
-          {"mask_prob", mask_prob},
-          {"turns", turns}};
+  Json j = Json::object();
+  OursNetFields().Write(*this, j);
+  return j;
 }
 
 OursConfig OursConfig::FromJson(const Json& j) {
   const learn::ConfigFields in("ours config: ");
   OursConfig c;
-  for (auto it = in.Object(j, "").begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    const Json& v = it.value();
-    if (k == "encoder")
-      c.encoder = in.String(v, k);
-    else if (k == "freeze_encoder")
-      c.freeze_encoder = in.Bool(v, k);
-    else if (k == "input_size")
-      c.input_size = in.Int(v, k);
-    else if (k == "feature_size")
-      c.feature_size = in.Int(v, k);
-    else if (k == "enc_channels")
-      c.enc_channels = in.Int(v, k);
-    else if (k == "dim")
-      c.dim = in.Int(v, k);
-    else if (k == "heads")
-      c.heads = in.Int(v, k);
-    else if (k == "blocks")
-      c.blocks = in.Int(v, k);
-    else if (k == "ffn_mult")
-      c.ffn_mult = in.Int(v, k);
-    else if (k == "c3d")
-      c.c3d = in.Int(v, k);
-    else if (k == "c3d_out")
-      c.c3d_out = in.Int(v, k);
-    else if (k == "agg_dim")
-      c.agg_dim = in.Int(v, k);
-    else if (k == "attention")
-      c.attention = in.Bool(v, k);
-    else if (k == "aggregation")
-      c.aggregation = in.Bool(v, k);
-    else if (k == "mask")
-      c.mask = in.String(v, k);
-    else if (k == "mask_ratio")
-      c.mask_ratio = in.Number(v, k);
-    else if (k == "mask_prob")
-      c.mask_prob = in.Number(v, k);
-    else if (k == "turns")
-      c.turns = in.Int(v, k);
-    else
-      in.UnknownKey(k);
-  }
+  for (auto it = in.Object(j, "").begin(); it != j.end(); ++it)
+    if (!OursNetFields().Read(in, it.key(), it.value(), it.key(), c)) in.UnknownKey(it.key());
   c.Check();
   return c;
 }
 
 Json OursTrainConfig::ToJson() const {
-  return {{"train_hypotheses", train_hypotheses},
-          {"val_hypotheses", val_hypotheses},
-          {"temperature", temperature},
-          {"positive_deg", positive_deg},
-          {"max_gt_deg", max_gt_deg},
-          {"near_fraction", near_fraction},
-          {"near_deg", near_deg},
-          {"peer_fraction", peer_fraction},
-          {"positive_samples", positive_samples},
-          {"mined_fraction", mined_fraction},
-          {"mine_hypotheses", mine_hypotheses},
-          {"positive_loss", positive_loss},
-          {"seed", seed}};
+  Json j = Json::object();
+  OursObjectiveFields().Write(*this, j);
+  return j;
 }
 
 OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
@@ -128,36 +107,8 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
   const learn::ConfigFields in("");
   OursTrainConfig o;
   for (auto it = in.Object(j, "objective").begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    const std::string key = "objective." + k;
-    if (k == "train_hypotheses")
-      o.train_hypotheses = in.Int(*it, key);
-    else if (k == "val_hypotheses")
-      o.val_hypotheses = in.Int(*it, key);
-    else if (k == "temperature")
-      o.temperature = in.Number(*it, key);
-    else if (k == "positive_deg")
-      o.positive_deg = in.Number(*it, key);
-    else if (k == "max_gt_deg")
-      o.max_gt_deg = in.Number(*it, key);
-    else if (k == "near_fraction")
-      o.near_fraction = in.Number(*it, key);
-    else if (k == "near_deg")
-      o.near_deg = in.Number(*it, key);
-    else if (k == "peer_fraction")
-      o.peer_fraction = in.Number(*it, key);
-    else if (k == "positive_samples")
-      o.positive_samples = in.Int(*it, key);
-    else if (k == "mined_fraction")
-      o.mined_fraction = in.Number(*it, key);
-    else if (k == "mine_hypotheses")
-      o.mine_hypotheses = in.Int(*it, key);
-    else if (k == "positive_loss")
-      o.positive_loss = in.String(*it, key);
-    else if (k == "seed")
-      o.seed = in.Uint64(*it, key);
-    else
-      in.UnknownKey(key);
+    const std::string key = "objective." + it.key();
+    if (!OursObjectiveFields().Read(in, it.key(), it.value(), key, o)) in.UnknownKey(key);
   }
   if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
   if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
