@@ -64,6 +64,7 @@ class PairLearned : public learn::LearnedModel {
     return p;
   }
   Json Config() const override { return config_.ToJson(); }
+  Json ReadBack(const Json& config) const override { return Cfg::FromJson(config).ToJson(); }
   int InputSize() const override { return config_.pair.backbone.input_size; }
   Net& net() { return net_; }
 

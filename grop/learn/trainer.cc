@@ -155,41 +155,25 @@ Json ResumeKey(const Json& model, const Json& train, const Json& data) {
 // The differences between the run in OUT and the one asked for, one "path: was A, now B" per
 // line (nlohmann's JSON Patch diff gives the paths); empty when --resume may continue.
 // Options added after a run was made compare at the value that run had (its stored key or
-// config.json predates them): the data's inplane_max_deg (180) and shared_turn_prob (0), the
-// model's encoder ("cnn"), freeze_encoder (false) and turns (1), in ours' net and in relpose's
-// and regress's backbone.
-void FillLaterDefaults(Json& key) {
-  if (key.contains("data") && key["data"].is_object()) {
-    Json& d = key["data"];
-    if (!d.contains("inplane_max_deg")) d["inplane_max_deg"] = 180.0;
-    if (d.contains("shared_turn_prob") && d["shared_turn_prob"] == 0.0) d.erase("shared_turn_prob");
+// config.json predates them): the model's through model.ReadBack (each configuration's defaults
+// are what older runs ran with), the data's here: inplane_max_deg (180) and shared_turn_prob (0).
+std::string ResumeMismatch(Json before, Json now, const LearnedModel& model) {
+  for (Json* key : {&before, &now}) {
+    if (key->contains("data") && (*key)["data"].is_object()) {
+      Json& d = (*key)["data"];
+      if (!d.contains("inplane_max_deg")) d["inplane_max_deg"] = 180.0;
+      if (d.contains("shared_turn_prob") && d["shared_turn_prob"] == 0.0)
+        d.erase("shared_turn_prob");
+    }
+    if (key->contains("model")) {
+      try {
+        (*key)["model"] = model.ReadBack((*key)["model"]);
+      } catch (const std::exception&) {
+        // Another method's model, or one this code cannot read: compared as written, so the
+        // difference is listed.
+      }
+    }
   }
-  if (!key.contains("model") || !key["model"].is_object() || !key["model"].contains("net")) return;
-  if (key["model"].contains("objective") &&
-      key["model"]["objective"].contains("train_hypotheses")) {
-    Json& obj = key["model"]["objective"];  // ours' objective (methods/ours/method.h)
-    if (!obj.contains("positive_samples")) obj["positive_samples"] = 0;
-    if (!obj.contains("mined_fraction")) obj["mined_fraction"] = 0.0;
-    if (!obj.contains("mine_hypotheses")) obj["mine_hypotheses"] = 4096;
-    if (!obj.contains("positive_loss")) obj["positive_loss"] = "any";
-  }
-  if (key["model"].contains("objective") && key["model"]["objective"].contains("train_queries")) {
-    Json& obj = key["model"]["objective"];  // relpose's (baselines/learned/config.h)
-    if (!obj.contains("positive_samples")) obj["positive_samples"] = 0;
-    if (!obj.contains("positive_deg")) obj["positive_deg"] = 15.0;
-  }
-  Json& net = key["model"]["net"];
-  for (Json* n : {&net, net.contains("backbone") ? &net["backbone"] : nullptr}) {
-    if (!n || !n->is_object() || !n->contains("input_size")) continue;
-    if (!n->contains("encoder")) (*n)["encoder"] = "cnn";
-    if (!n->contains("freeze_encoder")) (*n)["freeze_encoder"] = false;
-    if (!n->contains("turns")) (*n)["turns"] = 1;
-  }
-}
-
-std::string ResumeMismatch(Json before, Json now) {
-  FillLaterDefaults(before);
-  FillLaterDefaults(now);
   // Checkpoints of runs that predate the "data" record (the shipped weights) compare the rest.
   if (before["data"].is_null() || before["data"].empty()) {
     before.erase("data");
@@ -259,7 +243,7 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
                          c.value("data", Json::object()));
     }
     if (!before.is_null()) {
-      const std::string diff = ResumeMismatch(before, run_key);
+      const std::string diff = ResumeMismatch(before, run_key, model);
       if (!diff.empty())
         throw UsageError("--resume: " + ckpt.string() +
                          " was trained with other options; run the same command, or start a " +

@@ -39,7 +39,11 @@ class LearnedModel {
   // Figures a model gathers while it predicts for validation (name -> mean over the pairs since
   // the last call), logged beside validation Acc@30 and then reset; none by default.
   virtual std::map<std::string, double> TakeValidationStats() { return {}; }
-  virtual Json Config() const = 0;    // written to config.json and beside the weights
+  virtual Json Config() const = 0;  // written to config.json and beside the weights
+  // `config` (a Config() of this model's kind, possibly written by an older GROP) as this model
+  // reads it, written back: keys it predates get their defaults, which are what it ran with.
+  // Throws when it does not read. --resume compares the checkpoint's with Config() through it.
+  virtual Json ReadBack(const Json& config) const = 0;
   virtual int InputSize() const = 0;  // side of the encoder's input tensors, px
 };
 

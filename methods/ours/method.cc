@@ -399,6 +399,14 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
   return out;
 }
 
+Json OursLearned::ReadBack(const Json& config) const {
+  // The shape OursModelJson writes: {"method": "ours", "net": ..., "objective": ...}.
+  if (!config.is_object() || config.value("method", Json()) != "ours")
+    throw std::invalid_argument("not an ours model");
+  return OursModelJson(OursConfig::FromJson(config.value("net", Json::object())),
+                       OursTrainConfig::FromJson(config.value("objective", Json::object())));
+}
+
 std::map<std::string, double> OursLearned::TakeValidationStats() {
   std::map<std::string, double> out;
   for (const auto& [k, v] : val_stats_) out[k] = v / std::max<int64_t>(1, val_pairs_);

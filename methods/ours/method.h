@@ -92,6 +92,7 @@ class OursLearned : public learn::LearnedModel {
   // cannot be found by a search of finitely many hypotheses). Scores of the best turn.
   std::map<std::string, double> TakeValidationStats() override;
   Json Config() const override { return OursModelJson(config_, train_); }
+  Json ReadBack(const Json& config) const override;
   int InputSize() const override { return config_.input_size; }
   OursNet& net() { return net_; }
 

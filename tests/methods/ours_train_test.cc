@@ -209,6 +209,20 @@ TEST(OursTraining, ACheckpointLoadsTheLastEpochsWeights) {
   EXPECT_THROW(learn::LoadWeights(*other, o.out / "checkpoint.pt"), FormatError);
 }
 
+// --resume compares a checkpoint's model with the model's own Config() through ReadBack: the keys
+// an older run's config predates read as their defaults, which are what that run ran with, so it
+// resumes; a model of another method does not read and is then compared as written.
+TEST(OursTraining, ReadBackGivesAnOlderConfigsMissingKeysTheirDefaults) {
+  const OursLearned model(Tiny(), Hypotheses(32, 64));
+  Json old = model.Config();
+  for (const char* k : {"encoder", "freeze_encoder", "turns"}) old["net"].erase(k);
+  for (const char* k : {"positive_samples", "mined_fraction", "mine_hypotheses", "positive_loss"})
+    old["objective"].erase(k);
+  EXPECT_EQ(model.ReadBack(old), model.Config());
+  EXPECT_THROW(model.ReadBack({{"method", "relpose"}, {"net", Json::object()}}),
+               std::invalid_argument);
+}
+
 // A run killed after its first epoch and resumed from checkpoint.pt ends with the same weights,
 // bit for bit, as one that ran both epochs: the hypotheses are keyed by the global step and the
 // checkpoint carries LibTorch's generator (3D masking) with the optimiser.
