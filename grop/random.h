@@ -8,6 +8,17 @@
 // so libstdc++ and libc++ draw different numbers from the same engine. Published pair lists must be
 // byte-identical on any platform, so the few distributions we need are written here on top of the
 // raw 64-bit engine output.
+//
+// Order of draws. C++ leaves the order in which a call's arguments are evaluated unspecified:
+// GCC on x86-64 evaluates `Vec3(rng.Normal(), rng.Normal(), rng.Normal())` last argument first,
+// clang first argument first, so such an expression gives a different vector, and every render,
+// pair list or result drawn after it differs, by compiler. Two or more draws therefore never share
+// a call's arguments; each is its own declarator (`const double z = rng.Normal(), y = ...;`, which
+// C++ sequences left to right) or statement. Where an expression once shared them, the separate
+// draws keep the order GCC gave it, last argument first, so that the published lists, renders and
+// weights made with GCC stay byte-identical. Tests pin the streams that feed the published data
+// (tests/grop/rotation_test.cc, tests/renderers/view_folders_test.cc), and CI runs them built by
+// clang too (scripts/fuzz.sh).
 #pragma once
 
 #include <cstdint>

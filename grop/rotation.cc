@@ -141,7 +141,9 @@ std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& 
   std::vector<Mat3> out;
   out.reserve(std::max(n, 0));
   for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d axis(rng.Normal(), rng.Normal(), rng.Normal());
+    // z, y, x: random.h, "Order of draws".
+    const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();
+    Eigen::Vector3d axis(x, y, z);
     if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
     const double theta = RadFromDeg(rng.Uniform(0.0, max_deg));
     out.push_back(center * Eigen::AngleAxisd(theta, axis.normalized()).toRotationMatrix());

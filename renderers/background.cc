@@ -76,8 +76,11 @@ cv::Mat NoiseBackground(cv::Size size, Rng& rng) {
   for (int octave = 0; octave < 3; ++octave) {
     const int g = 3 << octave;
     cv::Mat grid(g, g, CV_32FC3);
-    for (int i = 0; i < g * g; ++i)
-      grid.at<cv::Vec3f>(i) = cv::Vec3f(rng.Uniform(), rng.Uniform(), rng.Uniform());
+    for (int i = 0; i < g * g; ++i) {
+      // Last channel first (random.h, "Order of draws").
+      const auto c2 = rng.Uniform(), c1 = rng.Uniform(), c0 = rng.Uniform();
+      grid.at<cv::Vec3f>(i) = cv::Vec3f(c0, c1, c2);
+    }
     cv::Mat up;
     cv::resize(grid, up, size, 0, 0, cv::INTER_CUBIC);
     out += up * (1.0 / (1 << octave));

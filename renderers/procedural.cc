@@ -73,7 +73,8 @@ cv::Mat MakeTexture(int size, Rng& rng) {
   const int patches = 2 + static_cast<int>(rng.Below(5));
   for (int i = 0; i < patches; ++i) {
     const cv::Scalar c = RandomColor(rng);
-    const cv::Point p(static_cast<int>(rng.Below(size)), static_cast<int>(rng.Below(size)));
+    const int py = static_cast<int>(rng.Below(size)), px = static_cast<int>(rng.Below(size));
+    const cv::Point p(px, py);  // y drawn first: random.h, "Order of draws"
     const int r = static_cast<int>(size * rng.Uniform(0.04, 0.15));
     if (rng.Uniform() < 0.5)
       cv::circle(tex, p, r, c, cv::FILLED, cv::LINE_8);
@@ -88,11 +89,11 @@ cv::Mat MakeTexture(int size, Rng& rng) {
     const cv::Scalar c =
         rng.Uniform() < 0.5 ? cv::Scalar(20, 20, 20, 255) : cv::Scalar(240, 240, 240, 255);
     const double scale = size / 256.0 * rng.Uniform(0.6, 1.4);
-    cv::putText(tex, text,
-                cv::Point(static_cast<int>(rng.Below(size * 3 / 4)),
-                          static_cast<int>(size * rng.Uniform(0.15, 0.95))),
-                cv::FONT_HERSHEY_SIMPLEX, scale, c, std::max(1, static_cast<int>(2 * scale)),
-                cv::LINE_8);
+    // y drawn first: random.h, "Order of draws".
+    const int ty = static_cast<int>(size * rng.Uniform(0.15, 0.95));
+    const int tx = static_cast<int>(rng.Below(size * 3 / 4));
+    cv::putText(tex, text, cv::Point(tx, ty), cv::FONT_HERSHEY_SIMPLEX, scale, c,
+                std::max(1, static_cast<int>(2 * scale)), cv::LINE_8);
   }
   return tex;
 }
@@ -270,12 +271,14 @@ Mesh MakeProceduralObject(uint64_t seed, const ProceduralOptions& options) {
     }
     // The first part is the body; the others sit around it, half sunk into it.
     const double size = k == 0 ? 1.0 : rng.Uniform(0.3, 0.7);
-    const Vec3 scale(size * rng.Uniform(0.4, 1.0), size * rng.Uniform(0.4, 1.0),
-                     size * rng.Uniform(0.4, 1.0));
+    // z, y, x: random.h, "Order of draws".
+    const double sz = rng.Uniform(0.4, 1.0), sy = rng.Uniform(0.4, 1.0), sx = rng.Uniform(0.4, 1.0);
+    const Vec3 scale = size * Vec3(sx, sy, sz);
     const Mat3 rot = RandomRotation(rng);
     Vec3 offset = Vec3::Zero();
     if (k > 0) {
-      Vec3 d(rng.Normal(), rng.Normal(), rng.Normal());
+      const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();  // random.h, order
+      const Vec3 d(x, y, z);
       offset = rng.Uniform(0.25, 0.45) * d.normalized();
     }
     Place(&p, scale, rot, offset);

@@ -64,8 +64,11 @@ cv::Mat NoiseBackground(cv::Size size, Rng& rng) {
   const int cells = 4 + static_cast<int>(rng.Below(12));
   cv::Mat small(cells, cells, CV_8UC3);
   for (int y = 0; y < cells; ++y)
-    for (int x = 0; x < cells; ++x)
-      small.at<cv::Vec3b>(y, x) = cv::Vec3b(rng.Below(256), rng.Below(256), rng.Below(256));
+    for (int x = 0; x < cells; ++x) {
+      // Last channel first (random.h, "Order of draws").
+      const auto c2 = rng.Below(256), c1 = rng.Below(256), c0 = rng.Below(256);
+      small.at<cv::Vec3b>(y, x) = cv::Vec3b(c0, c1, c2);
+    }
   cv::Mat out;
   cv::resize(small, out, size, 0, 0, cv::INTER_CUBIC);
   return out;

@@ -359,7 +359,8 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
     // Probes: the ground truth, then four rotations exactly 10 degrees from it (axes from rng).
     std::vector<Mat3> probes = {gt};
     for (int k = 0; k < 4; ++k) {
-      Eigen::Vector3d axis(rng.Normal(), rng.Normal(), rng.Normal());
+      const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();  // random.h, order
+      const Eigen::Vector3d axis(x, y, z);
       probes.push_back(gt *
                        Eigen::AngleAxisd(RadFromDeg(10.0), axis.normalized()).toRotationMatrix());
     }

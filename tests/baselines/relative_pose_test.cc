@@ -42,20 +42,25 @@ TwoViews MakeTwoViews(uint64_t seed, int n, double angle_deg, double noise_px = 
   v.K_ref = CropK(410, 127.5, 126);
   v.K_query = CropK(380, 130, 127.5);
   v.R_ref = RandomRotation(rng);
-  const Vec3 axis(rng.Normal(), rng.Normal(), rng.Normal());
+  // Several draws never share a call's arguments: grop/random.h, "Order of draws".
+  const double az = rng.Normal(), ay = rng.Normal(), ax = rng.Normal();
+  const Vec3 axis(ax, ay, az);
   v.R_query =
       Eigen::AngleAxisd(RadFromDeg(angle_deg), axis.normalized()).toRotationMatrix() * v.R_ref;
   v.t_ref = Vec3(0.05, -0.02, 2.5);
   v.t_query = Vec3(-0.03, 0.04, 3.0);
   for (int i = 0; i < n; ++i) {
-    const Vec3 X(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5));
+    const double z = rng.Uniform(-0.5, 0.5), y = rng.Uniform(-0.5, 0.5), x = rng.Uniform(-0.5, 0.5);
+    const Vec3 X(x, y, z);
     cv::Point2d a = Project(v.K_ref, v.R_ref, v.t_ref, X);
     cv::Point2d b = Project(v.K_query, v.R_query, v.t_query, X);
     if (rng.Uniform() < outlier_fraction) {
       b = {rng.Uniform(0, 256), rng.Uniform(0, 256)};
     } else if (noise_px > 0) {
-      a += cv::Point2d(noise_px * rng.Normal(), noise_px * rng.Normal());
-      b += cv::Point2d(noise_px * rng.Normal(), noise_px * rng.Normal());
+      const double ay = rng.Normal(), ax = rng.Normal();
+      a += noise_px * cv::Point2d(ax, ay);
+      const double by = rng.Normal(), bx = rng.Normal();
+      b += noise_px * cv::Point2d(bx, by);
     }
     v.ref.push_back(a);
     v.query.push_back(b);
@@ -120,7 +125,8 @@ TEST(RelativePoseTest, RotationIsQueryFromReference) {
   v.t_ref = v.t_query = Vec3(0, 0, 3);
   Rng rng(7);
   for (int i = 0; i < 80; ++i) {
-    const Vec3 X(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5));
+    const double z = rng.Uniform(-0.5, 0.5), y = rng.Uniform(-0.5, 0.5), x = rng.Uniform(-0.5, 0.5);
+    const Vec3 X(x, y, z);
     v.ref.push_back(Project(v.K_ref, v.R_ref, v.t_ref, X));
     v.query.push_back(Project(v.K_query, v.R_query, v.t_query, X));
   }
@@ -180,8 +186,10 @@ TEST(RelativePoseTest, DegenerateInputFallsBackWithoutThrowing) {
   Rng rng(9);
   std::vector<cv::Point2d> a, b;
   for (int i = 0; i < 50; ++i) {
-    a.emplace_back(rng.Uniform(0, 256), rng.Uniform(0, 256));
-    b.emplace_back(rng.Uniform(0, 256), rng.Uniform(0, 256));
+    const double ay = rng.Uniform(0, 256), ax = rng.Uniform(0, 256);
+    a.emplace_back(ax, ay);
+    const double by = rng.Uniform(0, 256), bx = rng.Uniform(0, 256);
+    b.emplace_back(bx, by);
   }
   for (const std::string est : {"magsac", "ransac", "lmeds"}) {
     RelativePoseOptions o;

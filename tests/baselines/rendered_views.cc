@@ -22,8 +22,11 @@ void AddFineDetail(render::Mesh* mesh, uint64_t seed) {
     const cv::Size size = m.texture.size();
     const int n = size.width;
     for (int k = 0; k < 40; ++k) {
-      const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256), 255);
-      const cv::Point c(rng.uniform(0, n), rng.uniform(0, size.height));
+      // Several draws never share a call's arguments: grop/random.h, "Order of draws".
+      const int red = rng.uniform(0, 256), green = rng.uniform(0, 256), blue = rng.uniform(0, 256);
+      const cv::Scalar colour(blue, green, red, 255);
+      const int cy = rng.uniform(0, size.height), cx = rng.uniform(0, n);
+      const cv::Point c(cx, cy);
       const int r = rng.uniform(n / 50 + 1, n / 12 + 2);
       if (k % 2)
         cv::circle(m.texture, c, r, colour, cv::FILLED, cv::LINE_AA);

@@ -38,7 +38,8 @@ TEST(CropTransform, ProjectionWithCropKEqualsMappedFullProjection) {
     const Box box{rng.Uniform(0, 300), rng.Uniform(0, 200), rng.Uniform(20, 300),
                   rng.Uniform(20, 300)};
     const auto t = CropTransform::FromBox(box, 256);
-    const Vec3 p(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.2, 0.2), rng.Uniform(0.5, 2.0));
+    const double z = rng.Uniform(0.5, 2.0), y = rng.Uniform(-0.2, 0.2), x = rng.Uniform(-0.2, 0.2);
+    const Vec3 p(x, y, z);  // several draws never share a call's arguments: grop/random.h
     const Vec2 mapped = t.ToCrop(Project(k, p));
     const Vec2 direct = Project(t.CropK(k), p);
     EXPECT_LT((mapped - direct).norm(), 1e-6);

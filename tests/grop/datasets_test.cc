@@ -108,8 +108,11 @@ std::vector<Vec3> WriteZero123Object(const fs::path& dir, int views, uint64_t se
   fs::create_directories(dir);
   Rng rng(seed);
   std::vector<Vec3> pts;
-  for (int i = 0; i < 30; ++i)
-    pts.emplace_back(rng.Uniform(-0.4, 0.4), rng.Uniform(-0.4, 0.4), rng.Uniform(-0.4, 0.4));
+  for (int i = 0; i < 30; ++i) {
+    // Several draws never share a call's arguments: grop/random.h, "Order of draws".
+    const double z = rng.Uniform(-0.4, 0.4), y = rng.Uniform(-0.4, 0.4), x = rng.Uniform(-0.4, 0.4);
+    pts.emplace_back(x, y, z);
+  }
   const double f = 35.0 / 32.0 * 128;
   Mat3 K;
   K << f, 0, 63.5, 0, f, 63.5, 0, 0, 1;
@@ -168,7 +171,8 @@ TEST(InplaneRotation, RotatingImageAndRotationTogetherKeepsProjectionsOnTheRotat
   for (int trial = 0; trial < 10; ++trial) {
     const Mat3 R = RandomRotation(rng);
     const Vec3 t(0, 0, 2);
-    const Vec3 p(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3));
+    const double z = rng.Uniform(-0.3, 0.3), y = rng.Uniform(-0.3, 0.3), x = rng.Uniform(-0.3, 0.3);
+    const Vec3 p(x, y, z);
     const double theta = rng.Uniform(-180, 180);
     const Vec3 c = K * (R * p + t);
     cv::Mat img(240, 320, CV_32F, cv::Scalar(0));

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "grop/random.h"
+#include "grop/sha256.h"
 
 namespace grop {
 namespace {
@@ -221,6 +222,19 @@ TEST(NearestRotation, ProjectsPerturbedMatricesBack) {
   const Mat3 p = NearestRotation(m);
   EXPECT_TRUE(IsRotation(p, 1e-9));
   EXPECT_LT(GeodesicAngleDeg(p, r), 0.1);
+}
+
+// The rotations near a centre are drawn by the `ours` method's coarse-to-fine search and by the
+// learned methods' training; their stream is pinned (the digest this code gave with GCC 12), so
+// that a change of the order of draws (grop/random.h, "Order of draws"), or a compiler that
+// evaluates a call's arguments in another order, shows here. CI also runs this program built by
+// clang (scripts/fuzz.sh).
+TEST(RotationsNear, StreamIsFixedAcrossCompilers) {
+  Rng rng(3, "rotations-near/test");
+  const std::vector<Mat3> r = RotationsNear(RotX(0.3), 16, 25.0, rng);
+  std::string bytes;
+  for (const Mat3& m : r) bytes.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * 9);
+  EXPECT_EQ(Sha256Hex(bytes), "79bd68d29410de6b7301af057ca5e080fb1ab871f7c555ac067d4d335866f8de");
 }
 
 }  // namespace

@@ -20,11 +20,19 @@ PairList WriteRunnablePairList(const std::filesystem::path& dir, int n, uint64_t
     const auto path = dir / img;
     std::filesystem::create_directories(path.parent_path());
     Rng rng(seed, img);
-    auto c = [&] { return static_cast<double>(rng.Below(256)); };
-    cv::Mat m(480, 640, CV_8UC3, cv::Scalar(c(), c(), c()));
-    for (int k = 0; k < 6; ++k)
-      cv::circle(m, {static_cast<int>(rng.Below(640)), static_cast<int>(rng.Below(480))},
-                 20 + static_cast<int>(rng.Below(80)), cv::Scalar(c(), c(), c()), -1);
+    // A colour, last channel drawn first: several draws never share a call's arguments
+    // (grop/random.h, "Order of draws").
+    auto colour = [&] {
+      const double c2 = rng.Below(256), c1 = rng.Below(256), c0 = rng.Below(256);
+      return cv::Scalar(c0, c1, c2);
+    };
+    cv::Mat m(480, 640, CV_8UC3, colour());
+    for (int k = 0; k < 6; ++k) {
+      const cv::Scalar c = colour();
+      const int r = 20 + static_cast<int>(rng.Below(80));
+      const int x = static_cast<int>(rng.Below(640)), y = static_cast<int>(rng.Below(480));
+      cv::circle(m, {x, y}, r, c, -1);
+    }
     cv::imwrite(path.string(), m, {cv::IMWRITE_PNG_COMPRESSION, 1});
   }
   WritePairList(dir / "pairs.json", list);

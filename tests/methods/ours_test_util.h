@@ -46,7 +46,9 @@ inline ours::OursConfig TinyOursConfig() {
 inline void WriteBoxObject(const std::filesystem::path& dir, int views, uint64_t seed) {
   std::filesystem::create_directories(dir);
   Rng rng(seed);
-  const Vec3 half(rng.Uniform(0.2, 0.4), rng.Uniform(0.15, 0.3), rng.Uniform(0.1, 0.25));
+  // Several draws never share a call's arguments: grop/random.h, "Order of draws".
+  const double hz = rng.Uniform(0.1, 0.25), hy = rng.Uniform(0.15, 0.3), hx = rng.Uniform(0.2, 0.4);
+  const Vec3 half(hx, hy, hz);
   Mat3 K;
   K << 80, 0, 31.5, 0, 80, 31.5, 0, 0, 1;
   const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},

@@ -140,9 +140,13 @@ torch::Tensor TexturedImage(int size) {
   cv::RNG rng(7);
   rng.fill(img, cv::RNG::UNIFORM, 0, 255);
   cv::GaussianBlur(img, img, cv::Size(0, 0), 3.0);
-  for (int i = 0; i < 60; ++i)
-    cv::circle(img, {rng.uniform(0, size), rng.uniform(0, size)}, rng.uniform(3, 20),
-               cv::Scalar(rng.uniform(0, 255), rng.uniform(0, 255), rng.uniform(0, 255)), -1);
+  for (int i = 0; i < 60; ++i) {
+    // Several draws never share a call's arguments: grop/random.h, "Order of draws".
+    const int c2 = rng.uniform(0, 255), c1 = rng.uniform(0, 255), c0 = rng.uniform(0, 255);
+    const int r = rng.uniform(3, 20);
+    const int x = rng.uniform(0, size), y = rng.uniform(0, size);
+    cv::circle(img, {x, y}, r, cv::Scalar(c0, c1, c2), -1);
+  }
   return torch::from_blob(img.data, {size, size, 3}, torch::kUInt8)
       .permute({2, 0, 1})
       .to(torch::kFloat32)

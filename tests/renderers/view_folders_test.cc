@@ -6,7 +6,9 @@
 
 #include "grop/files.h"
 #include "grop/random.h"
+#include "grop/sha256.h"
 #include "render_test_util.h"
+#include "renderers/background.h"
 #include "renderers/mesh_io.h"
 #include "renderers/procedural.h"
 #include "renderers/view_folders.h"
@@ -194,6 +196,49 @@ TEST(Procedural, SeededDisjointAndNonSymmetric) {
                 50);
     }
   }
+}
+
+// SHA-256 of everything a render reads from `mesh`: each primitive's attribute arrays and
+// indices, then each material's factor and texture bytes.
+std::string MeshDigest(const Mesh& mesh) {
+  std::string bytes;
+  auto add = [&](const auto& v) {
+    bytes.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
+  };
+  for (const Primitive& p : mesh.primitives) {
+    for (const auto* v : {&p.positions, &p.normals, &p.uvs, &p.colors}) add(*v);
+    add(p.indices);
+  }
+  for (const Material& m : mesh.materials) {
+    add(std::vector<float>(m.factor.data(), m.factor.data() + 4));
+    const cv::Mat t = m.texture.isContinuous() ? m.texture : m.texture.clone();
+    bytes.append(reinterpret_cast<const char*>(t.data), t.total() * t.elemSize());
+  }
+  return Sha256Hex(bytes);
+}
+
+// The procedural objects and the noise background are the synthetic benchmark's data: the
+// published lists' views were rendered from them. Their digests are the ones those renders were
+// made with (GCC 12); a change of the generators, of the order of their draws or of the
+// compiler's argument order (grop/random.h, "Order of draws") changes them, and with them every
+// render. CI runs this program built by clang as well (scripts/fuzz.sh), which evaluates a call's
+// arguments in the other order. A deliberate change of the generators must republish the lists.
+TEST(Procedural, ObjectsAreTheOnesThePublishedViewsWereRenderedFrom) {
+  EXPECT_EQ(MeshDigest(MakeProceduralObject(Split::kTest, 0)),
+            "bd83672968a3b81180c8caa230b423985f43a6e10c1c19fb819fd078963ac354");
+  EXPECT_EQ(MeshDigest(MakeProceduralObject(Split::kTest, 7)),
+            "247c52c3ba2c5c1c20d555ed4f95f7b4c62b16e1359d4b5dffefb0b40b2c3f37");
+  EXPECT_EQ(MeshDigest(MakeProceduralObject(Split::kTrain, 3)),
+            "a20c4dcb95a1744a20f36b27418f91a55432216f7511a27be7695e7c89d9775e");
+}
+
+TEST(Background, NoiseIsTheOneThePublishedViewsWereRenderedOver) {
+  const cv::Mat rgba(48, 64, CV_8UC4, cv::Scalar(200, 100, 50, 0));
+  Rng rng(11, "background/test");
+  const cv::Mat out = ApplyBackground(rgba, BackgroundOptions::Parse("noise"), {}, rng);
+  ASSERT_TRUE(out.isContinuous());
+  EXPECT_EQ(Sha256Hex({reinterpret_cast<const char*>(out.data), out.total() * out.elemSize()}),
+            "07428fea3a32c7e7a0119b93d3879f314ec0524a0d4dce0528891c0d648ca1ad");
 }
 
 }  // namespace
