@@ -98,6 +98,17 @@ Box RotatedBox(const Box& b, const Mat3& K, double theta_deg) {
   return {x0, y0, x1 - x0, y1 - y0};
 }
 
+// Whether turning a view by theta about its principal point keeps at least half of the object's
+// box inside the image. A real object near the image's edge (LM-O's 640x480 frames) can be turned
+// out of the frame, which leaves no crop; GROP-Synth's and Objaverse's objects are centred on the
+// principal point and always stay.
+bool TurnKeepsTheObject(const Box& b, const Mat3& K, double theta_deg, int cols, int rows) {
+  const Box r = RotatedBox(b, K, theta_deg);
+  const double w = std::min<double>(cols, r.x + r.w) - std::max(0.0, r.x);
+  const double h = std::min<double>(rows, r.y + r.h) - std::max(0.0, r.y);
+  return w > 0 && h > 0 && w * h >= 0.5 * r.w * r.h;
+}
+
 }  // namespace
 
 PairData::PairData(const PairList& list, DataOptions options)
@@ -169,17 +180,20 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
       // Validation (inplane_all) turns as the test lists do; training up to inplane_max_deg.
       const double max_deg = o_.augment ? o_.inplane_max_deg : 180.0;
       const double theta = rng.Uniform(-max_deg, max_deg);
-      img = RotateInplane(img, v.K, theta, cv::INTER_LINEAR);
-      std::optional<Box> mb;
-      if (!raw.mask.empty()) {
-        cv::Mat m = raw.mask;
-        if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
-        if (phi != 0) m = RotateInplane(m, v.K, phi, cv::INTER_NEAREST);
-        mb = MaskBoundingBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
+      // A turn that would take the object out of the frame is not made: the query stays as it is.
+      if (TurnKeepsTheObject(box, v.K, theta, img.cols, img.rows)) {
+        img = RotateInplane(img, v.K, theta, cv::INTER_LINEAR);
+        std::optional<Box> mb;
+        if (!raw.mask.empty()) {
+          cv::Mat m = raw.mask;
+          if (v.inplane_deg != 0) m = RotateInplane(m, v.K, v.inplane_deg, cv::INTER_NEAREST);
+          if (phi != 0) m = RotateInplane(m, v.K, phi, cv::INTER_NEAREST);
+          mb = MaskBoundingBox(RotateInplane(m, v.K, theta, cv::INTER_NEAREST));
+        }
+        const Box object = mb ? *mb : RotatedBox(box, v.K, theta);
+        box = SquareBox(object, img.cols, img.rows);
+        gt = RotZ(RadFromDeg(theta)) * gt;
       }
-      const Box object = mb ? *mb : RotatedBox(box, v.K, theta);
-      box = SquareBox(object, img.cols, img.rows);
-      gt = RotZ(RadFromDeg(theta)) * gt;
     }
     const cv::Mat crop = CropImage(img, CropTransform::FromBox(box, o_.crop_size));
     (role == 0 ? ref : qry) = CropToTensor(crop, o_.input_size);

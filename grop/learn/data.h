@@ -5,7 +5,8 @@
 // - in-plane rotation, with probability `inplane_prob`: the query image (and its mask) turned by
 //   theta ~ U(-inplane_max_deg, inplane_max_deg) (default 180) degrees about the principal point,
 //   R_gt becoming RotZ(theta) R_gt; the box is taken from the rotated mask (or the rotated box when
-//   the view has no mask);
+//   the view has no mask). A turn that would leave less than half of the object's box inside the
+//   image (a real object near the frame's edge: LM-O) is not made, and the query stays unturned;
 // - background, with probability `background_prob`, for views with an alpha channel: a random
 //   image from `backgrounds` (or, with no folder, seeded procedural noise) blended behind the
 //   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA).

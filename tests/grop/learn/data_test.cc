@@ -79,6 +79,36 @@ TEST(LearnData, TrainingTurnsStayWithinTheirBound) {
   EXPECT_GT(val_largest, 45.0);
 }
 
+// A turn about a principal point far from the object (an object near a real frame's edge, as in
+// LM-O) would take it out of the image, which leaves no crop: such a query is left unturned, with
+// its ground truth, instead of failing the batch; turns that keep the object are still made.
+TEST(LearnData, ATurnThatWouldTakeTheObjectOutOfTheFrameIsNotMade) {
+  testing::TempDir tmp;
+  PairList list = testing::BoxPairs(tmp.path(), 2);
+  for (Pair& p : list.pairs) p.query.K(0, 2) += 150;  // principal point far right of the object
+  learn::DataOptions d;
+  d.crop_size = 64;
+  d.input_size = 32;
+  d.inplane_prob = 1.0;
+  d.background_prob = 0.0;
+  std::vector<size_t> all(list.pairs.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  int unturned = 0, turned = 0;
+  for (int epoch = 0; epoch < 3; ++epoch) {
+    learn::Batch b;
+    ASSERT_NO_THROW(b = learn::PairData(list, d).Make(all, epoch)) << epoch;
+    for (size_t i = 0; i < all.size(); ++i) {
+      const Mat3 z = learn::TensorToRotation(b.R_gt[i]) * list.pairs[i].R_gt.transpose();
+      const double theta = std::abs(DegFromRad(std::atan2(z(1, 0), z(0, 0))));
+      (theta < 1e-3 ? unturned : turned) += 1;
+      // Kept turns are small: about a point 150 px away, a large one moves the box out.
+      EXPECT_LT(theta, 60.0) << i;
+    }
+  }
+  EXPECT_GT(unturned, 0);
+  EXPECT_GT(turned, 0);
+}
+
 // shared_turn_prob turns both views by one angle: the reference changes, and the ground truth is
 // conjugated by that roll (RotZ(phi) R_gt RotZ(phi)^T; no query turn here), so its angle stays.
 TEST(LearnData, ASharedTurnConjugatesTheGroundTruth) {
