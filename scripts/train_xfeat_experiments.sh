@@ -4,14 +4,16 @@
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
-#        ours-xfeat-each-curriculum |
+#        ours-xfeat-each-curriculum | ours-lmo-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-each-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
 # `grop make-pairs --protocol synth --split train --self-pairs-only --out data/grop-synth/train-self.json`
-# (ours-xfeat-selfpairs*).
+# (ours-xfeat-selfpairs*); for ours-lmo-finetune, the LM-O training objects' list:
+# `grop make-pairs --protocol lmo --root ../shared/data/lmo-mini --split train
+#  --pairs-per-object 250 --out data/lmo/lmo-train.json`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=${1:?run name}
@@ -89,6 +91,16 @@ case "$run" in
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
       --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+  ours-lmo-finetune)
+    # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
+    # can, eggbox, glue, holepuncher; cat, driller and duck are the unseen test objects), started
+    # from the shipped GROP-Synth weights; half the queries turned, as the paper trains LINEMOD.
+    # One object is held out for validation, which is not turned (as the lmo lists are not).
+    "$grop" train --method ours --pairs data/lmo/lmo-train.json --out "out/train/$run" --epochs 4 \
+      --steps-per-epoch 100 --batch 8 --lr 1e-4 --val-pairs 64 --val-objects 1 --inplane-prob 0.5 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
+      --set val_hypotheses=50000 --init methods/weights/ours-grop-synth/weights.pt "$@" ;;
   relpose-xfeat-selfpairs-each)
     # relpose's stage 1 as ours-xfeat-selfpairs-each (not yet run): self pairs, frozen XFeat, 8
     # positives sampled within 15 degrees, each held above the negatives. relpose has no
