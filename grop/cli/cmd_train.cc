@@ -111,6 +111,15 @@ bool ValidationTurnsQueries(const std::string& setting, const PairList& list) {
   return name == "synth" || name == "objaverse";
 }
 
+// The objects of `list`, comma-separated, at most 5 then "and N more" (for the log).
+std::string ObjectNames(const PairList& list) {
+  const std::vector<std::string> objects = list.Objects();
+  std::string out;
+  for (size_t i = 0; i < objects.size() && i < 5; ++i) out += (i ? ", " : "") + objects[i];
+  if (objects.size() > 5) out += " and " + std::to_string(objects.size() - 5) + " more";
+  return out;
+}
+
 // The leaves of a nested configuration by full path ("net.backbone.input_size"), for --set.
 void CollectLeaves(Json& j, const std::string& path, std::map<std::string, Json*>& out) {
   for (auto it = j.begin(); it != j.end(); ++it) {
@@ -280,7 +289,7 @@ int RunTrain(TrainArgs a) {
   if (!a.init.empty()) a.train.data["init"] = {{"weights", a.init}, {"sha256", init_sha}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
-            << val_objects << " held-out training objects"
+            << val_objects << " held-out training objects (" << ObjectNames(val_list) << ")"
             << (d.inplane_all ? " (each query turned in-plane, as in the test lists)" : "") << "\n";
   const auto s = learn::Train(*model, train, val, a.train);
   WriteValidationCurve(a.train.out);

@@ -10,15 +10,28 @@
 namespace grop {
 namespace {
 
-learn::Batch Validation(const PairList& list, bool turn) {
+// Every pair of `list`, in order.
+std::vector<size_t> AllPairs(const PairList& list) {
+  std::vector<size_t> all(list.pairs.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  return all;
+}
+
+// Small crops, no backgrounds, queries turned with probability `inplane_prob`.
+learn::DataOptions SmallTraining(double inplane_prob) {
   learn::DataOptions d;
   d.crop_size = 64;
   d.input_size = 32;
+  d.inplane_prob = inplane_prob;
+  d.background_prob = 0.0;
+  return d;
+}
+
+learn::Batch Validation(const PairList& list, bool turn) {
+  learn::DataOptions d = SmallTraining(0.0);
   d.augment = false;
   d.inplane_all = turn;
-  std::vector<size_t> all(list.pairs.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
-  return learn::PairData(list, d).Make(all, 0);
+  return learn::PairData(list, d).Make(AllPairs(list), 0);
 }
 
 // With inplane_all every query is turned about the camera axis by its own fixed angle, the
@@ -50,14 +63,9 @@ TEST(LearnData, ValidationTurnsEveryQueryByAFixedAngle) {
 TEST(LearnData, TrainingTurnsStayWithinTheirBound) {
   testing::TempDir tmp;
   const PairList list = testing::BoxPairs(tmp.path(), 2);
-  learn::DataOptions d;
-  d.crop_size = 64;
-  d.input_size = 32;
-  d.inplane_prob = 1.0;
+  learn::DataOptions d = SmallTraining(1.0);
   d.inplane_max_deg = 45.0;
-  d.background_prob = 0.0;
-  std::vector<size_t> all(list.pairs.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const std::vector<size_t> all = AllPairs(list);
   double largest = 0;
   for (int epoch = 0; epoch < 4; ++epoch) {
     const learn::Batch b = learn::PairData(list, d).Make(all, epoch);
@@ -86,13 +94,8 @@ TEST(LearnData, ATurnThatWouldTakeTheObjectOutOfTheFrameIsNotMade) {
   testing::TempDir tmp;
   PairList list = testing::BoxPairs(tmp.path(), 2);
   for (Pair& p : list.pairs) p.query.K(0, 2) += 150;  // principal point far right of the object
-  learn::DataOptions d;
-  d.crop_size = 64;
-  d.input_size = 32;
-  d.inplane_prob = 1.0;
-  d.background_prob = 0.0;
-  std::vector<size_t> all(list.pairs.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  learn::DataOptions d = SmallTraining(1.0);
+  const std::vector<size_t> all = AllPairs(list);
   int unturned = 0, turned = 0;
   for (int epoch = 0; epoch < 3; ++epoch) {
     learn::Batch b;
@@ -114,13 +117,8 @@ TEST(LearnData, ATurnThatWouldTakeTheObjectOutOfTheFrameIsNotMade) {
 TEST(LearnData, ASharedTurnConjugatesTheGroundTruth) {
   testing::TempDir tmp;
   const PairList list = testing::BoxPairs(tmp.path(), 2);
-  learn::DataOptions d;
-  d.crop_size = 64;
-  d.input_size = 32;
-  d.inplane_prob = 0.0;
-  d.background_prob = 0.0;
-  std::vector<size_t> all(list.pairs.size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  learn::DataOptions d = SmallTraining(0.0);
+  const std::vector<size_t> all = AllPairs(list);
   const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
   d.shared_turn_prob = 1.0;
   const learn::Batch shared = learn::PairData(list, d).Make(all, 0);
