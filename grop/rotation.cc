@@ -151,6 +151,34 @@ std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& 
   return out;
 }
 
+std::vector<Mat3> UniformRotationsWithin(const Mat3& center, int n, double max_deg, Rng& rng) {
+  if (!(max_deg > 0 && max_deg <= 180))
+    throw std::invalid_argument("UniformRotationsWithin: max_deg must be in (0, 180]");
+  const double max_rad = RadFromDeg(max_deg);
+  const double total = max_rad - std::sin(max_rad);  // the CDF's numerator at max_rad
+  std::vector<Mat3> out;
+  out.reserve(std::max(n, 0));
+  for (int i = 0; i < n; ++i) {
+    // z, y, x, then the angle: random.h, "Order of draws".
+    const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();
+    const double u = rng.Uniform();
+    Eigen::Vector3d axis(x, y, z);
+    if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
+    // theta - sin(theta) = u * total, increasing on [0, pi]: bisection to double precision (60
+    // halvings of an interval under pi), which needs no starting guess near theta = 0, where
+    // the function is flat (~ theta^3 / 6) and Newton's steps are poor.
+    const double target = u * total;
+    double lo = 0, hi = max_rad;
+    for (int k = 0; k < 60; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (mid - std::sin(mid) < target ? lo : hi) = mid;
+    }
+    out.push_back(center *
+                  Eigen::AngleAxisd(0.5 * (lo + hi), axis.normalized()).toRotationMatrix());
+  }
+  return out;
+}
+
 std::vector<Mat3> SuperFibonacciRotations(int n) {
   if (n < 1) throw std::invalid_argument("SuperFibonacciRotations: n must be at least 1");
   // Alexa (CVPR 2022), Algorithm 1: phi = sqrt(2), psi is the real root of psi^4 = psi + 4.

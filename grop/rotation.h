@@ -63,6 +63,14 @@ std::vector<Mat3> RandomRotations(int n, Rng& rng);
 // [0, max_deg] degrees (a local refinement set around a candidate; not uniform in volume).
 std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& rng);
 
+// n rotations uniform (Haar) within the geodesic ball of max_deg degrees about `center`:
+// center * Exp(theta * axis), axis uniform on the sphere, theta drawn from the Haar density of the
+// angle restricted to [0, max_deg], p(theta) ~ 1 - cos(theta) (Miles, "On random rotations in
+// R^3", Biometrika 1965), by inverting its CDF, proportional to theta - sin(theta). max_deg = 180
+// is RandomRotations' distribution (other draws). Throws std::invalid_argument unless
+// 0 < max_deg <= 180.
+std::vector<Mat3> UniformRotationsWithin(const Mat3& center, int n, double max_deg, Rng& rng);
+
 // An equivolumetric deterministic set of n rotations: super-Fibonacci spirals, Alexa, "Super-
 // Fibonacci Spirals: Fast, Low-Discrepancy Sampling of SO(3)", CVPR 2022, Algorithm 1.
 // Works for any n >= 1; the covering radius shrinks like n^(-1/3).

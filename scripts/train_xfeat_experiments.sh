@@ -4,7 +4,7 @@
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
-#        ours-xfeat-each-curriculum | ours-lmo-finetune |
+#        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-each-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
@@ -13,7 +13,14 @@
 # `grop make-pairs --protocol synth --split train --self-pairs-only --out data/grop-synth/train-self.json`
 # (ours-xfeat-selfpairs*); for ours-lmo-finetune, the LM-O training objects' list:
 # `grop make-pairs --protocol lmo --root ../shared/data/lmo-mini --split train
-#  --pairs-per-object 250 --out data/lmo/lmo-train.json`.
+#  --pairs-per-object 250 --out data/lmo/lmo-train.json`; for ours-lmo-render, renders of the LM-O
+# training meshes near their real poses over the real frames (README, "Real LM-O"):
+# `python3 scripts/lmo_render_poses.py --root ../shared/data/lmo-mini --out data/lmo-render/poses.json`,
+# `grop render --meshes data/lmo-render/meshes --poses data/lmo-render/poses.json
+#  --background images:../shared/data/lmo-mini/test/000002/rgb --out data/lmo-render/views`
+# (data/lmo-render/meshes/NAME.ply: links to the training objects' models), then
+# `grop make-pairs --protocol objaverse --root data/lmo-render/views --split train --test-objects 0
+#  --no-inplane --pairs 4000 --out data/lmo-render/train.json`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=${1:?run name}
@@ -101,6 +108,16 @@ case "$run" in
       "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
       --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
       --set val_hypotheses=50000 --init methods/weights/ours-grop-synth/weights.pt "$@" ;;
+  ours-lmo-render)
+    # ours-lmo-finetune's recipe on renders of the same training objects (1,500 views near their
+    # real poses, over the real frames) instead of their 24 real frames; holepuncher held out, its
+    # queries not turned (as the lmo lists are not; the list itself is an objaverse one).
+    "$grop" train --method ours --pairs data/lmo-render/train.json --out "out/train/$run" \
+      --epochs 6 --steps-per-epoch 100 --batch 8 --lr 1e-4 --val-pairs 64 --val-objects 1 \
+      --inplane-prob 0.5 --val-inplane off "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 \
+      --set near_fraction=0.25 --set near_deg=30 --set positive_samples=8 \
+      --set positive_loss=each --set val_hypotheses=50000 \
+      --init methods/weights/ours-grop-synth/weights.pt "$@" ;;
   relpose-xfeat-selfpairs-each)
     # relpose's stage 1 as ours-xfeat-selfpairs-each (not yet run): self pairs, frozen XFeat, 8
     # positives sampled within 15 degrees, each held above the negatives. relpose has no

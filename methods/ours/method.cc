@@ -56,8 +56,12 @@ class OursMethod : public Method {
         seed_(static_cast<uint64_t>(o.Int("seed"))),
         chunk_(o.Int("chunk")),
         search_(o.String("search")),
+        max_deg_(o.Double("max_deg")),
         c2f_{static_cast<int>(o.Int("candidates")), static_cast<int>(o.Int("levels")),
              static_cast<int>(o.Int("refine_samples")), o.Double("refine_deg")} {
+    if (max_deg_ < 180 && search_ != "random")
+      throw UsageError("ours: max_deg=" + o.Values()["max_deg"].dump() +
+                       " needs search=random (the fixed sets cover all of SO(3))");
     if (o.String("head") != "cosine")
       throw UsageError("ours: head=" + o.String("head") +
                        " is RelPose* (grop's builtin registry runs it through relpose)");
@@ -119,8 +123,12 @@ class OursMethod : public Method {
         torch::Tensor rots = fixed_;
         if (search_ == "random") {
           Rng rng(seed_, "ours/hypotheses/" + key);
-          const int64_t n = std::max<int64_t>(1, hypotheses_ / turns);
-          rots = learn::RotationsToTensor(RandomRotations(static_cast<int>(n), rng));
+          const int n = static_cast<int>(std::max<int64_t>(1, hypotheses_ / turns));
+          // Within max_deg of the identity once the turn is undone (p.R below): about RotZ(turn).
+          rots = learn::RotationsToTensor(
+              max_deg_ < 180
+                  ? UniformRotationsWithin(RotZ(RadFromDeg(TurnDeg(t, turns))), n, max_deg_, rng)
+                  : RandomRotations(n, rng));
         }
         const torch::Tensor s = score(rots);
         const int64_t b = s.argmax().item<int64_t>();
@@ -140,6 +148,7 @@ class OursMethod : public Method {
   uint64_t seed_;
   int64_t chunk_;
   std::string search_;
+  double max_deg_;  // hypotheses within this angle of the identity, degrees (180: all of SO(3))
   CoarseToFine c2f_;
   OursConfig config_;
   OursNet net_{nullptr};
@@ -210,6 +219,11 @@ MethodInfo OursMethodInfo() {
                          "covering radius)",
                          0, 180),
       OptionSpec::Int("seed", 0, "seed of the hypotheses", 0, 1e15),
+      OptionSpec::Double("max_deg", 180.0,
+                         "random search: hypotheses uniform within this angle of the identity, "
+                         "degrees (a prior on the list's pairs, e.g. 90 for lists drawn below 90 "
+                         "degrees apart without in-plane turns; 180: all of SO(3))",
+                         1, 180),
       OptionSpec::Int("turns", 0,
                       "test-time in-plane turns of the query, 360 / turns degrees apart, best "
                       "score kept (0: the weights' own setting, config.json net.turns)",

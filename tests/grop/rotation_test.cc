@@ -237,5 +237,34 @@ TEST(RotationsNear, StreamIsFixedAcrossCompilers) {
   EXPECT_EQ(Sha256Hex(bytes), "79bd68d29410de6b7301af057ca5e080fb1ab871f7c555ac067d4d335866f8de");
 }
 
+// Hypotheses restricted to a ball (ours' max_deg) must stay uniform in volume inside it: every
+// draw lies within the radius of its centre, and the share within a smaller radius r is the Haar
+// measure's ratio (r - sin r) / (R - sin R), checked to 4 binomial standard deviations. At 180
+// degrees that is the whole of SO(3): 18.2% of uniform rotations lie within 90 degrees.
+TEST(UniformRotationsWithin, AreUniformInVolumeInsideTheBall) {
+  const Mat3 center = RotY(0.7) * RotZ(-1.2);
+  const int n = 20000;
+  for (const double max_deg : {90.0, 30.0, 180.0}) {
+    Rng rng(5, "uniform-within/" + std::to_string(max_deg));
+    const std::vector<Mat3> r = UniformRotationsWithin(center, n, max_deg, rng);
+    ASSERT_EQ(r.size(), static_cast<size_t>(n));
+    const double half = max_deg / 2;
+    int inside_half = 0;
+    for (const Mat3& m : r) {
+      ASSERT_TRUE(IsRotation(m, 1e-9));
+      const double a = GeodesicAngleDeg(m, center);
+      ASSERT_LE(a, max_deg + 1e-9);
+      inside_half += a < half;
+    }
+    auto measure = [](double deg) { return RadFromDeg(deg) - std::sin(RadFromDeg(deg)); };
+    const double p = measure(half) / measure(max_deg);
+    const double sd = std::sqrt(p * (1 - p) / n);
+    EXPECT_NEAR(static_cast<double>(inside_half) / n, p, 4 * sd) << max_deg;
+  }
+  Rng rng(1);
+  EXPECT_THROW(UniformRotationsWithin(center, 4, 0.0, rng), std::invalid_argument);
+  EXPECT_THROW(UniformRotationsWithin(center, 4, 181.0, rng), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace grop

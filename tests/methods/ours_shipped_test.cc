@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "baselines/rendered_views.h"
+#include "grop/error.h"
 #include "methods/ours/method.h"
 
 namespace grop::ours {
@@ -32,6 +33,31 @@ TEST(OursShippedWeights, RecoverInPlaneTurnsOfUnseenObjects) {
     }
   }
   EXPECT_GE(3 * within, 2 * n) << within << " of " << n << " within 15 degrees";
+}
+
+// max_deg is a prior on the list's pairs: every answer lies within it of the identity, with the
+// test-time turns too (the hypotheses are drawn about each turn, so that the undone turn lands in
+// the ball); the fixed sets, which cover all of SO(3), refuse it.
+TEST(OursShippedWeights, MaxDegKeepsEveryAnswerWithinThatAngleOfTheIdentity) {
+  const testing::RenderedObject obj(2, /*fine_detail=*/false);
+  for (const int turns : {1, 4}) {
+    Options opts("ours", OursMethodInfo().options);
+    opts.Set("hypotheses", 2000);
+    opts.Set("turns", turns);
+    opts.Set("max_deg", 25.0);
+    auto method = CreateOursMethod(opts);
+    for (const double roll : {-120.0, 0.0, 90.0}) {
+      const testing::RenderedScene s =
+          testing::MakeRenderedScene(obj, "max-deg-" + std::to_string(roll), 0.0,
+                                     Vec3(0.3, 1.0, 0.2), roll, testing::CropK(380, 127.5, 127.5));
+      EXPECT_LE(GeodesicAngleDeg(method->Predict(s.pair).R, Mat3::Identity()), 25.0 + 1e-6)
+          << "turns " << turns << ", roll " << roll;
+    }
+  }
+  Options fib("ours", OursMethodInfo().options);
+  fib.Set("search", "fibonacci");
+  fib.Set("max_deg", 90.0);
+  EXPECT_THROW(CreateOursMethod(fib), UsageError);
 }
 
 }  // namespace
