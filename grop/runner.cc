@@ -123,15 +123,22 @@ Json SessionJson(const RunOptions& o, int threads, const std::string& start) {
           {"machine", info["machine"]}};
 }
 
-// Why a previous run's provenance does not fit this run, or "".
-std::string Mismatch(const Json& prev, const Json& now) {
+// Why a previous run's provenance does not fit this run, or "". An option that the previous
+// provenance lacks was added to the method after that run was made, and compares as its default
+// (`specs`): an option is only ever added with a default that keeps the method as it was (ours'
+// max_deg = 180, all of SO(3)), so an older run resumes unless this one sets the new option.
+std::string Mismatch(const Json& prev, const Json& now, const std::vector<OptionSpec>& specs) {
   auto get = [](const Json& j, const char* a, const char* b) -> Json {
     if (!j.is_object() || !j.contains(a) || !j[a].is_object() || !j[a].contains(b)) return nullptr;
     return j[a][b];
   };
   const Json pm = get(prev, "method", "name"), nm = get(now, "method", "name");
   if (pm != nm) return "it was made with method " + pm.dump() + ", this run is " + nm.dump();
-  const Json po = get(prev, "method", "options"), no = get(now, "method", "options");
+  Json po = get(prev, "method", "options");
+  const Json no = get(now, "method", "options");
+  if (po.is_object())
+    for (const OptionSpec& spec : specs)
+      if (!po.contains(spec.name)) po[spec.name] = spec.default_value;
   if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
   const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");
   if (ps != ns)
@@ -289,7 +296,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
     if (!prev)
       throw UsageError("cannot resume " + o.out.string() + ": it has no provenance file (" +
                        prov_path.string() + "), so it cannot be checked against this run");
-    if (const std::string why = Mismatch(*prev, prov); !why.empty())
+    if (const std::string why = Mismatch(*prev, prov, method.options.Specs()); !why.empty())
       throw UsageError("refusing to resume " + o.out.string() + ": " + why);
     if (prev->contains("sessions") && (*prev)["sessions"].is_array())
       sessions = (*prev)["sessions"];

@@ -235,6 +235,34 @@ TEST(Runner, ResumeRepairsATornLineAndRefusesOtherRuns) {
   EXPECT_NE(ErrorOf([&] { RunPairs(list, m, sharded); }).find("shard"), std::string::npos);
 }
 
+// A run made before an option existed has no value for it in its provenance: it resumes while
+// this run leaves the option at its default (the behaviour the earlier run had), and is refused
+// once the option is set.
+TEST(Runner, ResumeTakesAnOptionAddedSinceAsItsDefault) {
+  TempDir tmp;
+  const PairList list = WriteRunnablePairList(tmp.path(), 6);
+  MethodRegistry reg;
+  RegisterBuiltinMethods(reg);
+  const RunMethod m = RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {}, nullptr));
+  RunOptions o;
+  o.out = tmp / "r.csv";
+  o.limit = 2;
+  RunPairs(list, m, o);
+  // As an older build wrote it: without delay_ms.
+  Json prov = Json::parse(ReadFile(ProvenancePath(o.out)));
+  ASSERT_TRUE(prov["method"]["options"].contains("delay_ms"));
+  prov["method"]["options"].erase("delay_ms");
+  WriteFileAtomic(ProvenancePath(o.out), prov.dump(2));
+  o.limit = -1;
+  o.resume = true;
+  const RunMethod slow =
+      RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {"delay_ms=1"}, nullptr));
+  EXPECT_NE(ErrorOf([&] { RunPairs(list, slow, o); }).find("delay_ms"), std::string::npos);
+  const RunSummary s = RunPairs(list, m, o);
+  EXPECT_EQ(s.already_done, 2u);
+  EXPECT_EQ(s.ran, 4u);
+}
+
 class StopAfter : public Method {
  public:
   explicit StopAfter(std::atomic<int>* n) : n_(n) {}
