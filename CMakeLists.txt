@@ -69,9 +69,16 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(Threads REQUIRED)
-# LibTorch (Debian libtorch-dev) for the learned methods; found here so its imported targets are
-# visible to every directory.
-find_package(Torch REQUIRED)
+# LibTorch (Debian libtorch-dev) for the learned methods (ours, relpose, regress), the pretrained
+# networks (xfeat-lg, xfeat-dense) and `grop train`; found here so its imported targets are visible
+# to every directory. OFF builds everything else, `grop` included, without them: the clang
+# sanitizer stage (scripts/fuzz.sh) does, because clang 14 does not compile LibTorch's headers as
+# C++20, so that the program and its command-line tests run under ASan and UBSan in CI. Tests of
+# the LibTorch methods skip there (GROP_SKIP_WITHOUT_TORCH, tests/test_util.h).
+option(GROP_WITH_TORCH "Build the LibTorch methods and grop train" ON)
+if(GROP_WITH_TORCH)
+  find_package(Torch REQUIRED)
+endif()
 
 # The git revision is baked in at build time (not configure time) so `grop --version` never lies.
 add_custom_target(grop_version_stamp
@@ -84,7 +91,9 @@ include(GNUInstallDirs)
 add_subdirectory(grop)
 add_subdirectory(pairs)
 add_subdirectory(methods)
-add_subdirectory(nets)
+if(GROP_WITH_TORCH)
+  add_subdirectory(nets)
+endif()
 add_subdirectory(reports)
 add_subdirectory(baselines)
 

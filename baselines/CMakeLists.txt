@@ -17,6 +17,10 @@ target_link_libraries(grop_baselines
   PUBLIC grop_core
   PRIVATE opencv_features2d opencv_flann opencv_calib3d opencv_video)
 
+if(NOT GROP_WITH_TORCH)
+  return()
+endif()
+
 # grop_learned_baselines: RelPose (energy-based) and direct regression on LibTorch, sharing the
 # training stack (grop_learn) and the 3D-aware method's encoder (grop_ours), so that "same
 # encoder, same data, same budget" holds by construction.

@@ -41,8 +41,14 @@ add_library(grop_builtin_methods STATIC
   exec_method.cc
   trivial_methods.cc
 )
-target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines grop_ours
-  grop_learned_baselines grop_xfeat_baselines)
+target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines)
+if(GROP_WITH_TORCH)
+  target_link_libraries(grop_builtin_methods PUBLIC grop_ours grop_learned_baselines
+    grop_xfeat_baselines)
+  target_compile_definitions(grop_builtin_methods PUBLIC GROP_WITH_TORCH=1)
+else()
+  target_compile_definitions(grop_builtin_methods PUBLIC GROP_WITH_TORCH=0)
+endif()
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
 # library).
@@ -55,14 +61,17 @@ add_library(grop_cli STATIC
   cli/cmd_report.cc
   cli/cmd_run.cc
   cli/cmd_sweep.cc
-  cli/cmd_train.cc
   cli/method_setup.cc
   cli/cmd_render.cc
   cli/app.cc
 )
-target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_ours grop_builtin_methods
+target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_builtin_methods
                                       grop_renderers
                                       CLI11::CLI11)
+if(GROP_WITH_TORCH)  # `grop train` (app.cc lists it when GROP_WITH_TORCH)
+  target_sources(grop_cli PRIVATE cli/cmd_train.cc)
+  target_link_libraries(grop_cli PUBLIC grop_ours)
+endif()
 
 add_executable(grop cli/main.cc)
 target_link_libraries(grop PRIVATE grop_cli)

@@ -1,14 +1,16 @@
 #include "grop/builtin_methods.h"
 
-#include "baselines/learned/regress.h"
-#include "baselines/learned/relpose.h"
 #include "baselines/register.h"
-#include "baselines/xfeat_matching.h"
 #include "grop/error.h"
 #include "grop/exec_method.h"
-#include "grop/learn/trainer.h"
 #include "grop/trivial_methods.h"
+#if GROP_WITH_TORCH
+#include "baselines/learned/regress.h"
+#include "baselines/learned/relpose.h"
+#include "baselines/xfeat_matching.h"
+#include "grop/learn/trainer.h"
 #include "methods/ours/method.h"
+#endif
 
 namespace grop {
 
@@ -17,6 +19,7 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   RegisterExecMethod(registry);      // exec: external-process plugins
   for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense, inplane
     registry.Register(std::move(info), std::move(factory));
+#if GROP_WITH_TORCH  // grop/CMakeLists.txt: the methods below run on LibTorch
   // The feature-matching baselines on pretrained networks (XFeat, LighterGlue; nets/).
   registry.Register(baselines::XFeatLgMethodInfo(),
                     [](const Options& o) -> std::unique_ptr<Method> {
@@ -55,6 +58,7 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   });
   registry.Register(baselines::RelPoseMethodInfo(), baselines::CreateRelPoseMethod);
   registry.Register(baselines::RegressMethodInfo(), baselines::CreateRegressMethod);
+#endif
 }
 
 }  // namespace grop

@@ -12,6 +12,10 @@ add_library(grop_learned_config
   ${PROJECT_SOURCE_DIR}/baselines/learned/config.cc)
 target_link_libraries(grop_learned_config PUBLIC grop_core)
 
+if(NOT GROP_WITH_TORCH)
+  return()
+endif()
+
 add_library(grop_learn
   ${PROJECT_SOURCE_DIR}/grop/learn/data.cc
   ${PROJECT_SOURCE_DIR}/grop/learn/tensor.cc

@@ -12,9 +12,11 @@
 #
 # SANITIZED_TESTS names GoogleTest programs (tests/CMakeLists.txt) that are built in the same
 # instrumented build (their libraries' objects are the fuzzers' own: one compilation serves both)
-# and run before the fuzzers; any sanitizer report fails them. The programs that link LibTorch
-# cannot be among them: clang 14 does not compile LibTorch's headers as C++20 (scripts/test_asan.sh
-# builds those with GCC).
+# and run before the fuzzers; any sanitizer report fails them. The build is configured without
+# LibTorch (-DGROP_WITH_TORCH=OFF): clang 14 does not compile LibTorch's headers as C++20. So the
+# `grop` program here is built and instrumented without the LibTorch methods and `grop train`,
+# and the command-line tests (grop_run_cli_test, ...) run it sanitized, skipping the cases of
+# those methods; the LibTorch programs are sanitized by scripts/test_asan.sh with GCC.
 #
 # The fuzzers run FUZZ_JOBS at a time (default: the cores), each for the full SECONDS. New inputs
 # that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
@@ -36,23 +38,51 @@ for n in "${names[@]}"; do targets+=("fuzz_$n"); done
 # traces with file and line at a fraction of full debug info's compile time.
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_CXX_COMPILER="${FUZZ_CXX:-clang++-14}" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-  -DGROP_FUZZ=ON -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF -DGROP_WERROR=ON >/dev/null
+  -DGROP_FUZZ=ON -DGROP_WITH_TORCH=OFF -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF \
+  -DGROP_WERROR=ON >/dev/null
 start=$SECONDS
 cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${tests[@]}"
 echo "fuzz: built ${#targets[@]} fuzzers ${tests[*]:+and ${tests[*]} }in $((SECONDS - start)) s"
 
+# The test programs run FUZZ_JOBS at a time (the command-line ones mostly wait on the `grop`
+# processes they start), each into logs/test_NAME.log; a failed one's log is printed whole.
 if ((${#tests[@]})); then
   start=$SECONDS
+  mkdir -p "$BUILD_DIR/logs"
+  test_one() {
+    local t=$1 rc=0
+    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t") \
+      >"$BUILD_DIR/logs/test_$t.log" 2>&1 || rc=$?
+    echo "$rc" >"$BUILD_DIR/logs/test_$t.rc"
+  }
+  running=0
+  for t in "${tests[@]}"; do
+    rm -f "$BUILD_DIR/logs/test_$t.rc"
+    test_one "$t" &
+    running=$((running + 1))
+    if ((running >= jobs)); then
+      wait -n || true
+      running=$((running - 1))
+    fi
+  done
+  wait
   failed_tests=()
   for t in "${tests[@]}"; do
-    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t" --gtest_brief=1) ||
+    rc=$(cat "$BUILD_DIR/logs/test_$t.rc" 2>/dev/null || echo 1)
+    summary=$(grep -E '^\[  (PASSED|SKIPPED) +\] [0-9]+ tests?[.,]' "$BUILD_DIR/logs/test_$t.log" | tr -s ' ' | paste -sd ' ')
+    if ((rc == 0)); then
+      echo "fuzz: sanitized $t: ${summary}"
+    else
       failed_tests+=("$t")
+      echo "fuzz: sanitized $t FAILED (exit $rc); its log:" >&2
+      cat "$BUILD_DIR/logs/test_$t.log" >&2
+    fi
   done
   if ((${#failed_tests[@]})); then
     echo "fuzz: sanitized tests failed: ${failed_tests[*]}" >&2
     exit 1
   fi
-  echo "fuzz: sanitized tests ${tests[*]} passed in $((SECONDS - start)) s"
+  echo "fuzz: sanitized tests ${tests[*]} passed in $((SECONDS - start)) s, ${jobs} at a time"
 fi
 
 # Sanitizer reports end a fuzzer's run with a stack trace; leaks are checked after every input.

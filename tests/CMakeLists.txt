@@ -8,7 +8,8 @@ target_include_directories(grop_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(grop_test_util PUBLIC
   GROP_SHARED_DIR="${GROP_SHARED_DIR}"
   GROP_BINARY="$<TARGET_FILE:grop>"
-  GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GROP_WITH_TORCH=$<BOOL:${GROP_WITH_TORCH}>)
 
 function(grop_add_test name)
   add_executable(${name} ${ARGN})
@@ -36,15 +37,25 @@ add_dependencies(grop_cli_test grop)
 grop_add_test(grop_learned_config_test methods/ours_config_test.cc baselines/learned_config_test.cc
   grop/learn/weights_file_test.cc)
 target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
-grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
-  methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc)
-target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
-grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
-target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines grop_builtin_methods
-                      grop_pairs)
-# The pretrained networks against the reference outputs in ../shared/weights/reference.
-grop_add_test(grop_nets_test nets/xfeat_test.cc nets/lighterglue_test.cc)
-target_link_libraries(grop_nets_test PRIVATE grop_nets)
+# The LibTorch programs (CMakeLists.txt, GROP_WITH_TORCH): the learned methods, the pretrained
+# networks against the reference outputs in ../shared/weights/reference, the XFeat matchers and
+# `grop train`.
+if(GROP_WITH_TORCH)
+  grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
+    methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc)
+  target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
+  grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
+  target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines
+                        grop_builtin_methods grop_pairs)
+  grop_add_test(grop_nets_test nets/xfeat_test.cc nets/lighterglue_test.cc)
+  target_link_libraries(grop_nets_test PRIVATE grop_nets)
+  grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc
+                baselines/rendered_views.cc)
+  target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
+  grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
+  target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
+  add_dependencies(grop_train_cli_test grop)
+endif()
 
 grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
 target_link_libraries(grop_reports_test PRIVATE grop_reports)
@@ -56,8 +67,6 @@ grop_add_test(grop_baselines_test
   baselines/rendered_views.cc
 )
 target_link_libraries(grop_baselines_test PRIVATE grop_baselines grop_renderers)
-grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc baselines/rendered_views.cc)
-target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
 
 # The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
 add_library(grop_run_fixture STATIC grop/run_fixture.cc)
@@ -68,9 +77,6 @@ target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_met
 grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
-grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
-target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
-add_dependencies(grop_train_cli_test grop)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
 target_link_libraries(grop_exec_method_test PRIVATE grop_run_fixture grop_builtin_methods)
 add_dependencies(grop_exec_method_test grop)
@@ -113,21 +119,23 @@ if(GROP_BUILD_BENCHMARKS)
   target_include_directories(grop_inplane_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(grop_inplane_bench PRIVATE grop_baselines grop_renderers
                                                    benchmark::benchmark)
-  add_executable(grop_ours_bench methods/ours_bench.cc)
-  target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
-  add_executable(grop_learned_bench baselines/learned_bench.cc)
-  target_link_libraries(grop_learned_bench PRIVATE grop_learned_baselines benchmark::benchmark)
+  if(GROP_WITH_TORCH)
+    add_executable(grop_ours_bench methods/ours_bench.cc)
+    target_link_libraries(grop_ours_bench PRIVATE grop_ours benchmark::benchmark)
+    add_executable(grop_learned_bench baselines/learned_bench.cc)
+    target_link_libraries(grop_learned_bench PRIVATE grop_learned_baselines benchmark::benchmark)
+    add_executable(grop_xfeat_matching_bench baselines/xfeat_matching_bench.cc
+                                             baselines/rendered_views.cc)
+    target_include_directories(grop_xfeat_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(grop_xfeat_matching_bench PRIVATE grop_xfeat_baselines grop_renderers
+                                                            benchmark::benchmark)
+    add_executable(grop_nets_bench nets/nets_bench.cc)
+    target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
+  endif()
   # Runner overhead per pair with `identity` (README, "Speed of the runner").
   add_executable(grop_runner_bench grop/runner_bench.cc)
   target_link_libraries(grop_runner_bench PRIVATE grop_run_fixture grop_builtin_methods
                                                   benchmark::benchmark)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
-  add_executable(grop_xfeat_matching_bench baselines/xfeat_matching_bench.cc
-                                           baselines/rendered_views.cc)
-  target_include_directories(grop_xfeat_matching_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(grop_xfeat_matching_bench PRIVATE grop_xfeat_baselines grop_renderers
-                                                          benchmark::benchmark)
-  add_executable(grop_nets_bench nets/nets_bench.cc)
-  target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
 endif()

@@ -65,6 +65,14 @@ bool ProcessExists(int pid);
 // ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path SharedDataDir();
 
+// In a test of the `grop` program that runs a LibTorch method (ours, relpose, regress, xfeat-lg,
+// xfeat-dense) or `grop train`: skips it in a build without LibTorch (GROP_WITH_TORCH=OFF, the
+// clang sanitizer stage; CMakeLists.txt), whose `grop` has neither.
+#define GROP_SKIP_WITHOUT_TORCH()                                                         \
+  do {                                                                                    \
+    if (!GROP_WITH_TORCH) GTEST_SKIP() << "built without LibTorch (GROP_WITH_TORCH=OFF)"; \
+  } while (0)
+
 // A valid pair list with n pairs over the given objects: random view rotations from `seed`,
 // K of a 640x480 camera, boxes inside the image.
 PairList MakeSyntheticPairList(int n, const std::vector<std::string>& objects, uint64_t seed,

@@ -28,7 +28,9 @@ const Entry kCommands[] = {
     {AddEvalCommand},
     {AddReportCommand},
     {AddSweepCommand},
+#if GROP_WITH_TORCH  // grop/CMakeLists.txt: a build without LibTorch has no training
     {AddTrainCommand},
+#endif
 };
 // clang-format on
 

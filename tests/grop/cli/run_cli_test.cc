@@ -97,6 +97,7 @@ TEST_F(RunCli, UsageErrorsExitTwoWithOneLine) {
 // LibTorch, a tensor of the wrong shape) is one line naming the file and what is wrong, exit 2,
 // before anything is written.
 TEST_F(RunCli, BadWeightsFilesExitTwoNamingTheFileAndWriteNothing) {
+  GROP_SKIP_WITHOUT_TORCH();
   const std::string src = GROP_SOURCE_DIR;
   const std::string lg = src + "/nets/weights/lighterglue_L3.onnx";
   std::string onnx;
@@ -207,6 +208,7 @@ TEST_F(RunCli, CtrlCStopsCleanlyAndResumeFinishes) {
 // instances are made, no pair runs, the provenance says "interrupted" and exit is 130; --resume
 // then runs the pairs.
 TEST_F(RunCli, SigtermWhileWeightsLoadStopsBeforeAnyPair) {
+  GROP_SKIP_WITHOUT_TORCH();
   const std::string weights = GROP_SOURCE_DIR "/methods/weights/regress-grop-synth/weights.pt";
   const std::vector<std::string> m = {"--method", "regress", "--limit", "4"};
   std::vector<std::string> args = Run("r.csv", m);
