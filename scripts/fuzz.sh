@@ -44,21 +44,13 @@ start=$SECONDS
 cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${tests[@]}"
 echo "fuzz: built ${#targets[@]} fuzzers ${tests[*]:+and ${tests[*]} }in $((SECONDS - start)) s"
 
-# The test programs run FUZZ_JOBS at a time (the command-line ones mostly wait on the `grop`
-# processes they start), each into logs/test_NAME.log; a failed one's log is printed whole.
-if ((${#tests[@]})); then
-  start=$SECONDS
-  mkdir -p "$BUILD_DIR/logs"
-  test_one() {
-    local t=$1 rc=0
-    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t") \
-      >"$BUILD_DIR/logs/test_$t.log" 2>&1 || rc=$?
-    echo "$rc" >"$BUILD_DIR/logs/test_$t.rc"
-  }
-  running=0
-  for t in "${tests[@]}"; do
-    rm -f "$BUILD_DIR/logs/test_$t.rc"
-    test_one "$t" &
+# Runs `FUNC ITEM` for every ITEM in the background, at most FUZZ_JOBS at a time, and waits for
+# all of them (each FUNC records its own exit status).
+run_all() {
+  local func=$1 item running=0
+  shift
+  for item in "$@"; do
+    "$func" "$item" &
     running=$((running + 1))
     if ((running >= jobs)); then
       wait -n || true
@@ -66,6 +58,21 @@ if ((${#tests[@]})); then
     fi
   done
   wait
+}
+
+# The test programs run FUZZ_JOBS at a time (the command-line ones mostly wait on the `grop`
+# processes they start), each into logs/test_NAME.log; a failed one's log is printed whole.
+if ((${#tests[@]})); then
+  start=$SECONDS
+  mkdir -p "$BUILD_DIR/logs"
+  test_one() {
+    local t=$1 rc=0
+    rm -f "$BUILD_DIR/logs/test_$t.rc"
+    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t") \
+      >"$BUILD_DIR/logs/test_$t.log" 2>&1 || rc=$?
+    echo "$rc" >"$BUILD_DIR/logs/test_$t.rc"
+  }
+  run_all test_one "${tests[@]}"
   failed_tests=()
   for t in "${tests[@]}"; do
     rc=$(cat "$BUILD_DIR/logs/test_$t.rc" 2>/dev/null || echo 1)
@@ -94,6 +101,7 @@ fuzz_one() {
   local n=$1 corpus=$BUILD_DIR/corpus/$1 findings=$BUILD_DIR/findings/$1
   local log=$BUILD_DIR/logs/fuzz_$1.log rc=0
   mkdir -p "$corpus" "$findings" "$(dirname "$log")"
+  rm -f "$BUILD_DIR/logs/fuzz_$n.rc"
   # The first corpus folder receives new inputs; the committed seeds are read only.
   "$BUILD_DIR/fuzz/fuzz_$n" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "tests/fuzz/corpus/$n" \
@@ -101,17 +109,7 @@ fuzz_one() {
   echo "$rc" >"$BUILD_DIR/logs/fuzz_$n.rc"
 }
 start=$SECONDS
-running=0
-for n in "${names[@]}"; do
-  rm -f "$BUILD_DIR/logs/fuzz_$n.rc"
-  fuzz_one "$n" &
-  running=$((running + 1))
-  if ((running >= jobs)); then
-    wait -n || true
-    running=$((running - 1))
-  fi
-done
-wait
+run_all fuzz_one "${names[@]}"
 passed=0
 failed=0
 for n in "${names[@]}"; do

@@ -22,6 +22,16 @@ using testing::RowsWithoutTime;
 using testing::TempDir;
 using testing::WriteRunnablePairList;
 
+// A built-in method with `--set` options, as `grop run` makes it (one registry for every test).
+RunMethod Builtin(const std::string& name, const std::vector<std::string>& sets = {}) {
+  static const MethodRegistry* reg = [] {
+    auto* r = new MethodRegistry;  // never freed: lives as long as the methods made from it
+    RegisterBuiltinMethods(*r);
+    return r;
+  }();
+  return RunMethodFromRegistry(*reg, name, reg->MakeOptions(name, sets, nullptr));
+}
+
 std::string ErrorOf(const std::function<void()>& f) {
   try {
     f();
@@ -163,9 +173,7 @@ TEST(Runner, EachFailureBecomesAnErrorRowAndTheRunGoesOn) {
 TEST(Runner, OneAndTwoThreadsGiveTheSameRows) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 20);
-  MethodRegistry reg;
-  RegisterBuiltinMethods(reg);
-  const RunMethod m = RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {}, nullptr));
+  const RunMethod m = Builtin("random");
   RunOptions o1, o2;
   o1.out = tmp / "t1.csv";
   o2.out = tmp / "t2.csv";
@@ -180,10 +188,7 @@ TEST(Runner, OneAndTwoThreadsGiveTheSameRows) {
 TEST(Runner, SlowPairsPastTheTimeLimitAreErrors) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 2);
-  MethodRegistry reg;
-  RegisterBuiltinMethods(reg);
-  const RunMethod m =
-      RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {"delay_ms=60"}, nullptr));
+  const RunMethod m = Builtin("random", {"delay_ms=60"});
   RunOptions o;
   o.out = tmp / "r.csv";
   o.time_limit_s = 0.02;
@@ -197,9 +202,7 @@ TEST(Runner, SlowPairsPastTheTimeLimitAreErrors) {
 TEST(Runner, ResumeRepairsATornLineAndRefusesOtherRuns) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 10);
-  MethodRegistry reg;
-  RegisterBuiltinMethods(reg);
-  const RunMethod m = RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {}, nullptr));
+  const RunMethod m = Builtin("random");
   RunOptions full;
   full.out = tmp / "full.csv";
   RunPairs(list, m, full);
@@ -224,11 +227,9 @@ TEST(Runner, ResumeRepairsATornLineAndRefusesOtherRuns) {
   EXPECT_EQ(prov["sessions"].size(), 2u);
 
   // Other options, another method, another shard: refused, saying why.
-  const RunMethod other =
-      RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {"seed=2"}, nullptr));
+  const RunMethod other = Builtin("random", {"seed=2"});
   EXPECT_NE(ErrorOf([&] { RunPairs(list, other, part); }).find("options"), std::string::npos);
-  const RunMethod ident =
-      RunMethodFromRegistry(reg, "identity", reg.MakeOptions("identity", {}, nullptr));
+  const RunMethod ident = Builtin("identity");
   EXPECT_NE(ErrorOf([&] { RunPairs(list, ident, part); }).find("method"), std::string::npos);
   RunOptions sharded = part;
   sharded.shard_count = 2;
@@ -241,9 +242,7 @@ TEST(Runner, ResumeRepairsATornLineAndRefusesOtherRuns) {
 TEST(Runner, ResumeTakesAnOptionAddedSinceAsItsDefault) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 6);
-  MethodRegistry reg;
-  RegisterBuiltinMethods(reg);
-  const RunMethod m = RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {}, nullptr));
+  const RunMethod m = Builtin("random");
   RunOptions o;
   o.out = tmp / "r.csv";
   o.limit = 2;
@@ -255,8 +254,7 @@ TEST(Runner, ResumeTakesAnOptionAddedSinceAsItsDefault) {
   WriteFileAtomic(ProvenancePath(o.out), prov.dump(2));
   o.limit = -1;
   o.resume = true;
-  const RunMethod slow =
-      RunMethodFromRegistry(reg, "random", reg.MakeOptions("random", {"delay_ms=1"}, nullptr));
+  const RunMethod slow = Builtin("random", {"delay_ms=1"});
   EXPECT_NE(ErrorOf([&] { RunPairs(list, slow, o); }).find("delay_ms"), std::string::npos);
   const RunSummary s = RunPairs(list, m, o);
   EXPECT_EQ(s.already_done, 2u);
