@@ -137,16 +137,23 @@ std::vector<Mat3> RandomRotations(int n, Rng& rng) {
   return out;
 }
 
+namespace {
+// A unit axis uniform on the sphere: three normal draws in the order z, y, x (random.h, "Order of
+// draws"; RotationsNear's stream is pinned by a test, rotation_test.cc).
+Eigen::Vector3d RandomAxis(Rng& rng) {
+  const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();
+  const Eigen::Vector3d axis(x, y, z);
+  return axis.norm() < 1e-12 ? Eigen::Vector3d::UnitZ() : axis.normalized();
+}
+}  // namespace
+
 std::vector<Mat3> RotationsNear(const Mat3& center, int n, double max_deg, Rng& rng) {
   std::vector<Mat3> out;
   out.reserve(std::max(n, 0));
   for (int i = 0; i < n; ++i) {
-    // z, y, x: random.h, "Order of draws".
-    const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();
-    Eigen::Vector3d axis(x, y, z);
-    if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d axis = RandomAxis(rng);
     const double theta = RadFromDeg(rng.Uniform(0.0, max_deg));
-    out.push_back(center * Eigen::AngleAxisd(theta, axis.normalized()).toRotationMatrix());
+    out.push_back(center * Eigen::AngleAxisd(theta, axis).toRotationMatrix());
   }
   return out;
 }
@@ -159,11 +166,8 @@ std::vector<Mat3> UniformRotationsWithin(const Mat3& center, int n, double max_d
   std::vector<Mat3> out;
   out.reserve(std::max(n, 0));
   for (int i = 0; i < n; ++i) {
-    // z, y, x, then the angle: random.h, "Order of draws".
-    const double z = rng.Normal(), y = rng.Normal(), x = rng.Normal();
+    const Eigen::Vector3d axis = RandomAxis(rng);
     const double u = rng.Uniform();
-    Eigen::Vector3d axis(x, y, z);
-    if (axis.norm() < 1e-12) axis = Eigen::Vector3d::UnitZ();
     // theta - sin(theta) = u * total, increasing on [0, pi]: bisection to double precision (60
     // halvings of an interval under pi), which needs no starting guess near theta = 0, where
     // the function is flat (~ theta^3 / 6) and Newton's steps are poor.
@@ -173,8 +177,7 @@ std::vector<Mat3> UniformRotationsWithin(const Mat3& center, int n, double max_d
       const double mid = 0.5 * (lo + hi);
       (mid - std::sin(mid) < target ? lo : hi) = mid;
     }
-    out.push_back(center *
-                  Eigen::AngleAxisd(0.5 * (lo + hi), axis.normalized()).toRotationMatrix());
+    out.push_back(center * Eigen::AngleAxisd(0.5 * (lo + hi), axis).toRotationMatrix());
   }
   return out;
 }
