@@ -3,10 +3,12 @@
 
 # grop_learned_config: the learned methods' configurations (ours, and the learned baselines'
 # in baselines/learned/) and the config.json beside their weights, read, checked and written
-# without LibTorch: what reads only those (tests/fuzz/fuzz_weights_config, their tests) builds in
-# seconds. The libraries below link it, so their users see no change.
+# without LibTorch, and the training hypotheses' draw they configure (grop/learn/hypotheses.h):
+# what reads only those (tests/fuzz/fuzz_weights_config, their tests) builds in seconds. The
+# libraries below link it, so their users see no change.
 add_library(grop_learned_config
   ${PROJECT_SOURCE_DIR}/grop/learn/config_fields.cc
+  ${PROJECT_SOURCE_DIR}/grop/learn/hypotheses.cc
   ${PROJECT_SOURCE_DIR}/grop/learn/weights_file.cc
   ours/config.cc
   ${PROJECT_SOURCE_DIR}/baselines/learned/config.cc)

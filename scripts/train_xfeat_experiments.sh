@@ -6,7 +6,8 @@
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
-#        relpose-xfeat-selfpairs-gt | relpose-xfeat-each-curriculum
+#        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
+#        relpose-xfeat-hard-curriculum | regress-xfeat-3k
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -131,11 +132,34 @@ case "$run" in
     "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
       --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
       "${xfeat[@]}" --max-hours 0.5 "$@" ;;
+  relpose-xfeat-selfpairs-hard)
+    # relpose-xfeat-selfpairs-each with ours' hard negatives (a quarter within 30 degrees of the
+    # ground truth, a quarter near the batch's other ground truths): the self pairs' ground truths
+    # are all turns about the optical axis, which uniform negatives alone tell apart by the
+    # rotation, without the images.
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set positive_samples=8 --set near_fraction=0.25 --set peer_fraction=0.25 \
+      --set near_deg=30 --max-hours 0.5 "$@" ;;
   relpose-xfeat-each-curriculum)
     # relpose's stage 2 on ours' budget (12 x 250 steps of 8), --init from its stage 1 (not yet run).
     "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
       --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       --set positive_samples=8 --init out/train/relpose-xfeat-selfpairs-each/weights.pt "$@" ;;
+  relpose-xfeat-hard-curriculum)
+    # relpose on ours' budget and recipe (12 x 250 steps of 8 on the training family, every query
+    # turned, frozen XFeat, 8 sampled positives, ours' hard negatives), started from its smallest
+    # case relpose-xfeat-selfpairs-hard as ours started from ours-xfeat-selfpairs-each.
+    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set positive_samples=8 --set near_fraction=0.25 --set peer_fraction=0.25 \
+      --set near_deg=30 --init out/train/relpose-xfeat-selfpairs-hard/weights.pt "$@" ;;
+  regress-xfeat-3k)
+    # regress on ours' budget (12 x 250 steps of 8 on the training family, every query turned,
+    # frozen XFeat); regression has no hypotheses to sample.
+    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

@@ -35,7 +35,7 @@ add_dependencies(grop_cli_test grop)
 # The learned methods' configurations and the config.json beside their weights, without
 # LibTorch (grop_learned_config): builds in seconds.
 grop_add_test(grop_learned_config_test methods/ours_config_test.cc baselines/learned_config_test.cc
-  grop/learn/weights_file_test.cc)
+  grop/learn/weights_file_test.cc grop/learn/hypotheses_test.cc)
 target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
 # The LibTorch programs (CMakeLists.txt, GROP_WITH_TORCH): the learned methods, the pretrained
 # networks against the reference outputs in ../shared/weights/reference, the XFeat matchers and

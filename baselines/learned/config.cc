@@ -40,7 +40,10 @@ const learn::FieldTable<RelPoseConfig>& RelPoseObjectiveFields() {
                                          {"val_rotations", &C::val_rotations},
                                          {"seed", &C::seed},
                                          {"positive_samples", &C::positive_samples},
-                                         {"positive_deg", &C::positive_deg}};
+                                         {"positive_deg", &C::positive_deg},
+                                         {"near_fraction", &C::near_fraction},
+                                         {"near_deg", &C::near_deg},
+                                         {"peer_fraction", &C::peer_fraction}};
   return t;
 }
 
@@ -126,6 +129,7 @@ void RelPoseConfig::Check() const {
     throw std::invalid_argument("positive_samples must be in [0, train_queries)");
   if (!(positive_deg > 0 && positive_deg <= 180))
     throw std::invalid_argument("positive_deg must be in (0, 180]");
+  Draw().CheckShares();
 }
 
 Json RelPoseConfig::ToJson() const {

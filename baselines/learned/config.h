@@ -8,6 +8,7 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "grop/learn/hypotheses.h"
 #include "methods/ours/config.h"
 
 namespace grop::baselines {
@@ -57,7 +58,17 @@ struct RelPoseConfig {
   // narrowly than the inference grid's spacing.
   int positive_samples = 0;
   double positive_deg = 15.0;
+  // Negatives near the ground truth and near the batch's other ground truths (default 0: uniform
+  // only, RelPose's objective), as `ours` draws them (grop/learn/hypotheses.h): shares of the
+  // train_queries - 1 after the ground truth, drawn per pair before the shared uniform ones.
+  // Those within positive_deg of the ground truth count as positives with positive_samples > 0.
+  double near_fraction = 0.0;
+  double near_deg = 45.0;
+  double peer_fraction = 0.0;
 
+  learn::HypothesisDraw Draw() const {
+    return {positive_samples, positive_deg, near_fraction, near_deg, peer_fraction};
+  }
   void Check() const;
   Json ToJson() const;                           // {"method", "net", "objective"}
   static RelPoseConfig FromJson(const Json& j);  // the object ToJson writes

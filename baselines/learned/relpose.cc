@@ -63,37 +63,54 @@ RelPoseLearned::RelPoseLearned(const RelPoseConfig& c) : PairLearned(c) {
 torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
   const int64_t b = batch.ref.size(0);
   const int k = config_.positive_samples;
-  // One set of random queries per step, shared by the batch, after each pair's own first
-  // queries: its ground truth (k = 0) or k rotations near it.
+  const learn::HypothesisDraw draw = config_.Draw();
+  // Each pair's own first queries (its ground truth or k rotations near it, then the near and
+  // peer negatives: learn::PairHypotheses), then one set of uniform queries shared by the batch.
+  // The shared ones are drawn first from the step's stream, then each pair's in batch order (the
+  // order the seed fixes; without near and peer negatives the draws of the earlier releases).
+  const int own = draw.Count(config_.train_queries, b > 1);
   Rng rng(config_.seed, "relpose/train/" + std::to_string(batch.step));
   const torch::Tensor shared =
-      learn::RotationsToTensor(RandomRotations(config_.train_queries - std::max(1, k), rng));
-  const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - max(1, k), E]
+      learn::RotationsToTensor(RandomRotations(config_.train_queries - own, rng));
+  const torch::Tensor e_shared = net_->RotationEmbedding(shared);  // [M - own, E]
   const torch::Tensor pair_e = net_->PairEmbedding(batch.ref, batch.qry);
-  if (k == 0) {
+  if (own == 1) {  // k = 0 and no hard negatives: RelPose's objective
     const torch::Tensor e_gt = net_->RotationEmbedding(batch.R_gt);  // [B, E]
     const torch::Tensor rot_e =
         torch::cat({e_gt.unsqueeze(1), e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);
     return RelPoseNll(net_->Scores(pair_e, rot_e));
   }
-  std::vector<Mat3> near;
+  std::vector<Mat3> drawn;
+  drawn.reserve(b * own);
   for (int64_t i = 0; i < b; ++i) {
-    // Drawn from each pair's own stream after the shared draws (the order the seed fixes).
-    const std::vector<Mat3> r =
-        RotationsNear(learn::TensorToRotation(batch.R_gt[i]), k, config_.positive_deg, rng);
-    near.insert(near.end(), r.begin(), r.end());
+    std::vector<Mat3> peers;
+    if (draw.peer_fraction > 0)
+      for (int64_t j = 0; j < b; ++j)
+        if (j != i) peers.push_back(learn::TensorToRotation(batch.R_gt[j]));
+    const std::vector<Mat3> r = learn::PairHypotheses(learn::TensorToRotation(batch.R_gt[i]),
+                                                      config_.train_queries, draw, rng, peers);
+    drawn.insert(drawn.end(), r.begin(), r.end());
   }
-  const torch::Tensor e_near =
-      net_->RotationEmbedding(learn::RotationsToTensor(near)).view({b, k, -1});  // [B, k, E]
+  const torch::Tensor own_rots = learn::RotationsToTensor(drawn).view({b, own, 3, 3});
+  const torch::Tensor e_own =
+      net_->RotationEmbedding(own_rots.view({b * own, 3, 3})).view({b, own, -1});  // [B, own, E]
   const torch::Tensor rot_e =
-      torch::cat({e_near, e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);  // [B, M, E]
-  // Positives: the k near ones, and any shared query within positive_deg of the ground truth
+      torch::cat({e_own, e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);  // [B, M, E]
+  const torch::Tensor scores = net_->Scores(pair_e, rot_e);
+  if (k == 0) {
+    // The exact ground truth (query 0) against everything else, as RelPose; the near negatives
+    // only sharpen it.
+    return RelPoseNll(scores);
+  }
+  // Positives: the k sampled ones, and any other query within positive_deg of the ground truth
   // (trace(R_gt^T R) > 1 + 2 cos(positive_deg)).
   const torch::Tensor gt = batch.R_gt.to(shared.dtype());
-  const torch::Tensor tr = torch::einsum("bij,mij->bm", {gt, shared});
+  const torch::Tensor tr_own = torch::einsum("bij,bmij->bm", {gt, own_rots.to(shared.dtype())});
+  const torch::Tensor tr_shared = torch::einsum("bij,mij->bm", {gt, shared});
   const double min_tr = 1.0 + 2.0 * std::cos(config_.positive_deg * M_PI / 180.0);
-  const torch::Tensor positive = torch::cat({torch::ones({b, k}, torch::kBool), tr > min_tr}, 1);
-  return ours::InfoNce(net_->Scores(pair_e, rot_e), positive, 1.0, torch::ones({b}), true);
+  torch::Tensor positive = torch::cat({tr_own, tr_shared}, 1) > min_tr;
+  positive.slice(1, 0, k).fill_(true);
+  return ours::InfoNce(scores, positive, 1.0, torch::ones({b}), true);
 }
 
 std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {

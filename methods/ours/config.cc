@@ -112,10 +112,7 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
   }
   if (o.train_hypotheses < 2) throw std::invalid_argument("train_hypotheses must be at least 2");
   if (o.val_hypotheses < 1) throw std::invalid_argument("val_hypotheses must be positive");
-  if (!(o.near_fraction >= 0 && o.near_fraction <= 1))
-    throw std::invalid_argument("near_fraction must be in [0, 1]");
-  if (!(o.peer_fraction >= 0 && o.peer_fraction <= 1 && o.near_fraction + o.peer_fraction <= 1))
-    throw std::invalid_argument("peer_fraction must be in [0, 1 - near_fraction]");
+  o.Draw().CheckShares();
   if (o.positive_samples < 0 || o.positive_samples >= o.train_hypotheses)
     throw std::invalid_argument("positive_samples must be in [0, train_hypotheses)");
   if (!(o.mined_fraction >= 0 && o.mined_fraction < 1))
@@ -123,8 +120,6 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
   if (o.positive_loss != "any" && o.positive_loss != "each")
     throw std::invalid_argument("positive_loss must be \"any\" or \"each\"");
   if (o.mine_hypotheses < 1) throw std::invalid_argument("mine_hypotheses must be positive");
-  if (!(o.near_deg > 0 && o.near_deg <= 180))
-    throw std::invalid_argument("near_deg must be in (0, 180]");
   return o;
 }
 

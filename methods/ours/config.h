@@ -8,6 +8,7 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "grop/learn/hypotheses.h"
 
 namespace grop::ours {
 
@@ -87,6 +88,10 @@ struct OursTrainConfig {
   // positive_samples).
   std::string positive_loss = "any";
   uint64_t seed = 0;
+  // The sampling fields as the draw shared with relpose (grop/learn/hypotheses.h).
+  learn::HypothesisDraw Draw() const {
+    return {positive_samples, positive_deg, near_fraction, near_deg, peer_fraction};
+  }
   Json ToJson() const;
   static OursTrainConfig FromJson(const Json& j);  // throws std::invalid_argument
 };

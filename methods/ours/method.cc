@@ -432,25 +432,7 @@ std::map<std::string, double> OursLearned::TakeValidationStats() {
 
 std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng,
                                      const std::vector<Mat3>& peers) {
-  std::vector<Mat3> h;
-  h.reserve(m);
-  if (t.positive_samples > 0) {
-    const std::vector<Mat3> p =
-        RotationsNear(gt, std::min(t.positive_samples, m), t.positive_deg, rng);
-    h.insert(h.end(), p.begin(), p.end());
-  } else {
-    h.push_back(gt);
-  }
-  const int near = static_cast<int>(std::lround(t.near_fraction * (m - 1)));
-  if (near > 0) {
-    const std::vector<Mat3> n = RotationsNear(gt, near, t.near_deg, rng);
-    h.insert(h.end(), n.begin(), n.end());
-  }
-  const int peer = peers.empty() ? 0 : static_cast<int>(std::lround(t.peer_fraction * (m - 1)));
-  for (int i = 0; i < peer && static_cast<int>(h.size()) < m; ++i) {
-    const Mat3& p = peers[rng.Below(peers.size())];
-    h.push_back(RotationsNear(p, 1, t.near_deg, rng).front());
-  }
+  std::vector<Mat3> h = learn::PairHypotheses(gt, m, t.Draw(), rng, peers);
   while (static_cast<int>(h.size()) < m) h.push_back(RandomRotation(rng));
   return h;
 }

@@ -60,12 +60,10 @@ std::unique_ptr<Method> CreateOursMethod(const Options& options);
 torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive,
                       double temperature, const torch::Tensor& weights, bool each_positive = false);
 
-// The m training hypotheses of one pair before mining: the ground truth first (or, with
-// positive_samples k > 0, k rotations within positive_deg of it), then round(near_fraction *
-// (m - 1)) within near_deg of it, then round(peer_fraction * (m - 1)) each within near_deg of a
-// random one of `peers` (the batch's other ground truths; none when empty), then uniform random
-// rotations. With both fractions 0 this is the ground truth and m - 1 uniform draws from rng, as
-// the shipped weights were trained.
+// The m training hypotheses of one pair before mining: learn::PairHypotheses (the ground truth or
+// its positive_samples, then the near and peer negatives) filled with uniform random rotations
+// from rng. With both fractions 0 this is the ground truth and m - 1 uniform draws, as the first
+// weights were trained.
 std::vector<Mat3> TrainingHypotheses(const Mat3& gt, int m, const OursTrainConfig& t, Rng& rng,
                                      const std::vector<Mat3>& peers = {});
 

@@ -42,6 +42,25 @@ TEST(LearnedConfigJson, RelPoseSampledPositivesDefaultToTheGroundTruthAndAreChec
   EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j), "positive_deg must be in (0, 180]");
 }
 
+// The hard negatives (objective.near_fraction, near_deg, peer_fraction, as ours draws them):
+// absent in the shipped weights' config.json, read as RelPose's uniform queries; out of range,
+// refused by name.
+TEST(LearnedConfigJson, RelPoseHardNegativesDefaultToUniformAndAreChecked) {
+  Json j = RelPoseConfig{}.ToJson();
+  for (const char* k : {"near_fraction", "near_deg", "peer_fraction"}) j["objective"].erase(k);
+  const RelPoseConfig c = RelPoseConfig::FromJson(j);
+  EXPECT_EQ(c.near_fraction, 0.0);
+  EXPECT_EQ(c.peer_fraction, 0.0);
+  EXPECT_EQ(c.near_deg, 45.0);
+  j["objective"]["near_fraction"] = 0.5;
+  j["objective"]["peer_fraction"] = 0.75;
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j),
+            "peer_fraction must be in [0, 1 - near_fraction]");
+  j["objective"]["peer_fraction"] = 0.25;
+  j["objective"]["near_deg"] = 200;
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RelPoseConfig>(j), "near_deg must be in (0, 180]");
+}
+
 // tests/fuzz/corpus/weights_config/known-bug-relpose-float-int-cast.json: 3e9 in an int field.
 TEST(LearnedConfigJson, AnIntegerOutOfItsRangeNamesTheKey) {
   Json j = RelPoseConfig{}.ToJson();

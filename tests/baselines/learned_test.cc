@@ -152,6 +152,22 @@ TEST(LearnedBaselines, RelPoseWithSampledPositivesTrains) {
     }
 }
 
+// RelPose with negatives near the ground truth and near the batch's other ground truths
+// (objective.near_fraction, peer_fraction): with RelPose's exact ground truth and with sampled
+// positives the loss is finite and falls on one batch (more slowly than with uniform queries:
+// the near ones are harder to tell from the ground truth).
+TEST(LearnedBaselines, RelPoseWithHardNegativesTrains) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8, 11, 13});
+  RelPoseConfig c = TinyRelPose();
+  c.near_fraction = 0.25;
+  c.peer_fraction = 0.25;
+  c.near_deg = 30;
+  ExpectLossFalls<RelPoseLearned>(c, b, 0.9);
+  c.positive_samples = 4;
+  ExpectLossFalls<RelPoseLearned>(c, b, 0.9);
+}
+
 TEST(LearnedBaselines, RelPoseStarOnTheOursBackboneTrains) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8});
