@@ -71,14 +71,39 @@ find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(Threads REQUIRED)
 # LibTorch (Debian libtorch-dev) for the learned methods (ours, relpose, regress), the pretrained
 # networks (xfeat-lg, xfeat-dense) and `grop train`; found here so its imported targets are visible
-# to every directory. OFF builds everything else, `grop` included, without them: the clang
-# sanitizer stage (scripts/fuzz.sh) does, because clang 14 does not compile LibTorch's headers as
-# C++20, so that the program and its command-line tests run under ASan and UBSan in CI. Tests of
-# the LibTorch methods skip there (GROP_SKIP_WITHOUT_TORCH, tests/test_util.h).
+# to every directory. OFF builds everything else, `grop` included, without them (for a machine
+# without LibTorch); the cases of the command-line tests that need them skip
+# (GROP_SKIP_WITHOUT_TORCH, tests/test_util.h).
 option(GROP_WITH_TORCH "Build the LibTorch methods and grop train" ON)
 if(GROP_WITH_TORCH)
   find_package(Torch REQUIRED)
 endif()
+# OFF keeps the LibTorch methods and `grop train` out of the `grop` program and the method
+# registry (grop_builtin_methods) while their libraries and test programs are still built. The
+# sanitizer stage (scripts/fuzz.sh) does: every start of a program linked with LibTorch loads it,
+# which under ASan costs seconds, and the command-line tests start `grop` hundreds of times (with
+# LibTorch in it they took 2 to 4 times as long). GROP_TORCH_METHODS is the effective setting, and
+# the compile definition GROP_WITH_TORCH (builtin_methods.cc, app.cc, tests/test_util.h) says it.
+option(GROP_CLI_WITH_TORCH "Register the LibTorch methods and grop train in grop" ON)
+if(GROP_WITH_TORCH AND GROP_CLI_WITH_TORCH)
+  set(GROP_TORCH_METHODS ON)
+else()
+  set(GROP_TORCH_METHODS OFF)
+endif()
+# clang before 16 does not compile LibTorch's headers as C++20: it instantiates std::vector's
+# constexpr members for c10::IValue while that type is still incomplete. The targets whose
+# sources include them compile as C++17 there (grop_torch_cxx), which their code allows: clang
+# takes the C++20 forms they meet in GROP's headers (defaulted comparisons) as extensions.
+# libstdc++ keeps one ABI across the two standards, so they link with the C++20 rest. GCC, the
+# default build, compiles every target as C++20.
+function(grop_torch_cxx)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
+    foreach(t IN LISTS ARGN)
+      set_target_properties(${t} PROPERTIES CXX_STANDARD 17)
+      target_compile_options(${t} PRIVATE -Wno-c++20-extensions)
+    endforeach()
+  endif()
+endfunction()
 
 # The git revision is baked in at build time (not configure time) so `grop --version` never lies.
 add_custom_target(grop_version_stamp

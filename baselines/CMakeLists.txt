@@ -37,3 +37,4 @@ target_link_libraries(grop_learned_baselines PUBLIC grop_learned_config grop_our
 add_library(grop_xfeat_baselines xfeat_matching.cc)
 target_link_libraries(grop_xfeat_baselines PUBLIC grop_baselines grop_nets
   PRIVATE opencv_video)
+grop_torch_cxx(grop_learned_baselines grop_xfeat_baselines)

@@ -36,18 +36,22 @@ add_dependencies(grop_core grop_version_stamp)
 
 # Every built-in method, registered by name in one place (builtin_methods.cc). Modules that provide
 # methods (baselines/, methods/) are linked here, and each adds one line to builtin_methods.cc.
+# builtin_methods.cc includes the LibTorch methods' headers: it is an object library of its own so
+# that grop_torch_cxx (CMakeLists.txt) can compile it alone as C++17 where clang needs that.
+add_library(grop_method_registry OBJECT builtin_methods.cc)
+target_link_libraries(grop_method_registry PUBLIC grop_core grop_baselines)
 add_library(grop_builtin_methods STATIC
-  builtin_methods.cc
   exec_method.cc
   trivial_methods.cc
 )
-target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines)
-if(GROP_WITH_TORCH)
-  target_link_libraries(grop_builtin_methods PUBLIC grop_ours grop_learned_baselines
+target_link_libraries(grop_builtin_methods PUBLIC grop_method_registry grop_core grop_baselines)
+if(GROP_TORCH_METHODS)
+  target_link_libraries(grop_method_registry PUBLIC grop_ours grop_learned_baselines
     grop_xfeat_baselines)
-  target_compile_definitions(grop_builtin_methods PUBLIC GROP_WITH_TORCH=1)
+  target_compile_definitions(grop_method_registry PUBLIC GROP_WITH_TORCH=1)
+  grop_torch_cxx(grop_method_registry)
 else()
-  target_compile_definitions(grop_builtin_methods PUBLIC GROP_WITH_TORCH=0)
+  target_compile_definitions(grop_method_registry PUBLIC GROP_WITH_TORCH=0)
 endif()
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
@@ -68,9 +72,14 @@ add_library(grop_cli STATIC
 target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_builtin_methods
                                       grop_renderers
                                       CLI11::CLI11)
-if(GROP_WITH_TORCH)  # `grop train` (app.cc lists it when GROP_WITH_TORCH)
-  target_sources(grop_cli PRIVATE cli/cmd_train.cc)
-  target_link_libraries(grop_cli PUBLIC grop_ours)
+if(GROP_TORCH_METHODS)  # `grop train` (app.cc lists it when GROP_WITH_TORCH)
+  # The one subcommand that includes LibTorch's headers, in an object library of its own for
+  # grop_torch_cxx as above.
+  add_library(grop_cli_train OBJECT cli/cmd_train.cc)
+  target_link_libraries(grop_cli_train PUBLIC grop_core grop_pairs grop_reports grop_ours
+                                              grop_learned_baselines CLI11::CLI11)
+  grop_torch_cxx(grop_cli_train)
+  target_link_libraries(grop_cli PUBLIC grop_cli_train)
 endif()
 
 add_executable(grop cli/main.cc)

@@ -15,3 +15,4 @@ add_library(grop_nets
 target_compile_definitions(grop_nets PRIVATE GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(grop_nets PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(grop_nets PUBLIC grop_learn PRIVATE onnx_proto protobuf::libprotobuf)
+grop_torch_cxx(grop_nets)

@@ -12,11 +12,16 @@
 #
 # SANITIZED_TESTS names GoogleTest programs (tests/CMakeLists.txt) that are built in the same
 # instrumented build (their libraries' objects are the fuzzers' own: one compilation serves both)
-# and run before the fuzzers; any sanitizer report fails them. The build is configured without
-# LibTorch (-DGROP_WITH_TORCH=OFF): clang 14 does not compile LibTorch's headers as C++20. So the
-# `grop` program here is built and instrumented without the LibTorch methods and `grop train`,
-# and the command-line tests (grop_run_cli_test, ...) run it sanitized, skipping the cases of
-# those methods; the LibTorch programs are sanitized by scripts/test_asan.sh with GCC.
+# and run before the fuzzers; any sanitizer report fails them. An entry PROGRAM=FILTER runs the
+# program with --gtest_filter=FILTER (CI's list, tests/sanitizers/ci_tests.txt, leaves out a few
+# long scenarios that way). The build includes the LibTorch methods' libraries and test programs
+# (ours, relpose, regress, the XFeat networks and matchers): clang 14 compiles the targets that
+# include LibTorch's headers as C++17 (grop_torch_cxx in CMakeLists.txt). Its `grop` program and
+# method registry leave them and `grop train` out (-DGROP_CLI_WITH_TORCH=OFF): loading LibTorch
+# costs seconds a start under ASan, and the command-line tests start `grop` hundreds of times
+# (2 to 4 times as long with it). So the command-line tests skip the cases of those methods, and
+# grop_train_cli_test is not built here; scripts/test_asan.sh (GCC) runs them sanitized.
+# FUZZ_TORCH=OFF builds without LibTorch at all.
 #
 # The fuzzers run FUZZ_JOBS at a time (default: the cores), each for the full SECONDS. New inputs
 # that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
@@ -33,16 +38,18 @@ read -r -a names <<<"${FUZZERS:-${all[*]}}"
 read -r -a tests <<<"${SANITIZED_TESTS:-}"
 targets=()
 for n in "${names[@]}"; do targets+=("fuzz_$n"); done
+programs=()
+for t in "${tests[@]}"; do programs+=("${t%%=*}"); done
 
 # -O1 without NDEBUG (assertions on): fast enough to fuzz. -gline-tables-only gives sanitizer
 # traces with file and line at a fraction of full debug info's compile time.
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_CXX_COMPILER="${FUZZ_CXX:-clang++-14}" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-  -DGROP_FUZZ=ON -DGROP_WITH_TORCH=OFF -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF \
+  -DGROP_FUZZ=ON -DGROP_WITH_TORCH="${FUZZ_TORCH:-ON}" -DGROP_CLI_WITH_TORCH=OFF -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF \
   -DGROP_WERROR=ON >/dev/null
 start=$SECONDS
-cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${tests[@]}"
-echo "fuzz: built ${#targets[@]} fuzzers ${tests[*]:+and ${tests[*]} }in $((SECONDS - start)) s"
+cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${programs[@]}"
+echo "fuzz: built ${#targets[@]} fuzzers ${programs[*]:+and ${programs[*]} }in $((SECONDS - start)) s"
 
 # Runs `FUNC ITEM` for every ITEM in the background, at most FUZZ_JOBS at a time, and waits for
 # all of them (each FUNC records its own exit status).
@@ -66,15 +73,16 @@ if ((${#tests[@]})); then
   start=$SECONDS
   mkdir -p "$BUILD_DIR/logs"
   test_one() {
-    local t=$1 rc=0
+    local t=${1%%=*} filter=() rc=0
+    [[ $1 == *=* ]] && filter=("--gtest_filter=${1#*=}")
     rm -f "$BUILD_DIR/logs/test_$t.rc"
-    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t") \
+    (source scripts/sanitizer_options.sh && "$BUILD_DIR/tests/$t" "${filter[@]}") \
       >"$BUILD_DIR/logs/test_$t.log" 2>&1 || rc=$?
     echo "$rc" >"$BUILD_DIR/logs/test_$t.rc"
   }
   run_all test_one "${tests[@]}"
   failed_tests=()
-  for t in "${tests[@]}"; do
+  for t in "${programs[@]}"; do
     rc=$(cat "$BUILD_DIR/logs/test_$t.rc" 2>/dev/null || echo 1)
     summary=$(grep -E '^\[  (PASSED|SKIPPED) +\] [0-9]+ tests?[.,]' "$BUILD_DIR/logs/test_$t.log" | tr -s ' ' | paste -sd ' ')
     if ((rc == 0)); then
@@ -89,7 +97,7 @@ if ((${#tests[@]})); then
     echo "fuzz: sanitized tests failed: ${failed_tests[*]}" >&2
     exit 1
   fi
-  echo "fuzz: sanitized tests ${tests[*]} passed in $((SECONDS - start)) s, ${jobs} at a time"
+  echo "fuzz: sanitized tests ${programs[*]} passed in $((SECONDS - start)) s, ${jobs} at a time"
 fi
 
 # Sanitizer reports end a fuzzer's run with a stack trace; leaks are checked after every input.

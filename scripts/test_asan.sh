@@ -9,11 +9,12 @@
 # By default it builds and runs the suites of grop_core, grop_pairs, grop_renderers and
 # grop_baselines: the parsers, geometry, evaluation, protocols, renderer and classical matchers.
 # Everything that links LibTorch (the learned methods, the `grop` binary and so every CLI test)
-# is left out by default (CI's clang stage, scripts/fuzz.sh, runs the CLI tests on a `grop` built
-# without LibTorch). SANITIZE_ALL=1 runs all 347 tests of the suite (-LE slow) instrumented:
-# on 2 idle cores the build took 910 s and the tests 972 s (December 17; no report), more than
-# CI's 30 minutes hold beside the normal build, so CI runs only the programs of scripts/fuzz.sh's
-# SANITIZED_TESTS (.ci/run).
+# is left out by default (CI's clang stage, scripts/fuzz.sh, runs the LibTorch programs and the
+# CLI tests on a `grop` without the LibTorch methods). SANITIZE_ALL=1 runs all 347 tests of the
+# suite (-LE slow) instrumented: on 2 idle cores the build took 910 s and the tests 972 s
+# (December 17; no report), more than CI's 30 minutes hold beside the normal build, so CI runs
+# the programs of tests/sanitizers/ci_tests.txt (.ci/run); this is the run that also sanitizes
+# what that list leaves out (grop train, the LibTorch methods through grop, five long cases).
 # BUILD_DIR overrides build-asan; CXX picks the compiler (default: the system's, as build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."

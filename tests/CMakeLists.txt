@@ -9,7 +9,7 @@ target_compile_definitions(grop_test_util PUBLIC
   GROP_SHARED_DIR="${GROP_SHARED_DIR}"
   GROP_BINARY="$<TARGET_FILE:grop>"
   GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  GROP_WITH_TORCH=$<BOOL:${GROP_WITH_TORCH}>)
+  GROP_WITH_TORCH=$<BOOL:${GROP_TORCH_METHODS}>)
 
 function(grop_add_test name)
   add_executable(${name} ${ARGN})
@@ -52,9 +52,13 @@ if(GROP_WITH_TORCH)
   grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc
                 baselines/rendered_views.cc)
   target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
-  grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
-  target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
-  add_dependencies(grop_train_cli_test grop)
+  grop_torch_cxx(grop_ours_test grop_learned_baselines_test grop_nets_test grop_xfeat_matching_test)
+  if(GROP_TORCH_METHODS)  # needs `grop train`
+    grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
+    target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
+    add_dependencies(grop_train_cli_test grop)
+    grop_torch_cxx(grop_train_cli_test)
+  endif()
 endif()
 
 grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
@@ -131,6 +135,7 @@ if(GROP_BUILD_BENCHMARKS)
                                                             benchmark::benchmark)
     add_executable(grop_nets_bench nets/nets_bench.cc)
     target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
+    grop_torch_cxx(grop_ours_bench grop_learned_bench grop_xfeat_matching_bench grop_nets_bench)
   endif()
   # Runner overhead per pair with `identity` (README, "Speed of the runner").
   add_executable(grop_runner_bench grop/runner_bench.cc)

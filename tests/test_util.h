@@ -65,12 +65,15 @@ bool ProcessExists(int pid);
 // ../shared/data, or empty when absent (tests then GTEST_SKIP with a message).
 std::filesystem::path SharedDataDir();
 
-// In a test of the `grop` program that runs a LibTorch method (ours, relpose, regress, xfeat-lg,
-// xfeat-dense) or `grop train`: skips it in a build without LibTorch (GROP_WITH_TORCH=OFF, the
-// clang sanitizer stage; CMakeLists.txt), whose `grop` has neither.
-#define GROP_SKIP_WITHOUT_TORCH()                                                         \
-  do {                                                                                    \
-    if (!GROP_WITH_TORCH) GTEST_SKIP() << "built without LibTorch (GROP_WITH_TORCH=OFF)"; \
+// In a test of the `grop` program or the method registry that runs a LibTorch method (ours,
+// relpose, regress, xfeat-lg, xfeat-dense) or `grop train`: skips it in a build whose `grop` and
+// registry have neither (GROP_WITH_TORCH=OFF or GROP_CLI_WITH_TORCH=OFF, as in the clang
+// sanitizer stage; CMakeLists.txt).
+#define GROP_SKIP_WITHOUT_TORCH()                                                    \
+  do {                                                                               \
+    if (!GROP_WITH_TORCH)                                                            \
+      GTEST_SKIP() << "grop and the method registry are built without the LibTorch " \
+                      "methods (GROP_WITH_TORCH or GROP_CLI_WITH_TORCH is OFF)";     \
   } while (0)
 
 // A valid pair list with n pairs over the given objects: random view rotations from `seed`,

@@ -59,6 +59,16 @@ inline float Coord(int i, int s) {
   return (2.0f * i + 1.0f) / s - 1.0f;
 }
 
+// GCC function multi-versioning: each function so marked is compiled for AVX-512, AVX2+FMA and
+// the baseline, the best chosen at load time. clang before 16 does not multiversion function
+// templates (its sanitizer build, scripts/fuzz.sh, compiles the baseline only).
+#if defined(__clang__) && __clang_major__ < 16
+#define GROP_MULTIVERSION
+#else
+#define GROP_MULTIVERSION \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default")))
+#endif
+
 // Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out. Compiled for
 // AVX-512, AVX2+FMA and the baseline, chosen at load time (GCC function multi-versioning), so the
 // binary stays portable.
@@ -75,9 +85,9 @@ inline float Coord(int i, int s) {
 // Per hypothesis the order of the floating-point additions depends only on the hypothesis, not on
 // the batch it is in or the thread count: results are bit-identical for any threading.
 template <int KD>
-__attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) void ScoreBatch(
-    const float* rs, int nb, int s, const float* __restrict__ u, const float* b1, const float* w2,
-    const float* b2, const float* query, float* __restrict__ accs, float* out) {
+GROP_MULTIVERSION void ScoreBatch(const float* rs, int nb, int s, const float* __restrict__ u,
+                                  const float* b1, const float* w2, const float* b2,
+                                  const float* query, float* __restrict__ accs, float* out) {
   constexpr int kd = KD, nv = KD / 16;
   const int planes = s * s, s3 = s * s * s;
   for (int b = 0; b < nb; ++b)
@@ -154,8 +164,8 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) void
 // u: the reference volume [S^3][KD]; query: the normalised query volume [S^3][KD]. The whole
 // volume is 32 KiB at the paper's sizes, so one hypothesis at a time stays in L1.
 template <int KD>
-__attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default"))) float RawScore(
-    const float* r, int s, const float* __restrict__ u, const float* __restrict__ query) {
+GROP_MULTIVERSION float RawScore(const float* r, int s, const float* __restrict__ u,
+                                 const float* __restrict__ query) {
   constexpr int kd = KD, nv = KD / 16;
   float total = 0;
   for (int d = 0; d < s; ++d) {

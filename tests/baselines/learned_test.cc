@@ -292,6 +292,7 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
 // weights trained with the 3D-aware backbone (encoder=ours). Through the registry it predicts what
 // relpose predicts with those weights, and plain RelPose weights (encoder=cnn) are refused.
 TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
+  GROP_SKIP_WITHOUT_TORCH();  // through the method registry
   testing::TempDir tmp;
   testing::TinySplit data(tmp / "data");
   const PairInput& in = data.first_val;
