@@ -48,10 +48,10 @@ target_link_libraries(grop_builtin_methods PUBLIC grop_method_registry grop_core
 if(GROP_TORCH_METHODS)
   target_link_libraries(grop_method_registry PUBLIC grop_ours grop_learned_baselines
     grop_xfeat_baselines)
-  target_compile_definitions(grop_method_registry PUBLIC GROP_WITH_TORCH=1)
+  target_compile_definitions(grop_method_registry PUBLIC GROP_TORCH_METHODS=1)
   grop_torch_cxx(grop_method_registry)
 else()
-  target_compile_definitions(grop_method_registry PUBLIC GROP_WITH_TORCH=0)
+  target_compile_definitions(grop_method_registry PUBLIC GROP_TORCH_METHODS=0)
 endif()
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
@@ -72,7 +72,7 @@ add_library(grop_cli STATIC
 target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_builtin_methods
                                       grop_renderers
                                       CLI11::CLI11)
-if(GROP_TORCH_METHODS)  # `grop train` (app.cc lists it when GROP_WITH_TORCH)
+if(GROP_TORCH_METHODS)  # `grop train` (app.cc lists it when GROP_TORCH_METHODS)
   # The one subcommand that includes LibTorch's headers, in an object library of its own for
   # grop_torch_cxx as above.
   add_library(grop_cli_train OBJECT cli/cmd_train.cc)

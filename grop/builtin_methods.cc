@@ -4,7 +4,7 @@
 #include "grop/error.h"
 #include "grop/exec_method.h"
 #include "grop/trivial_methods.h"
-#if GROP_WITH_TORCH
+#if GROP_TORCH_METHODS
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
 #include "baselines/xfeat_matching.h"
@@ -19,7 +19,7 @@ void RegisterBuiltinMethods(MethodRegistry& registry) {
   RegisterExecMethod(registry);      // exec: external-process plugins
   for (auto& [info, factory] : baselines::FeatureMatchingMethods())  // sparse, dense, inplane
     registry.Register(std::move(info), std::move(factory));
-#if GROP_WITH_TORCH  // grop/CMakeLists.txt: the methods below run on LibTorch
+#if GROP_TORCH_METHODS  // grop/CMakeLists.txt: the methods below run on LibTorch
   // The feature-matching baselines on pretrained networks (XFeat, LighterGlue; nets/).
   registry.Register(baselines::XFeatLgMethodInfo(),
                     [](const Options& o) -> std::unique_ptr<Method> {

@@ -9,7 +9,7 @@ target_compile_definitions(grop_test_util PUBLIC
   GROP_SHARED_DIR="${GROP_SHARED_DIR}"
   GROP_BINARY="$<TARGET_FILE:grop>"
   GROP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  GROP_WITH_TORCH=$<BOOL:${GROP_TORCH_METHODS}>)
+  GROP_TORCH_METHODS=$<BOOL:${GROP_TORCH_METHODS}>)
 
 function(grop_add_test name)
   add_executable(${name} ${ARGN})

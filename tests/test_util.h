@@ -71,7 +71,7 @@ std::filesystem::path SharedDataDir();
 // sanitizer stage; CMakeLists.txt).
 #define GROP_SKIP_WITHOUT_TORCH()                                                    \
   do {                                                                               \
-    if (!GROP_WITH_TORCH)                                                            \
+    if (!GROP_TORCH_METHODS)                                                         \
       GTEST_SKIP() << "grop and the method registry are built without the LibTorch " \
                       "methods (GROP_WITH_TORCH or GROP_CLI_WITH_TORCH is OFF)";     \
   } while (0)

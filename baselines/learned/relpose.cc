@@ -80,15 +80,12 @@ torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
         torch::cat({e_gt.unsqueeze(1), e_shared.unsqueeze(0).expand({b, -1, -1})}, 1);
     return RelPoseNll(net_->Scores(pair_e, rot_e));
   }
-  std::vector<Mat3> drawn;
+  std::vector<Mat3> gts, drawn;
+  for (int64_t i = 0; i < b; ++i) gts.push_back(learn::TensorToRotation(batch.R_gt[i]));
   drawn.reserve(b * own);
   for (int64_t i = 0; i < b; ++i) {
-    std::vector<Mat3> peers;
-    if (draw.peer_fraction > 0)
-      for (int64_t j = 0; j < b; ++j)
-        if (j != i) peers.push_back(learn::TensorToRotation(batch.R_gt[j]));
-    const std::vector<Mat3> r = learn::PairHypotheses(learn::TensorToRotation(batch.R_gt[i]),
-                                                      config_.train_queries, draw, rng, peers);
+    const std::vector<Mat3> r = learn::PairHypotheses(gts[i], config_.train_queries, draw, rng,
+                                                      learn::BatchPeers(gts, i, draw));
     drawn.insert(drawn.end(), r.begin(), r.end());
   }
   const torch::Tensor own_rots = learn::RotationsToTensor(drawn).view({b, own, 3, 3});

@@ -28,7 +28,7 @@ const Entry kCommands[] = {
     {AddEvalCommand},
     {AddReportCommand},
     {AddSweepCommand},
-#if GROP_WITH_TORCH  // grop/CMakeLists.txt: a build without LibTorch has no training
+#if GROP_TORCH_METHODS  // grop/CMakeLists.txt: a build without LibTorch has no training
     {AddTrainCommand},
 #endif
 };

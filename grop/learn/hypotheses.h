@@ -34,6 +34,10 @@ struct HypothesisDraw {
   int Count(int m, bool has_peers) const;
 };
 
+// The peers PairHypotheses draws near for pair i of a batch whose ground truths are `gts`: the
+// others, or none when peer_fraction is 0.
+std::vector<Mat3> BatchPeers(const std::vector<Mat3>& gts, size_t i, const HypothesisDraw& draw);
+
 // The drawn part of one pair's m training hypotheses, in this order and from rng: the ground truth
 // (or positive_samples rotations within positive_deg of it), round(near_fraction * (m - 1))
 // within near_deg of it, then round(peer_fraction * (m - 1)) each within near_deg of a random one

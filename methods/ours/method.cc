@@ -319,16 +319,14 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   std::vector<Mat3> hyps;
   hyps.reserve(b * m);
   std::vector<float> keep(b, 1.0f);
+  std::vector<Mat3> gts;
+  for (int64_t i = 0; i < b; ++i) gts.push_back(learn::TensorToRotation(batch.R_gt[i]));
   for (int64_t i = 0; i < b; ++i) {
-    const Mat3 gt = learn::TensorToRotation(batch.R_gt[i]);
+    const Mat3& gt = gts[i];
     if (DegFromRad(RotationAngle(gt)) >= train_.max_gt_deg) keep[i] = 0;
     Rng rng(train_.seed, "ours/train/" + std::to_string(batch.step) + "/" + batch.pair_ids[i]);
-    std::vector<Mat3> peers;
-    if (train_.peer_fraction > 0)
-      for (int64_t j = 0; j < b; ++j)
-        if (j != i) peers.push_back(learn::TensorToRotation(batch.R_gt[j]));
-    const std::vector<Mat3> h =
-        TrainingHypotheses(gt, static_cast<int>(m) - mined, train_, rng, peers);
+    const std::vector<Mat3> h = TrainingHypotheses(gt, static_cast<int>(m) - mined, train_, rng,
+                                                   learn::BatchPeers(gts, i, train_.Draw()));
     hyps.insert(hyps.end(), h.begin(), h.end());
     if (mined > 0) {
       // Scored on this step's volumes (training masks included) by the weights as they are now.

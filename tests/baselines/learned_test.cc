@@ -166,6 +166,16 @@ TEST(LearnedBaselines, RelPoseWithHardNegativesTrains) {
   ExpectLossFalls<RelPoseLearned>(c, b, 0.9);
   c.positive_samples = 4;
   ExpectLossFalls<RelPoseLearned>(c, b, 0.9);
+
+  // The shares reach the loss: the same weights on the same batch give another loss with the
+  // hard negatives than with uniform queries alone.
+  RelPoseConfig uniform = c;
+  uniform.near_fraction = uniform.peer_fraction = 0;
+  torch::manual_seed(0);
+  RelPoseLearned hard_model(c);
+  torch::manual_seed(0);
+  RelPoseLearned uniform_model(uniform);
+  EXPECT_NE(hard_model.Loss(b).item<double>(), uniform_model.Loss(b).item<double>());
 }
 
 TEST(LearnedBaselines, RelPoseStarOnTheOursBackboneTrains) {
