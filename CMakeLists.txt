@@ -97,13 +97,31 @@ endif()
 # takes the C++20 forms they meet in GROP's headers (defaulted comparisons) as extensions.
 # libstdc++ keeps one ABI across the two standards, so they link with the C++20 rest. GCC, the
 # default build, compiles every target as C++20.
-function(grop_torch_cxx)
+#
+# They also share one precompiled <torch/torch.h>: parsing it costs about 20 s a translation unit
+# (GCC -O2; 16 s under clang with the sanitizers), and some twenty of them include it, so from
+# scratch the builds spent minutes reading the same header. grop_torch_pch compiles it once
+# (cmake/torch_pch.cc is empty) with the flags every user of it has: LibTorch's, the global
+# warnings, and the standard set here; GCC's -Winvalid-pch (which CMake adds) with -Werror makes
+# a header that could not be used an error instead of a silent slow build.
+function(grop_torch_cxx_flags t)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 16)
-    foreach(t IN LISTS ARGN)
-      set_target_properties(${t} PROPERTIES CXX_STANDARD 17)
-      target_compile_options(${t} PRIVATE -Wno-c++20-extensions)
-    endforeach()
+    set_target_properties(${t} PROPERTIES CXX_STANDARD 17)
+    target_compile_options(${t} PRIVATE -Wno-c++20-extensions)
   endif()
+endfunction()
+if(GROP_WITH_TORCH)
+  add_library(grop_torch_pch OBJECT cmake/torch_pch.cc)
+  target_link_libraries(grop_torch_pch PRIVATE ${TORCH_LIBRARIES})
+  target_compile_options(grop_torch_pch PRIVATE -Wno-unused-parameter)
+  target_precompile_headers(grop_torch_pch PRIVATE <torch/torch.h>)
+  grop_torch_cxx_flags(grop_torch_pch)
+endif()
+function(grop_torch_cxx)
+  foreach(t IN LISTS ARGN)
+    grop_torch_cxx_flags(${t})
+    target_precompile_headers(${t} REUSE_FROM grop_torch_pch)
+  endforeach()
 endfunction()
 
 # The git revision is baked in at build time (not configure time) so `grop --version` never lies.

@@ -125,7 +125,7 @@ void CheckPair(const torch::Tensor& kpts, const torch::Tensor& desc, int64_t dim
 }  // namespace
 
 std::string LighterGlueDefaultPath() {
-  return std::string(GROP_SOURCE_DIR) + "/nets/weights/lighterglue_L3.onnx";
+  return std::string(GROP_SOURCE_DIR "/nets/weights/lighterglue_L3.onnx");
 }
 
 void LighterGlueOptions::Check() const {

@@ -79,7 +79,7 @@ void CheckValid(const torch::Tensor& valid, int64_t h, int64_t w) {
 }  // namespace
 
 std::string XFeatDefaultPath() {
-  return std::string(GROP_SOURCE_DIR) + "/nets/weights/xfeat.onnx";
+  return std::string(GROP_SOURCE_DIR "/nets/weights/xfeat.onnx");
 }
 
 XFeatImpl::XFeatImpl() {

@@ -52,7 +52,7 @@ std::vector<Mat3> RegressLearned::Predict(const learn::Batch& batch) {
 }
 
 std::string RegressDefaultWeightsPath() {
-  return std::string(GROP_SOURCE_DIR) + "/methods/weights/regress-grop-synth/weights.pt";
+  return std::string(GROP_SOURCE_DIR "/methods/weights/regress-grop-synth/weights.pt");
 }
 
 namespace {

@@ -122,11 +122,11 @@ std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {
 }
 
 std::string RelPoseDefaultWeightsPath() {
-  return std::string(GROP_SOURCE_DIR) + "/methods/weights/relpose-grop-synth/weights.pt";
+  return std::string(GROP_SOURCE_DIR "/methods/weights/relpose-grop-synth/weights.pt");
 }
 
 std::string RelPoseStarDefaultWeightsPath() {
-  return std::string(GROP_SOURCE_DIR) + "/methods/weights/relpose-star-grop-synth/weights.pt";
+  return std::string(GROP_SOURCE_DIR "/methods/weights/relpose-star-grop-synth/weights.pt");
 }
 
 namespace {

@@ -21,7 +21,7 @@ namespace grop::ours {
 namespace fs = std::filesystem;
 
 std::string DefaultWeightsPath() {
-  return std::string(GROP_SOURCE_DIR) + "/methods/weights/ours-grop-synth/weights.pt";
+  return std::string(GROP_SOURCE_DIR "/methods/weights/ours-grop-synth/weights.pt");
 }
 
 std::string VariantWeightsPath(const Options& o) {

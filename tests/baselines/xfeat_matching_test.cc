@@ -151,11 +151,11 @@ TEST_P(XFeatMethodTest, AWeightsFileOfAnotherNetworkIsRefusedNamingIt) {
   testing::TempDir dir;
   const fs::path cut = dir / "cut.onnx";
   {
-    std::ifstream in(std::string(GROP_SOURCE_DIR) + "/nets/weights/xfeat.onnx", std::ios::binary);
+    std::ifstream in(std::string(GROP_SOURCE_DIR "/nets/weights/xfeat.onnx"), std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), {});
     std::ofstream(cut, std::ios::binary) << bytes.substr(0, 1000);
   }
-  const std::string lg = std::string(GROP_SOURCE_DIR) + "/nets/weights/lighterglue_L3.onnx";
+  const std::string lg = std::string(GROP_SOURCE_DIR "/nets/weights/lighterglue_L3.onnx");
   for (const std::string& file : {cut.string(), lg}) {
     try {
       Make(GetParam(), {"xfeat_weights=" + file});

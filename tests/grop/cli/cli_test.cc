@@ -162,7 +162,7 @@ TEST(Cli, AListWrittenInPythonHashesAsGropHashesIt) {
   // examples/foreign_list.py computes the canonical hash with Python's json module alone.
   if (std::system("python3 --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "no python3";
   TempDir tmp;
-  const std::string script = std::string(GROP_SOURCE_DIR) + "/examples/foreign_list.py";
+  const std::string script = std::string(GROP_SOURCE_DIR "/examples/foreign_list.py");
   ASSERT_EQ(std::system(("python3 " + script + " " + tmp.path().string() + " --pairs 300").c_str()),
             0);
   const auto r = RunGrop(
