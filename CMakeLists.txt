@@ -91,6 +91,16 @@ if(GROP_WITH_TORCH AND GROP_CLI_WITH_TORCH)
 else()
   set(GROP_TORCH_METHODS OFF)
 endif()
+# The LibTorch module (grop/CMakeLists.txt) links GROP's static libraries into a shared object, so
+# with it everything compiles as position-independent code. -fno-semantic-interposition keeps
+# the code as fast as the executable's default (PIE): without it GCC may not inline or call
+# directly a global function another library could replace, which nothing here does.
+if(GROP_TORCH_METHODS)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
 # clang before 16 does not compile LibTorch's headers as C++20: it instantiates std::vector's
 # constexpr members for c10::IValue while that type is still incomplete. The targets whose
 # sources include them compile as C++17 there (grop_torch_cxx), which their code allows: clang
@@ -99,7 +109,7 @@ endif()
 # default build, compiles every target as C++20.
 #
 # They also share one precompiled <torch/torch.h>: parsing it costs about 20 s a translation unit
-# (GCC -O2; 16 s under clang with the sanitizers), and some twenty of them include it, so from
+# (GCC -O3; 16 s under clang with the sanitizers), and some twenty of them include it, so from
 # scratch the builds spent minutes reading the same header. grop_torch_pch compiles it once
 # (cmake/torch_pch.cc is empty) with the flags every user of it has: LibTorch's, the global
 # warnings, and the standard set here; GCC's -Winvalid-pch (which CMake adds) with -Werror makes
@@ -121,6 +131,14 @@ function(grop_torch_cxx)
   foreach(t IN LISTS ARGN)
     grop_torch_cxx_flags(${t})
     target_precompile_headers(${t} REUSE_FROM grop_torch_pch)
+    # With CMAKE_POSITION_INDEPENDENT_CODE (above) the header is compiled -fPIC; GCC refuses it
+    # to code compiled -fPIE (what programs get), so the programs that use it compile -fPIC too
+    # (they still link as PIE executables; the code differs only in how it may be relocated).
+    get_target_property(type ${t} TYPE)
+    if(type STREQUAL "EXECUTABLE" AND CMAKE_POSITION_INDEPENDENT_CODE)
+      set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+      target_compile_options(${t} PRIVATE -fPIC)
+    endif()
   endforeach()
 endfunction()
 

@@ -36,22 +36,28 @@ add_dependencies(grop_core grop_version_stamp)
 
 # Every built-in method, registered by name in one place (builtin_methods.cc). Modules that provide
 # methods (baselines/, methods/) are linked here, and each adds one line to builtin_methods.cc.
-# builtin_methods.cc includes the LibTorch methods' headers: it is an object library of its own so
-# that grop_torch_cxx (CMakeLists.txt) can compile it alone as C++17 where clang needs that.
-add_library(grop_method_registry OBJECT builtin_methods.cc)
-target_link_libraries(grop_method_registry PUBLIC grop_core grop_baselines)
+# The LibTorch methods are only named there (deferred, torch_module.h): their code is in the
+# module below, which `grop` opens when one of them is first asked for.
 add_library(grop_builtin_methods STATIC
+  builtin_methods.cc
   exec_method.cc
+  torch_module.cc
   trivial_methods.cc
 )
-target_link_libraries(grop_builtin_methods PUBLIC grop_method_registry grop_core grop_baselines)
+target_link_libraries(grop_builtin_methods PUBLIC grop_core grop_baselines PRIVATE ${CMAKE_DL_LIBS})
 if(GROP_TORCH_METHODS)
-  target_link_libraries(grop_method_registry PUBLIC grop_ours grop_learned_baselines
-    grop_xfeat_baselines)
-  target_compile_definitions(grop_method_registry PUBLIC GROP_TORCH_METHODS=1)
-  grop_torch_cxx(grop_method_registry)
+  target_compile_definitions(grop_builtin_methods PUBLIC GROP_TORCH_METHODS=1)
 else()
-  target_compile_definitions(grop_method_registry PUBLIC GROP_TORCH_METHODS=0)
+  target_compile_definitions(grop_builtin_methods PUBLIC GROP_TORCH_METHODS=0)
+endif()
+
+if(GROP_WITH_TORCH)
+  # The LibTorch methods' list (torch_methods.h), for the module and for the LibTorch test
+  # programs, which register them directly.
+  add_library(grop_torch_registry STATIC torch_methods.cc)
+  target_link_libraries(grop_torch_registry PUBLIC grop_core grop_ours grop_learned_baselines
+                                                   grop_xfeat_baselines)
+  grop_torch_cxx(grop_torch_registry)
 endif()
 
 # The command-line program: parsing is separate from the work (each cmd_*.cc parses, then calls the
@@ -72,16 +78,37 @@ add_library(grop_cli STATIC
 target_link_libraries(grop_cli PUBLIC grop_core grop_pairs grop_reports grop_builtin_methods
                                       grop_renderers
                                       CLI11::CLI11)
-if(GROP_TORCH_METHODS)  # `grop train` (app.cc lists it when GROP_TORCH_METHODS)
-  # The one subcommand that includes LibTorch's headers, in an object library of its own for
-  # grop_torch_cxx as above.
+
+add_executable(grop cli/main.cc)
+target_link_libraries(grop PRIVATE grop_cli)
+set_target_properties(grop PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                                      ${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_BINDIR})
+
+# The LibTorch module (torch_module.h): the LibTorch methods and `grop train`, opened by `grop`
+# on demand. The build tree lays it out as an install does, relative to `grop`
+# (bin/grop -> lib/grop/grop_torch_methods.so), so that one relative path finds it in both. It
+# carries its own copy of GROP's static libraries with hidden symbols (as plugins do: only the
+# entry point is exported), so they cannot clash with the program's. Building `grop` builds it.
+if(GROP_TORCH_METHODS)
+  set(GROP_TORCH_MODULE_DIR ${CMAKE_INSTALL_LIBDIR}/grop)
+  file(RELATIVE_PATH GROP_TORCH_MODULE_RELATIVE_PATH ${CMAKE_INSTALL_FULL_BINDIR}
+       ${CMAKE_INSTALL_FULL_LIBDIR}/grop/grop_torch_methods.so)
+  set_source_files_properties(torch_module.cc PROPERTIES COMPILE_DEFINITIONS
+    "GROP_TORCH_MODULE_RELATIVE_PATH=\"${GROP_TORCH_MODULE_RELATIVE_PATH}\"")
+  # `grop train`, the one subcommand that includes LibTorch's headers.
   add_library(grop_cli_train OBJECT cli/cmd_train.cc)
   target_link_libraries(grop_cli_train PUBLIC grop_core grop_pairs grop_reports grop_ours
                                               grop_learned_baselines CLI11::CLI11)
   grop_torch_cxx(grop_cli_train)
-  target_link_libraries(grop_cli PUBLIC grop_cli_train)
+  add_library(grop_torch_methods MODULE torch_module_entry.cc)
+  target_link_libraries(grop_torch_methods PRIVATE grop_torch_registry grop_cli_train)
+  grop_torch_cxx(grop_torch_methods)
+  set_target_properties(grop_torch_methods PROPERTIES
+    PREFIX ""
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${GROP_TORCH_MODULE_DIR})
+  target_link_options(grop_torch_methods PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  add_dependencies(grop grop_torch_methods)
+  install(TARGETS grop_torch_methods LIBRARY DESTINATION ${GROP_TORCH_MODULE_DIR})
 endif()
-
-add_executable(grop cli/main.cc)
-target_link_libraries(grop PRIVATE grop_cli)
-set_target_properties(grop PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

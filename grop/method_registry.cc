@@ -1,5 +1,6 @@
 #include "grop/method_registry.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -9,6 +10,32 @@
 namespace grop {
 
 void MethodRegistry::Register(MethodInfo info, MethodFactory factory) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const Deferred& d : deferred_)
+    for (const std::string& n : d.names)
+      if (n == info.name)
+        throw std::invalid_argument("registering method '" + info.name +
+                                    "': a method of that name is already registered (deferred)");
+  Add(std::move(info), std::move(factory), source_, source_sha256_);
+}
+
+void MethodRegistry::RegisterDeferred(std::vector<std::string> names, DeferredLoad load) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!load) throw std::invalid_argument("registering deferred methods: no loader");
+  for (const std::string& n : names) {
+    if (n.empty()) throw std::invalid_argument("registering deferred methods: empty name");
+    bool taken = entries_.count(n) != 0;
+    for (const Deferred& d : deferred_)
+      for (const std::string& m : d.names) taken |= m == n;
+    if (taken)
+      throw std::invalid_argument("registering method '" + n +
+                                  "': a method of that name is already registered");
+  }
+  deferred_.push_back({std::move(names), std::move(load), source_, source_sha256_, false});
+}
+
+void MethodRegistry::Add(MethodInfo info, MethodFactory factory, const std::string& source,
+                         const std::string& source_sha256) const {
   auto bad = [&](const std::string& what) {
     throw std::invalid_argument("registering method '" + info.name + "': " + what);
   };
@@ -34,35 +61,85 @@ void MethodRegistry::Register(MethodInfo info, MethodFactory factory) {
   MethodEntry e;
   e.info = std::move(info);
   e.factory = std::move(factory);
-  e.source = source_;
-  e.source_sha256 = source_sha256_;
+  e.source = source;
+  e.source_sha256 = source_sha256;
   const std::string name = e.info.name;
   entries_.emplace(name, std::move(e));
 }
 
+namespace {
+
+// Runs one deferred load and checks that it provided exactly the names it was registered with.
+std::vector<std::pair<MethodInfo, MethodFactory>> RunLoad(
+    const std::vector<std::string>& names, const MethodRegistry::DeferredLoad& load) {
+  auto methods = load();
+  std::set<std::string> want(names.begin(), names.end()), got;
+  for (const auto& [info, factory] : methods) got.insert(info.name);
+  if (got != want || methods.size() != names.size()) {
+    std::string w, g;
+    for (const auto& n : want) w += (w.empty() ? "" : ", ") + n;
+    for (const auto& [info, factory] : methods) g += (g.empty() ? "" : ", ") + info.name;
+    throw std::runtime_error("deferred methods: expected " + w + ", the loader provided " +
+                             (g.empty() ? "none" : g));
+  }
+  return methods;
+}
+
+}  // namespace
+
+const MethodEntry* MethodRegistry::Find(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (const auto it = entries_.find(name); it != entries_.end()) return &it->second;
+  for (Deferred& d : deferred_) {
+    if (d.loaded || std::find(d.names.begin(), d.names.end(), name) == d.names.end()) continue;
+    for (auto& [info, factory] : RunLoad(d.names, d.load))
+      Add(std::move(info), std::move(factory), d.source, d.source_sha256);
+    d.loaded = true;
+    return &entries_.at(name);
+  }
+  return nullptr;
+}
+
+void MethodRegistry::LoadAll() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (Deferred& d : deferred_) {
+    if (d.loaded) continue;
+    for (auto& [info, factory] : RunLoad(d.names, d.load))
+      Add(std::move(info), std::move(factory), d.source, d.source_sha256);
+    d.loaded = true;
+  }
+}
+
 bool MethodRegistry::Has(const std::string& name) const {
-  return entries_.count(name) != 0;
+  std::lock_guard<std::mutex> lock(mu_);
+  if (entries_.count(name)) return true;
+  for (const Deferred& d : deferred_)
+    if (std::find(d.names.begin(), d.names.end(), name) != d.names.end()) return true;
+  return false;
 }
 
 const MethodEntry& MethodRegistry::Get(const std::string& name) const {
-  const auto it = entries_.find(name);
-  if (it != entries_.end()) return it->second;
+  if (const MethodEntry* e = Find(name)) return *e;
   std::string known;
-  for (const auto& [n, e] : entries_) known += (known.empty() ? "" : ", ") + n;
+  for (const std::string& n : Names()) known += (known.empty() ? "" : ", ") + n;
   throw UsageError("unknown method '" + name + "' (known: " + (known.empty() ? "none" : known) +
                    ")");
 }
 
 std::vector<const MethodEntry*> MethodRegistry::Entries() const {
+  LoadAll();
+  std::lock_guard<std::mutex> lock(mu_);
   std::vector<const MethodEntry*> out;
   for (const auto& [n, e] : entries_) out.push_back(&e);
   return out;
 }
 
 std::vector<std::string> MethodRegistry::Names() const {
-  std::vector<std::string> out;
-  for (const auto& [n, e] : entries_) out.push_back(n);
-  return out;
+  std::lock_guard<std::mutex> lock(mu_);
+  std::set<std::string> names;
+  for (const auto& [n, e] : entries_) names.insert(n);
+  for (const Deferred& d : deferred_) names.insert(d.names.begin(), d.names.end());
+  return {names.begin(), names.end()};
 }
 
 Options MethodRegistry::MakeOptions(const std::string& name, const std::vector<std::string>& sets,

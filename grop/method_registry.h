@@ -9,11 +9,20 @@
 // A module that provides methods exposes `void Register<Module>Methods(MethodRegistry&)`, which
 // calls Register once per method; builtin_methods.cc calls it. Registration is not thread-safe
 // (it happens before a run starts); lookups and Create are const and may run concurrently.
+//
+// Deferred methods: RegisterDeferred names methods whose code is loaded only when one of them is
+// first looked up (grop's LibTorch methods live in a module that `grop` opens on demand, so that
+// the commands that do not need them do not pay the second it takes to load LibTorch:
+// torch_module.h). Has and Names know the names without loading; Get, Info, MakeOptions, Create
+// and Entries load what they need, once, under a lock.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grop/method.h"
@@ -33,6 +42,12 @@ class MethodRegistry {
   // option specs that are invalid (duplicate names, a default of the wrong type or out of range,
   // a crop_size_option that names no integer option).
   void Register(MethodInfo info, MethodFactory factory);
+
+  // The methods `load` provides, by name, without loading them. `load` runs at the first lookup
+  // of one of `names` (or Entries()) and must return exactly those methods; its exceptions pass
+  // through to that lookup (and again at the next, which retries). The checks of Register apply.
+  using DeferredLoad = std::function<std::vector<std::pair<MethodInfo, MethodFactory>>()>;
+  void RegisterDeferred(std::vector<std::string> names, DeferredLoad load);
 
   bool Has(const std::string& name) const;
   // Throws UsageError "unknown method 'x' (known: a, b, c)" for a name not registered.
@@ -56,7 +71,23 @@ class MethodRegistry {
   void SetSource(std::string source, std::string sha256);
 
  private:
-  std::map<std::string, MethodEntry> entries_;
+  struct Deferred {
+    std::vector<std::string> names;
+    DeferredLoad load;
+    std::string source, source_sha256;  // SetSource's, when registered
+    bool loaded = false;
+  };
+  // Register's checks, then the entry; mu_ held.
+  void Add(MethodInfo info, MethodFactory factory, const std::string& source,
+           const std::string& source_sha256) const;
+  const MethodEntry* Find(const std::string& name) const;  // loads a deferred name's methods
+  void LoadAll() const;
+
+  // mutable: a lookup may load deferred methods. mu_ guards both (std::map nodes stay put, so
+  // the references handed out stay valid while others are added).
+  mutable std::mutex mu_;
+  mutable std::map<std::string, MethodEntry> entries_;
+  mutable std::vector<Deferred> deferred_;
   std::string source_ = "builtin", source_sha256_;
 };
 

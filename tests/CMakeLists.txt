@@ -46,7 +46,7 @@ if(GROP_WITH_TORCH)
   target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
   grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
   target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines
-                        grop_builtin_methods grop_pairs)
+                        grop_torch_registry grop_builtin_methods grop_pairs)
   grop_add_test(grop_nets_test nets/xfeat_test.cc nets/lighterglue_test.cc)
   target_link_libraries(grop_nets_test PRIVATE grop_nets)
   grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc

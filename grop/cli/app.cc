@@ -5,6 +5,7 @@
 #include "grop/allocator.h"
 #include "grop/cli/commands.h"
 #include "grop/error.h"
+#include "grop/torch_module.h"
 #include "grop/version.h"
 
 namespace grop::cli {
@@ -28,9 +29,6 @@ const Entry kCommands[] = {
     {AddEvalCommand},
     {AddReportCommand},
     {AddSweepCommand},
-#if GROP_TORCH_METHODS  // grop/CMakeLists.txt: a build without LibTorch has no training
-    {AddTrainCommand},
-#endif
 };
 // clang-format on
 
@@ -74,6 +72,22 @@ int Main(int argc, const char* const* argv) {
 
   std::vector<Command> commands;
   for (const Entry& e : kCommands) commands.push_back(e.add(app));
+#if GROP_TORCH_METHODS  // grop/CMakeLists.txt: a build without LibTorch has no training
+  // `grop train` lives in the LibTorch module, loaded only when it is the subcommand given;
+  // otherwise a stand-in with its summary lists it in --help (it is never run: "train" as the
+  // first word takes the branch above it).
+  if (argc > 1 && std::string(argv[1]) == "train") {
+    try {
+      commands.emplace_back();
+      LoadTorchModule().add_train_command(app, commands.back());
+    } catch (const std::exception& e) {
+      std::cerr << "grop: error: " << e.what() << "\n";
+      return 1;
+    }
+  } else {
+    app.add_subcommand("train", kTrainSummary)->allow_extras();
+  }
+#endif
 
   if (const std::string unknown = UnknownSubcommand(app, argc, argv); !unknown.empty()) {
     std::cerr << "grop: error: " << unknown << "\n";

@@ -308,10 +308,7 @@ int RunTrain(TrainArgs a) {
 
 Command AddTrainCommand(CLI::App& app) {
   auto a = std::make_shared<TrainArgs>();
-  CLI::App* sub = app.add_subcommand(
-      "train",
-      "Train a learned method on a training pair list (grop make-pairs --split train); the "
-      "checkpoint is chosen on held-out training objects");
+  CLI::App* sub = app.add_subcommand("train", kTrainSummary);
   sub->add_option("--method", a->method, "Method to train")
       ->check(CLI::IsMember({"ours", "relpose", "regress"}));
   sub->add_option("--pairs", a->pairs, "Training pair list")->required()->check(CLI::ExistingFile);

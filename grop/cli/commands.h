@@ -23,7 +23,12 @@ struct Command {
 Command AddEvalCommand(CLI::App& app);
 Command AddPairsCommand(CLI::App& app);
 Command AddMakePairsCommand(CLI::App& app);
+// `grop train` is in the LibTorch module (grop/torch_module.h): app.cc loads it only when the
+// subcommand given is `train`, and lists this summary for it otherwise.
 Command AddTrainCommand(CLI::App& app);
+inline constexpr const char* kTrainSummary =
+    "Train a learned method on a training pair list (grop make-pairs --split train); the "
+    "checkpoint is chosen on held-out training objects";
 Command AddReportCommand(CLI::App& app);
 Command AddSweepCommand(CLI::App& app);
 Command AddRunCommand(CLI::App& app);

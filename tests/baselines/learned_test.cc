@@ -6,13 +6,14 @@
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
-#include "grop/builtin_methods.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/data.h"
 #include "grop/learn/tensor.h"
 #include "grop/method_registry.h"
 #include "grop/random.h"
+#include "grop/torch_methods.h"
+#include "grop/torch_module.h"
 #include "grop/view_loader.h"
 #include "methods/ours_test_util.h"
 #include "test_util.h"
@@ -302,7 +303,6 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
 // weights trained with the 3D-aware backbone (encoder=ours). Through the registry it predicts what
 // relpose predicts with those weights, and plain RelPose weights (encoder=cnn) are refused.
 TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
-  GROP_SKIP_WITHOUT_TORCH();  // through the method registry
   testing::TempDir tmp;
   testing::TinySplit data(tmp / "data");
   const PairInput& in = data.first_val;
@@ -312,7 +312,7 @@ TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
   learn::Train(plain, data.train, data.val, testing::TinySplit::Options(2, 1, tmp / "relpose"));
 
   MethodRegistry registry;
-  RegisterBuiltinMethods(registry);
+  RegisterTorchMethods(registry);
   const std::string star_weights = (tmp / "relpose-star" / "weights.pt").string();
   const Options ours = registry.MakeOptions(
       "ours", {"head=energy", "weights=" + star_weights, "threads=1"}, nullptr);
@@ -350,3 +350,11 @@ TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
 
 }  // namespace
 }  // namespace grop::baselines
+
+// `grop` knows the LibTorch methods by name before it loads their module (torch_module.h): the
+// list it registers as deferred is exactly the methods the module provides, in the same order.
+TEST(TorchModule, TheDeferredNamesAreTheLibTorchMethods) {
+  std::vector<std::string> provided;
+  for (const auto& [info, factory] : grop::TorchMethods()) provided.push_back(info.name);
+  EXPECT_EQ(provided, grop::TorchMethodNames());
+}

@@ -233,28 +233,53 @@ TEST_F(RunCli, SigtermWhileWeightsLoadStopsBeforeAnyPair) {
   EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "complete");
 }
 
-// SIGTERM while the program itself starts: `grop run` runs itself again (main.cc, for
-// OMP_WAIT_POLICY) and loads LibTorch's libraries a second time before any handler exists. The
-// signals are blocked until the command's guard is up, so this one waits and stops the run
-// cleanly (before: the default action, exit 143).
-TEST_F(RunCli, SigtermWhileTheProgramStartsStopsCleanly) {
-  if (std::getenv("OMP_WAIT_POLICY"))
-    GTEST_SKIP() << "OMP_WAIT_POLICY is set: grop does not run itself again";
-  const int pid = SpawnGrop(Run("r.csv", {"--method", "identity"}), tmp / "o.txt", tmp / "e.txt");
-  // The second start: its initial environment (what /proc shows) has the variable main set.
-  const auto second_start = [&] {
-    std::ifstream f("/proc/" + std::to_string(pid) + "/environ", std::ios::binary);
-    const std::string env((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-    return env.find("OMP_WAIT_POLICY=PASSIVE") != std::string::npos;
+// SIGTERM while the LibTorch module loads: `grop run` of a learned method opens the module (and
+// LibTorch with it, about a second; grop/torch_module.h) after main has blocked the signals, so
+// this one waits until the command's guard is up and stops the run cleanly instead of killing it
+// (the default action, exit 143).
+TEST_F(RunCli, SigtermWhileLibTorchLoadsStopsCleanly) {
+  GROP_SKIP_WITHOUT_TORCH();
+  const int pid = SpawnGrop(Run("r.csv", {"--method", "regress", "--limit", "4"}), tmp / "o.txt",
+                            tmp / "e.txt");
+  const auto loading = [&] {
+    std::ifstream f("/proc/" + std::to_string(pid) + "/maps");
+    const std::string maps((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    return maps.find("grop_torch_methods.so") != std::string::npos;
   };
   const auto deadline = std::chrono::steady_clock::now() + 30s;
-  while (!second_start() && std::chrono::steady_clock::now() < deadline)
+  while (!loading() && std::chrono::steady_clock::now() < deadline &&
+         !std::filesystem::exists(tmp / "r.json"))
     std::this_thread::sleep_for(100us);
-  ASSERT_TRUE(second_start()) << "the second start was never seen";
+  ASSERT_TRUE(loading()) << "the module was never seen loading";
   ::kill(pid, SIGTERM);
   EXPECT_EQ(WaitForAtMost(pid, 30), 130) << ReadFile(tmp / "e.txt");
-  EXPECT_LT(ReadResults(tmp / "r.csv").rows.size(), static_cast<size_t>(kPairs));
+  EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 0u);
   EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
+}
+
+// `grop` opens the LibTorch module only for the methods that need it: with GROP_TORCH_MODULE
+// pointing nowhere, a classical method runs and `grop --help` still lists `grop train`, while a
+// learned method, `grop train` and `grop methods` stop with one line naming the path.
+TEST_F(RunCli, OnlyTheLearnedMethodsLoadTheLibTorchModule) {
+  GROP_SKIP_WITHOUT_TORCH();
+  const std::string missing = (tmp / "no-such-module.so").string();
+  ::setenv("GROP_TORCH_MODULE", missing.c_str(), 1);
+  auto r = RunGrop(Run("r.csv", {"--method", "identity", "--limit", "2"}));
+  const auto help = RunGrop({"--help"});
+  const auto ours = RunGrop(Run("o.csv", {"--method", "ours", "--limit", "2"}));
+  const auto train = RunGrop({"train", "--help"});
+  const auto methods = RunGrop({"methods"});
+  ::unsetenv("GROP_TORCH_MODULE");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 2u);
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("train"), std::string::npos) << help.out;
+  for (const auto* c : {&ours, &train, &methods}) {
+    EXPECT_EQ(c->exit_code, 1) << c->err;
+    EXPECT_NE(c->err.find(missing + ": no such file"), std::string::npos) << c->err;
+    EXPECT_EQ(std::count(c->err.begin(), c->err.end(), '\n'), 1) << c->err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(tmp / "o.csv"));
 }
 
 // `grop sweep` stops as `grop run` does: SIGTERM in the middle of its first job keeps that job's
