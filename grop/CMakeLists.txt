@@ -101,14 +101,19 @@ if(GROP_TORCH_METHODS)
                                               grop_learned_baselines CLI11::CLI11)
   grop_torch_cxx(grop_cli_train)
   add_library(grop_torch_methods MODULE torch_module_entry.cc)
+  # (Its one source includes no LibTorch header: no grop_torch_cxx, whose precompiled header
+  # clang would refuse for its hidden visibility.)
   target_link_libraries(grop_torch_methods PRIVATE grop_torch_registry grop_cli_train)
-  grop_torch_cxx(grop_torch_methods)
   set_target_properties(grop_torch_methods PROPERTIES
     PREFIX ""
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${GROP_TORCH_MODULE_DIR})
-  target_link_options(grop_torch_methods PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
+  target_link_options(grop_torch_methods PRIVATE -Wl,--exclude-libs,ALL)
+  if(GROP_SANITIZE STREQUAL "")
+    # Under the sanitizers the module leaves their runtime's symbols to the program that loads it.
+    target_link_options(grop_torch_methods PRIVATE -Wl,--no-undefined)
+  endif()
   add_dependencies(grop grop_torch_methods)
   install(TARGETS grop_torch_methods LIBRARY DESTINATION ${GROP_TORCH_MODULE_DIR})
 endif()

@@ -9,6 +9,20 @@
 
 namespace grop {
 
+MethodRegistry::MethodRegistry(MethodRegistry&& other) {
+  *this = std::move(other);
+}
+
+MethodRegistry& MethodRegistry::operator=(MethodRegistry&& other) {
+  if (this == &other) return *this;
+  std::scoped_lock lock(mu_, other.mu_);
+  entries_ = std::move(other.entries_);
+  deferred_ = std::move(other.deferred_);
+  source_ = std::move(other.source_);
+  source_sha256_ = std::move(other.source_sha256_);
+  return *this;
+}
+
 void MethodRegistry::Register(MethodInfo info, MethodFactory factory) {
   std::lock_guard<std::mutex> lock(mu_);
   for (const Deferred& d : deferred_)

@@ -38,6 +38,11 @@ struct MethodEntry {
 
 class MethodRegistry {
  public:
+  MethodRegistry() = default;
+  // Movable (not while another thread uses the source); not copyable: factories may own state.
+  MethodRegistry(MethodRegistry&& other);
+  MethodRegistry& operator=(MethodRegistry&& other);
+
   // Throws std::invalid_argument for an empty name, a missing factory, a name registered twice, or
   // option specs that are invalid (duplicate names, a default of the wrong type or out of range,
   // a crop_size_option that names no integer option).

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
@@ -11,6 +12,28 @@
 // The module's path relative to the directory of `grop`, from grop/CMakeLists.txt.
 #ifndef GROP_TORCH_MODULE_RELATIVE_PATH
 #define GROP_TORCH_MODULE_RELATIVE_PATH "../lib/grop/grop_torch_methods.so"
+#endif
+
+// Under AddressSanitizer: LeakSanitizer's end-of-process check crashes ("Tracer caught signal
+// 11") in a process that opened LibTorch with dlopen and ran a model (reproducible with clang 14
+// and Debian's LibTorch 1.13: `grop run --method regress`, one thread; the same run with LibTorch
+// preloaded, or a program linked with it, is checked cleanly). So a process that loaded the
+// module skips that one check: ASan's and UBSan's checks stay on, and the LibTorch test programs,
+// linked with it, still check for leaks. LeakSanitizer asks this weak hook at exit.
+#if defined(__SANITIZE_ADDRESS__)
+#define GROP_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GROP_ASAN 1
+#endif
+#endif
+#ifdef GROP_ASAN
+namespace {
+std::atomic<bool> torch_module_loaded{false};
+}
+extern "C" int __lsan_is_turned_off() {
+  return torch_module_loaded.load() ? 1 : 0;
+}
 #endif
 
 namespace grop {
@@ -57,6 +80,9 @@ const TorchModuleApi& LoadTorchModule() {
     throw std::runtime_error(where + "from another build (" + theirs + "; this program is " +
                              VersionLine() + "): rebuild, or reinstall both");
   api = a;
+#ifdef GROP_ASAN
+  torch_module_loaded = true;
+#endif
   return *api;
 }
 

@@ -16,11 +16,10 @@
 # program with --gtest_filter=FILTER (CI's list, tests/sanitizers/ci_tests.txt, leaves out a few
 # long scenarios that way). The build includes the LibTorch methods' libraries and test programs
 # (ours, relpose, regress, the XFeat networks and matchers): clang 14 compiles the targets that
-# include LibTorch's headers as C++17 (grop_torch_cxx in CMakeLists.txt). Its `grop` program and
-# method registry leave them and `grop train` out (-DGROP_CLI_WITH_TORCH=OFF): loading LibTorch
-# costs seconds a start under ASan, and the command-line tests start `grop` hundreds of times
-# (2 to 4 times as long with it). So the command-line tests skip the cases of those methods, and
-# grop_train_cli_test is not built here; scripts/test_asan.sh (GCC) runs them sanitized.
+# include LibTorch's headers as C++17 (grop_torch_cxx in CMakeLists.txt). Its `grop` has them as
+# every build does, in the LibTorch module it opens only for them (grop/torch_module.h), so the
+# command-line tests' many starts of `grop` do not load LibTorch (seconds each under ASan) and
+# their cases of the learned methods run sanitized, the module's loading included.
 #
 # The fuzzers run FUZZ_JOBS at a time (default: the cores), each for the full SECONDS. New inputs
 # that reach new code go to build-fuzz/corpus/<name>/ (kept between runs, never into the
@@ -44,7 +43,7 @@ for t in "${tests[@]}"; do programs+=("${t%%=*}"); done
 # traces with file and line at a fraction of full debug info's compile time.
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_CXX_COMPILER="${FUZZ_CXX:-clang++-14}" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-  -DGROP_FUZZ=ON -DGROP_WITH_TORCH=ON -DGROP_CLI_WITH_TORCH=OFF -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF \
+  -DGROP_FUZZ=ON -DGROP_WITH_TORCH=ON -DGROP_CLI_WITH_TORCH=ON -DGROP_BUILD_TESTS=ON -DGROP_BUILD_BENCHMARKS=OFF \
   -DGROP_WERROR=ON >/dev/null
 start=$SECONDS
 cmake --build "$BUILD_DIR" -j "$(nproc)" --target "${targets[@]}" "${programs[@]}"

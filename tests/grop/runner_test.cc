@@ -12,6 +12,7 @@
 #include "grop/files.h"
 #include "grop/progress.h"
 #include "grop/results.h"
+#include "grop/trivial_methods.h"
 #include "run_fixture.h"
 #include "test_util.h"
 
@@ -81,6 +82,61 @@ TEST(Registry, RefusesDuplicatesAndInvalidDeclarations) {
   bad_crop.name = "y";
   bad_crop.crop_size_option = "side";
   EXPECT_THROW(r.Register(bad_crop, f), std::invalid_argument);
+}
+
+// Deferred methods (how grop names its LibTorch methods before loading their module): known by
+// name without loading; the first lookup that needs one loads the group once; a loader that
+// returns other names, or fails, is an error at that lookup, and the next lookup retries.
+struct Still : Method {  // R = I
+  Prediction Predict(const PairInput&) override { return {}; }
+};
+
+TEST(Registry, DeferredMethodsLoadOnceOnFirstUse) {
+  MethodRegistry r;
+  RegisterTrivialMethods(r);  // identity, random
+  int loads = 0;
+  bool fail = true;
+  auto make = [](const std::string& name) {
+    MethodInfo info;
+    info.name = name;
+    info.options = {OptionSpec::Int("n", 1, "count", 1, 10)};
+    return std::pair<MethodInfo, MethodFactory>(
+        info, [](const Options&) -> std::unique_ptr<Method> { return std::make_unique<Still>(); });
+  };
+  r.RegisterDeferred({"late-a", "late-b"}, [&] {
+    ++loads;
+    if (fail) throw std::runtime_error("module missing");
+    return std::vector<std::pair<MethodInfo, MethodFactory>>{make("late-a"), make("late-b")};
+  });
+  EXPECT_TRUE(r.Has("late-a"));
+  const auto names = r.Names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "late-b"), names.end());
+  EXPECT_NE(ErrorOf([&] { r.Get("nope"); }).find("late-a"), std::string::npos);
+  r.Get("identity");
+  EXPECT_EQ(loads, 0);  // none of that needed the methods themselves
+  EXPECT_EQ(ErrorOf([&] { r.Info("late-b"); }), "module missing");
+  fail = false;
+  EXPECT_EQ(r.MakeOptions("late-b", {"n=3"}, nullptr).Int("n"), 3);
+  EXPECT_EQ(loads, 2);
+  EXPECT_NE(r.Create("late-a", r.MakeOptions("late-a", {}, nullptr)), nullptr);
+  r.Entries();
+  EXPECT_EQ(loads, 2);  // loaded once, then kept
+  // Names already taken, and a loader that does not provide what it promised.
+  auto f = [](const Options&) -> std::unique_ptr<Method> { return nullptr; };
+  EXPECT_THROW(
+      r.RegisterDeferred({"identity"},
+                         [] { return std::vector<std::pair<MethodInfo, MethodFactory>>{}; }),
+      std::invalid_argument);
+  MethodRegistry other;
+  other.RegisterDeferred({"late-c"}, [&] {
+    return std::vector<std::pair<MethodInfo, MethodFactory>>{make("late-d")};
+  });
+  MethodInfo taken;
+  taken.name = "late-c";
+  EXPECT_THROW(other.Register(taken, f), std::invalid_argument);
+  EXPECT_NE(
+      ErrorOf([&] { other.Get("late-c"); }).find("expected late-c, the loader provided late-d"),
+      std::string::npos);
 }
 
 TEST(Shard, ParsesAndSelectsDeterministically) {
