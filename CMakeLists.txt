@@ -79,11 +79,11 @@ if(GROP_WITH_TORCH)
   find_package(Torch REQUIRED)
 endif()
 # OFF keeps the LibTorch methods and `grop train` out of the `grop` program and the method
-# registry (grop_builtin_methods) while their libraries and test programs are still built. The
-# sanitizer stage (scripts/fuzz.sh) does: every start of a program linked with LibTorch loads it,
-# which under ASan costs seconds, and the command-line tests start `grop` hundreds of times (with
-# LibTorch in it they took 2 to 4 times as long). GROP_TORCH_METHODS is the effective setting, also
-# a compile definition (0 or 1) of the registry and the test utilities (builtin_methods.cc, app.cc,
+# registry (grop_builtin_methods), and builds no LibTorch module (grop/torch_module.h), while
+# their libraries and test programs are still built; their command-line cases then skip. (The
+# sanitizer stage used it before `grop` opened LibTorch on demand: linked with it, every start
+# under ASan took seconds.) GROP_TORCH_METHODS is the effective setting, also a compile
+# definition (0 or 1) of the registry and the test utilities (builtin_methods.cc, app.cc,
 # tests/test_util.h).
 option(GROP_CLI_WITH_TORCH "Register the LibTorch methods and grop train in grop" ON)
 if(GROP_WITH_TORCH AND GROP_CLI_WITH_TORCH)
