@@ -25,11 +25,9 @@ MethodRegistry& MethodRegistry::operator=(MethodRegistry&& other) {
 
 void MethodRegistry::Register(MethodInfo info, MethodFactory factory) {
   std::lock_guard<std::mutex> lock(mu_);
-  for (const Deferred& d : deferred_)
-    for (const std::string& n : d.names)
-      if (n == info.name)
-        throw std::invalid_argument("registering method '" + info.name +
-                                    "': a method of that name is already registered (deferred)");
+  if (DeferredLocked(info.name))
+    throw std::invalid_argument("registering method '" + info.name +
+                                "': a method of that name is already registered (deferred)");
   Add(std::move(info), std::move(factory), source_, source_sha256_);
 }
 
@@ -38,10 +36,7 @@ void MethodRegistry::RegisterDeferred(std::vector<std::string> names, DeferredLo
   if (!load) throw std::invalid_argument("registering deferred methods: no loader");
   for (const std::string& n : names) {
     if (n.empty()) throw std::invalid_argument("registering deferred methods: empty name");
-    bool taken = entries_.count(n) != 0;
-    for (const Deferred& d : deferred_)
-      for (const std::string& m : d.names) taken |= m == n;
-    if (taken)
+    if (entries_.count(n) || DeferredLocked(n))
       throw std::invalid_argument("registering method '" + n +
                                   "': a method of that name is already registered");
   }
@@ -101,35 +96,34 @@ std::vector<std::pair<MethodInfo, MethodFactory>> RunLoad(
 
 }  // namespace
 
+MethodRegistry::Deferred* MethodRegistry::DeferredLocked(const std::string& name) const {
+  for (Deferred& d : deferred_)
+    if (std::find(d.names.begin(), d.names.end(), name) != d.names.end()) return &d;
+  return nullptr;
+}
+
+void MethodRegistry::LoadLocked(Deferred& d) const {
+  if (d.loaded) return;
+  for (auto& [info, factory] : RunLoad(d.names, d.load))
+    Add(std::move(info), std::move(factory), d.source, d.source_sha256);
+  d.loaded = true;
+}
+
 const MethodEntry* MethodRegistry::Find(const std::string& name) const {
   std::lock_guard<std::mutex> lock(mu_);
-  if (const auto it = entries_.find(name); it != entries_.end()) return &it->second;
-  for (Deferred& d : deferred_) {
-    if (d.loaded || std::find(d.names.begin(), d.names.end(), name) == d.names.end()) continue;
-    for (auto& [info, factory] : RunLoad(d.names, d.load))
-      Add(std::move(info), std::move(factory), d.source, d.source_sha256);
-    d.loaded = true;
-    return &entries_.at(name);
-  }
-  return nullptr;
+  if (Deferred* d = DeferredLocked(name)) LoadLocked(*d);
+  const auto it = entries_.find(name);
+  return it == entries_.end() ? nullptr : &it->second;
 }
 
 void MethodRegistry::LoadAll() const {
   std::lock_guard<std::mutex> lock(mu_);
-  for (Deferred& d : deferred_) {
-    if (d.loaded) continue;
-    for (auto& [info, factory] : RunLoad(d.names, d.load))
-      Add(std::move(info), std::move(factory), d.source, d.source_sha256);
-    d.loaded = true;
-  }
+  for (Deferred& d : deferred_) LoadLocked(d);
 }
 
 bool MethodRegistry::Has(const std::string& name) const {
   std::lock_guard<std::mutex> lock(mu_);
-  if (entries_.count(name)) return true;
-  for (const Deferred& d : deferred_)
-    if (std::find(d.names.begin(), d.names.end(), name) != d.names.end()) return true;
-  return false;
+  return entries_.count(name) != 0 || DeferredLocked(name) != nullptr;
 }
 
 const MethodEntry& MethodRegistry::Get(const std::string& name) const {

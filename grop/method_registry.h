@@ -87,6 +87,8 @@ class MethodRegistry {
            const std::string& source_sha256) const;
   const MethodEntry* Find(const std::string& name) const;  // loads a deferred name's methods
   void LoadAll() const;
+  Deferred* DeferredLocked(const std::string& name) const;  // the group naming it; mu_ held
+  void LoadLocked(Deferred& group) const;                   // once; mu_ held
 
   // mutable: a lookup may load deferred methods. mu_ guards both (std::map nodes stay put, so
   // the references handed out stay valid while others are added).

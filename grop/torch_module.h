@@ -5,7 +5,7 @@
 // Why: loading LibTorch costs about a second of CPU at every start (its libraries register
 // thousands of operators, and the dynamic linker resolves their symbols across some 300
 // libraries; measured on this project's 2-core machine: an empty program linked with
-// libtorch_cpu takes 0.95 s, `grop --version` linked with it 0.9 s against 0.15 s without). Most
+// libtorch_cpu takes 0.95 s, `grop --version` linked with it 0.76 s against 0.30 s without). Most
 // commands (make-pairs, eval, report, merge, a run of a classical method) never use it.
 //
 // Where: `GROP_TORCH_MODULE` if set, else kTorchModuleRelativePath from the directory of the
