@@ -7,7 +7,13 @@
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
-#        relpose-xfeat-hard-curriculum | regress-xfeat-3k
+#        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
+#        regress-xfeat-corr-selfpairs | relpose-xfeat-corr-curriculum |
+#        regress-xfeat-corr-curriculum | relpose-xfeat-match-selfpairs |
+#        regress-xfeat-match-selfpairs | relpose-xfeat-match-curriculum |
+#        regress-xfeat-match-curriculum | regress-xfeat-match-45 | regress-xfeat-match-45-180 |
+#        regress-xfeat-match-t05-lr1e3 | regress-xfeat-turns-selfpairs |
+#        regress-xfeat-turns-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -160,6 +166,86 @@ case "$run" in
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
       --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       "$@" ;;
+  relpose-xfeat-corr-selfpairs)
+    # relpose-xfeat-selfpairs-hard with the correlation pair feature (pair_encoder.h: the cosines
+    # of every reference cell with every cell of the query turned by 0, 90, 180, 270 degrees)
+    # instead of the concatenated features, whose head did not read the turn.
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=correlation --set positive_samples=8 \
+      --set near_fraction=0.25 --set peer_fraction=0.25 --set near_deg=30 --threads 1 "$@" ;;
+  regress-xfeat-corr-selfpairs)
+    # regress's smallest case on the correlation pair feature: self pairs turned U(-180, 180).
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=correlation --threads 1 "$@" ;;
+  relpose-xfeat-corr-curriculum)
+    # relpose-xfeat-hard-curriculum on the correlation feature, from its smallest case.
+    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set pair_feature=correlation --set positive_samples=8 --set near_fraction=0.25 \
+      --set peer_fraction=0.25 --set near_deg=30 --threads 1 \
+      --init out/train/relpose-xfeat-corr-selfpairs/weights.pt "$@" ;;
+  regress-xfeat-corr-curriculum)
+    # regress-xfeat-3k on the correlation feature, from its smallest case.
+    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set pair_feature=correlation --threads 1 \
+      --init out/train/regress-xfeat-corr-selfpairs/weights.pt "$@" ;;
+  relpose-xfeat-match-selfpairs)
+    # relpose-xfeat-corr-selfpairs with the correspondence field (pair_feature=matches: each
+    # reference cell's expected match position and best cosine per quarter turn of the query)
+    # instead of the raw cosines, on which neither head learnt the turn in 400 steps.
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=matches --set positive_samples=8 \
+      --set near_fraction=0.25 --set peer_fraction=0.25 --set near_deg=30 --threads 1 "$@" ;;
+  regress-xfeat-match-selfpairs)
+    # regress's smallest case on the correspondence field: self pairs turned U(-180, 180).
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=matches --threads 1 "$@" ;;
+  relpose-xfeat-match-curriculum)
+    # relpose-xfeat-hard-curriculum on the correspondence field, from its smallest case.
+    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set pair_feature=matches --set positive_samples=8 --set near_fraction=0.25 \
+      --set peer_fraction=0.25 --set near_deg=30 --threads 1 \
+      --init out/train/relpose-xfeat-match-selfpairs/weights.pt "$@" ;;
+  regress-xfeat-match-curriculum)
+    # regress-xfeat-3k on the correspondence field, from its smallest case.
+    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set pair_feature=matches --threads 1 \
+      --init out/train/regress-xfeat-match-selfpairs/weights.pt "$@" ;;
+  regress-xfeat-match-45)
+    # regress-xfeat-match-selfpairs with the queries turned by U(-45, 45) only: does the plain MLP
+    # read a turn within XFeat's range? (validation still turns U(-180, 180))
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      --inplane-max-deg 45 "${xfeat[@]}" --set pair_feature=matches --threads 1 "$@" ;;
+  regress-xfeat-match-45-180)
+    # ... then the whole circle, from its weights.
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=matches --threads 1 \
+      --init out/train/regress-xfeat-match-45/weights.pt "$@" ;;
+  regress-xfeat-match-t05-lr1e3)
+    # regress-xfeat-match-selfpairs with sharper matches and a higher rate.
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 1e-3 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=matches --set match_temperature=0.05 --threads 1 "$@" ;;
+  regress-xfeat-turns-selfpairs)
+    # regress's smallest case with the head shared by the quarter-turn blocks (head=turns).
+    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" --set pair_feature=matches --set head=turns --threads 1 "$@" ;;
+  regress-xfeat-turns-curriculum)
+    # regress-xfeat-3k with head=turns on the correspondence field, from its smallest case.
+    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      --set pair_feature=matches --set head=turns --threads 1 \
+      --init out/train/regress-xfeat-turns-selfpairs/weights.pt "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

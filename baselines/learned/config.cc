@@ -15,6 +15,8 @@ constexpr int64_t kIntMax = std::numeric_limits<int>::max();
 // FeatureDim() without overflow: INT64_MAX when beyond it.
 int64_t FeatureLength(const PairEncoderConfig& c) {
   const int64_t f = c.backbone.feature_size;
+  if (c.pair_feature == "correlation") return learn::SizeProduct({c.corr_turns, f * f, f * f});
+  if (c.pair_feature == "matches") return learn::SizeProduct({c.corr_turns, f * f, 3});
   if (c.encoder == "xfeat") return learn::SizeProduct({2, kXFeatAdapterChannels, f / 2, f / 2});
   if (c.encoder == "cnn") return learn::SizeProduct({2, c.backbone.enc_channels});
   const int64_t s = c.volume_pool > 0 ? f / c.volume_pool : 0;
@@ -23,7 +25,8 @@ int64_t FeatureLength(const PairEncoderConfig& c) {
 
 // The plain fields beside the pair encoder's in "net", and under "objective".
 const learn::FieldTable<RegressConfig>& RegressNetFields() {
-  static const learn::FieldTable<RegressConfig> t = {{"hidden", &RegressConfig::hidden}};
+  static const learn::FieldTable<RegressConfig> t = {{"hidden", &RegressConfig::hidden},
+                                                     {"head", &RegressConfig::head}};
   return t;
 }
 
@@ -65,12 +68,27 @@ void PairEncoderConfig::Check() const {
   if (volume_pool < 1 || backbone.feature_size % volume_pool != 0)
     throw std::invalid_argument("volume_pool must be a positive divisor of feature_size (" +
                                 std::to_string(backbone.feature_size) + ")");
+  if (pair_feature != "concat" && pair_feature != "correlation" && pair_feature != "matches")
+    throw std::invalid_argument("pair_feature must be concat, correlation or matches");
+  if (pair_feature != "concat" && encoder == "ours")
+    throw std::invalid_argument("pair_feature " + pair_feature +
+                                " needs an image encoder's cells (encoder cnn or xfeat)");
+  if (!(match_temperature > 0)) throw std::invalid_argument("match_temperature must be positive");
+  if (corr_turns != 1 && corr_turns != 2 && corr_turns != 4)
+    throw std::invalid_argument("corr_turns must be 1, 2 or 4");
   if (FeatureLength(*this) > kIntMax)
     throw std::invalid_argument("sizes too large: the pair feature's length must fit an int");
 }
 
 Json PairEncoderConfig::ToJson() const {
-  return {{"encoder", encoder}, {"volume_pool", volume_pool}, {"backbone", backbone.ToJson()}};
+  // Every field, used or not (corr_turns and match_temperature with concat; volume_pool without
+  // encoder ours), so that `grop train --set` finds each of them.
+  return {{"encoder", encoder},
+          {"volume_pool", volume_pool},
+          {"pair_feature", pair_feature},
+          {"corr_turns", corr_turns},
+          {"match_temperature", match_temperature},
+          {"backbone", backbone.ToJson()}};
 }
 
 PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
@@ -80,6 +98,11 @@ PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
   PairEncoderConfig c;
   if (j.contains("encoder")) c.encoder = in.String(j.at("encoder"), "net.encoder");
   if (j.contains("volume_pool")) c.volume_pool = in.Int(j.at("volume_pool"), "net.volume_pool");
+  if (j.contains("pair_feature"))
+    c.pair_feature = in.String(j.at("pair_feature"), "net.pair_feature");
+  if (j.contains("corr_turns")) c.corr_turns = in.Int(j.at("corr_turns"), "net.corr_turns");
+  if (j.contains("match_temperature"))
+    c.match_temperature = in.Number(j.at("match_temperature"), "net.match_temperature");
   if (j.contains("backbone")) c.backbone = ours::OursConfig::FromJson(j.at("backbone"));
   // encoder xfeat is the backbone's image encoder with XFeat's weights: implied, not a second
   // setting to keep in step.
@@ -91,6 +114,9 @@ PairEncoderConfig PairEncoderConfig::FromJson(const Json& j) {
 void RegressConfig::Check() const {
   pair.Check();
   if (hidden < 1) throw std::invalid_argument("hidden must be positive");
+  if (head != "mlp" && head != "turns") throw std::invalid_argument("head must be mlp or turns");
+  if (head == "turns" && pair.pair_feature == "concat")
+    throw std::invalid_argument("head turns needs pair_feature correlation or matches");
 }
 
 Json RegressConfig::ToJson() const {

@@ -19,21 +19,37 @@ struct PairEncoderConfig {
   std::string encoder = "cnn";  // "cnn", "ours" or "xfeat"
   ours::OursConfig backbone;    // sizes of the shared backbone (ours' defaults)
   int volume_pool = 2;          // encoder "ours": average pooling of each volume (divides S)
+  // How the two views' features become one vector (pair_encoder.h): "concat" (RelPose's: each
+  // view's feature, side by side) or "correlation" (the cosine of every reference cell with every
+  // query cell, encoders "cnn" and "xfeat"), over the query turned by corr_turns quarter turns
+  // (1, 2 or 4: k * 360 / corr_turns degrees, k = 0 .. corr_turns - 1; exact on the pixel grid).
+  // "matches" turns the cosines into a correspondence field: for each reference cell and turn,
+  // the expected position of its match (softmax over the query cells at match_temperature) and
+  // its best cosine.
+  std::string pair_feature = "concat";
+  int corr_turns = 4;
+  double match_temperature = 0.1;
 
   int FeatureDim() const;  // length of the pair feature vector
   void Check() const;      // throws std::invalid_argument naming the field
   Json ToJson() const;
-  // Reads {"encoder", "volume_pool", "backbone"} keys of `j` (other keys are the caller's).
+  // Reads {"encoder", "volume_pool", "pair_feature", "corr_turns", "match_temperature",
+  // "backbone"} keys of `j` (other keys are the caller's).
   static PairEncoderConfig FromJson(const Json& j);
   // Whether `key` of a "net" object is one of FromJson's (the caller reads the others).
   static bool Reads(const std::string& key) {
-    return key == "encoder" || key == "volume_pool" || key == "backbone";
+    return key == "encoder" || key == "volume_pool" || key == "pair_feature" ||
+           key == "corr_turns" || key == "match_temperature" || key == "backbone";
   }
 };
 
 struct RegressConfig {
   PairEncoderConfig pair;
   int hidden = 256;
+  // "mlp" (default; the paper's: one MLP on the whole pair feature) or "turns" (pair features
+  // correlation or matches only): one MLP shared by the corr_turns blocks, each block's 6D turned
+  // back by its turn and the blocks blended by a softmax of the MLP's seventh output (regress.h).
+  std::string head = "mlp";
 
   void Check() const;
   Json ToJson() const;  // {"method", "net"}

@@ -19,6 +19,22 @@
 //                     (8 x 8 cells: 128 x 4 x 4 = 2,048 per view, RelPose's feature size again):
 //                     [B, 2 * 128 * (feature_size / 2)^2]. Not globally pooled: XFeat's frozen
 //                     descriptors barely change under a rotation of the image, their layout does.
+//
+// That is pair_feature "concat" (default; RelPose's: the views' features side by side, to be
+// compared by the head). pair_feature "correlation" (encoders "cnn" and "xfeat") gives the head
+// the comparison itself: each view's F x F cells (F = feature_size), each cell's descriptor
+// L2-normalised, and the cosine of every reference cell with every query cell, for the query as
+// given and turned back by each quarter turn (corr_turns = 4; 2: half turns; 1: as given):
+// [B, corr_turns * F^2 * F^2] (16,384 for F = 8). Why: on the budget here the concatenated
+// features' heads did not learn even an in-plane turn (README, "Making the learned methods
+// learn"), while the cosines of the cells are a correspondence map from which a turn is a
+// pattern to read. XFeat's descriptors follow a turn of about +-45 degrees only (the reason for
+// `ours`'s turns), so one of the four quarter-turned queries is always within their range.
+// pair_feature "matches" condenses each reference cell's row of cosines into a correspondence
+// field: the expected position of its match (the query cells' centres, x and y in [-1, 1],
+// weighted by softmax(cosine / match_temperature)) and its best cosine: [B, corr_turns * F^2 * 3]
+// (768 for F = 8). Measured on self pairs turned U(-180, 180) (README): on the raw cosines
+// neither head learnt in 400 steps; on the field `relpose` did (validation 14 -> 75%).
 #pragma once
 
 #include <torch/torch.h>

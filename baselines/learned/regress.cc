@@ -4,6 +4,8 @@
 
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
+#include "grop/rotation.h"
+#include "methods/ours/model.h"
 
 #ifndef GROP_SOURCE_DIR
 #define GROP_SOURCE_DIR "."
@@ -31,13 +33,31 @@ torch::Tensor GeodesicLoss(const torch::Tensor& pred, const torch::Tensor& gt) {
 RegressNetImpl::RegressNetImpl(const RegressConfig& c) : config(c) {
   c.Check();
   encoder = register_module("encoder", PairEncoder(c.pair));
-  head = register_module("head", nn::Sequential(nn::Linear(c.pair.FeatureDim(), c.hidden),
-                                                nn::LeakyReLU(), nn::Linear(c.hidden, c.hidden),
-                                                nn::LeakyReLU(), nn::Linear(c.hidden, 6)));
+  const bool turns = c.head == "turns";
+  const int in = turns ? c.pair.FeatureDim() / c.pair.corr_turns : c.pair.FeatureDim();
+  head = register_module("head", nn::Sequential(nn::Linear(in, c.hidden), nn::LeakyReLU(),
+                                                nn::Linear(c.hidden, c.hidden), nn::LeakyReLU(),
+                                                nn::Linear(c.hidden, turns ? 7 : 6)));
+  if (turns) {
+    // RotZ(-theta_k) for each block: [t, 3, 3].
+    std::vector<Mat3> undo;
+    for (int k = 0; k < c.pair.corr_turns; ++k)
+      undo.push_back(RotZ(-RadFromDeg(ours::TurnDeg(k, c.pair.corr_turns))));
+    undo_turn = learn::RotationsToTensor(undo);  // a constant, not a weight: not registered
+  }
 }
 
 torch::Tensor RegressNetImpl::forward(const torch::Tensor& ref, const torch::Tensor& qry) {
-  return Rotation6D(head->forward(encoder(ref, qry)));
+  const torch::Tensor f = encoder(ref, qry);
+  if (config.head != "turns") return Rotation6D(head->forward(f));
+  const int64_t b = f.size(0), t = config.pair.corr_turns;
+  const torch::Tensor out = head->forward(f.view({b * t, -1})).view({b, t, 7});
+  const torch::Tensor r_k = Rotation6D(out.slice(2, 0, 6).reshape({b * t, 6})).view({b, t, 3, 3});
+  // Candidates RotZ(-theta_k) R_k, then the weighted mean of their first two columns.
+  const torch::Tensor cand = torch::matmul(undo_turn.to(r_k.dtype()).unsqueeze(0), r_k);
+  const torch::Tensor w = torch::softmax(out.select(2, 6), 1).view({b, t, 1, 1});
+  const torch::Tensor mean = (w * cand).sum(1);  // [B, 3, 3]
+  return Rotation6D(torch::cat({mean.select(2, 0), mean.select(2, 1)}, 1));
 }
 
 torch::Tensor RegressLearned::Loss(const learn::Batch& batch) {

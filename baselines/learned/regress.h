@@ -3,6 +3,17 @@
 // MLP (Linear F->H, LeakyReLU, Linear H->H, LeakyReLU, Linear H->6) -> the continuous 6D
 // representation of Zhou et al. (CVPR 2019) -> a rotation by Gram-Schmidt; trained with the
 // geodesic loss (the angle of R_pred^T R_gt).
+//
+// head "turns" (pair features correlation and matches, whose blocks compare the reference with
+// the query turned by theta_k = ours::TurnDeg(k, corr_turns)): one MLP (Linear D->H, LeakyReLU,
+// Linear H->H, LeakyReLU, Linear H->7) applied to each block alone, D = the feature's length /
+// corr_turns. Its first six outputs are the 6D of R_k, the rotation from the reference to the
+// turned query, so RotZ(-theta_k) R_k is a candidate for the pair's; its seventh is a logit. The
+// answer is the Gram-Schmidt of the softmax-weighted mean of the candidates' first two columns.
+// Why: the turn a pair needs moves its informative block; one head per block position would have
+// to learn the same comparison four times, and a plain MLP trained on self pairs turned
+// U(-180, 180) did not learn it at all, while it did learn turns of +-45 degrees (README,
+// "Making the learned methods learn").
 #pragma once
 
 #include <torch/torch.h>
@@ -32,6 +43,7 @@ struct RegressNetImpl : torch::nn::Module {
   RegressConfig config;
   PairEncoder encoder{nullptr};
   torch::nn::Sequential head{nullptr};
+  torch::Tensor undo_turn;  // head "turns": RotZ(-theta_k) [corr_turns, 3, 3]
 };
 TORCH_MODULE(RegressNet);
 

@@ -121,6 +121,51 @@ TEST(LearnedConfigJson, AWrongTypeNamesTheKey) {
   EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(g), "unknown key \"net.bogus\"");
 }
 
+// net.pair_feature and net.corr_turns: absent in the weights shipped before them (read as
+// RelPose's concatenation), written back, and checked with the field named.
+TEST(LearnedConfigJson, ThePairFeatureDefaultsToConcatenationAndIsChecked) {
+  Json j = RegressConfig{}.ToJson();
+  j["net"].erase("pair_feature");
+  EXPECT_EQ(RegressConfig::FromJson(j).pair.pair_feature, "concat");
+  RelPoseConfig r;
+  r.pair.pair_feature = "correlation";
+  r.pair.corr_turns = 2;
+  EXPECT_EQ(RelPoseConfig::FromJson(r.ToJson()).ToJson(), r.ToJson());
+  EXPECT_EQ(r.pair.FeatureDim(), 2 * 64 * 64);  // feature_size 8: 64 cells a view
+  j["net"]["pair_feature"] = "sum";
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j),
+            "pair_feature must be concat, correlation or matches");
+  j["net"]["pair_feature"] = 3;
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j),
+            "\"net.pair_feature\": expected a string, got 3");
+  j["net"]["pair_feature"] = "correlation";
+  j["net"]["corr_turns"] = 3;
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j), "corr_turns must be 1, 2 or 4");
+  j["net"]["corr_turns"] = 4;
+  j["net"]["encoder"] = "ours";
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j),
+            "pair_feature correlation needs an image encoder's cells (encoder cnn or xfeat)");
+  j["net"]["encoder"] = "cnn";
+  j["net"]["match_temperature"] = 0;
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j), "match_temperature must be positive");
+}
+
+// regress's net.head: "mlp" when absent (the weights shipped before it), "turns" only over a
+// feature made of turn blocks.
+TEST(LearnedConfigJson, TheRegressHeadDefaultsToTheMlpAndTurnsNeedTurnBlocks) {
+  Json j = RegressConfig{}.ToJson();
+  j["net"].erase("head");
+  EXPECT_EQ(RegressConfig::FromJson(j).head, "mlp");
+  j["net"]["head"] = "turns";
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j),
+            "head turns needs pair_feature correlation or matches");
+  j["net"]["pair_feature"] = "matches";
+  EXPECT_EQ(RegressConfig::FromJson(j).head, "turns");
+  EXPECT_EQ(RegressConfig::FromJson(j).ToJson(), j);
+  j["net"]["head"] = "mixture";
+  EXPECT_EQ(grop::testing::FromJsonErrorOf<RegressConfig>(j), "head must be mlp or turns");
+}
+
 // The pair feature's length (2 * c3d_out * (feature_size / volume_pool)^3 for encoder=ours,
 // 2 * enc_channels for cnn) is bounded to int, computed without overflow.
 TEST(LearnedConfigJson, AHugePairFeatureIsRefusedWithoutOverflow) {

@@ -234,6 +234,137 @@ TEST(LearnedBaselines, TheXFeatEncoderKeepsTheCellLayoutAndTrainsItsAdapter) {
   EXPECT_EQ(PairEncoderConfig::FromJson(j).backbone.encoder, "xfeat");
 }
 
+// pair_feature=correlation: the cosines of every reference cell with every cell of the query
+// turned back by each quarter turn. A query that is the reference turned by 90 degrees (rot90:
+// exact on the pixel grid) gives, in its quarter-turn block, exactly the self pair's unturned
+// block, whose diagonal is 1 (each cell against itself).
+TEST(LearnedBaselines, TheCorrelationFeatureUndoesQuarterTurnsOfTheQuery) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3});
+  PairEncoderConfig p = TinyPair("cnn");
+  p.pair_feature = "correlation";
+  const int64_t cells = p.backbone.feature_size * p.backbone.feature_size;
+  EXPECT_EQ(p.FeatureDim(), 4 * cells * cells);
+  PairEncoder enc(p);
+  enc->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor self = enc->forward(b.ref, b.ref).view({2, 4, cells, cells});
+  const torch::Tensor turned =
+      enc->forward(b.ref, torch::rot90(b.ref, 1, {2, 3})).view({2, 4, cells, cells});
+  EXPECT_TRUE(torch::allclose(turned.select(1, 1), self.select(1, 0), 1e-5, 1e-5));
+  EXPECT_TRUE(
+      torch::allclose(self.select(1, 0).diagonal(0, 1, 2), torch::ones({2, cells}), 1e-5, 1e-5));
+  EXPECT_LE(self.abs().max().item<float>(), 1.0f + 1e-5f);
+  // Half turns: the blocks of 0 and 180 degrees only.
+  p.corr_turns = 2;
+  PairEncoder half(p);
+  half->eval();
+  const torch::Tensor h =
+      half->forward(b.ref, torch::rot90(b.ref, 2, {2, 3})).view({2, 2, cells, cells});
+  EXPECT_TRUE(
+      torch::allclose(h.select(1, 1).diagonal(0, 1, 2), torch::ones({2, cells}), 1e-5, 1e-5));
+}
+
+// pair_feature=matches from the cosines of pair_feature=correlation, by hand: per reference cell
+// and turn, the cell centres' mean (x, y in [-1, 1], x along the row) weighted by
+// exp(cosine / temperature), then the best cosine.
+TEST(LearnedBaselines, TheMatchFeatureIsTheCosinesExpectedMatchPositionAndBest) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3});
+  PairEncoderConfig p = TinyPair("cnn");
+  p.pair_feature = "correlation";
+  torch::manual_seed(3);
+  PairEncoder corr(p);
+  p.pair_feature = "matches";
+  p.match_temperature = 0.2;
+  torch::manual_seed(3);
+  PairEncoder match(p);  // same seed: the same CNN weights
+  corr->eval();
+  match->eval();
+  torch::NoGradGuard ng;
+  const int64_t n = p.backbone.feature_size, cells = n * n;
+  EXPECT_EQ(p.FeatureDim(), 4 * cells * 3);
+  const torch::Tensor c = corr->forward(b.ref, b.qry).view({2, 4, cells, cells}).to(torch::kDouble);
+  const torch::Tensor m = match->forward(b.ref, b.qry).view({2, 4, cells, 3});
+  for (int64_t pair : {0, 1})
+    for (int64_t turn : {0, 2})
+      for (int64_t i : {int64_t{0}, cells / 2 + 1, cells - 1}) {
+        double w = 0, x = 0, y = 0, best = -2;
+        for (int64_t j = 0; j < cells; ++j) {
+          const double cos = c[pair][turn][i][j].item<double>();
+          const double e = std::exp(cos / 0.2);
+          w += e;
+          x += e * ((j % n + 0.5) * 2.0 / n - 1.0);
+          y += e * ((j / n + 0.5) * 2.0 / n - 1.0);
+          best = std::max(best, cos);
+        }
+        EXPECT_NEAR(m[pair][turn][i][0].item<double>(), x / w, 1e-5);
+        EXPECT_NEAR(m[pair][turn][i][1].item<double>(), y / w, 1e-5);
+        EXPECT_NEAR(m[pair][turn][i][2].item<double>(), best, 1e-5);
+      }
+}
+
+// regress head=turns: turning the query by a further quarter turn (RotZ(90 degrees), clockwise on
+// screen) moves each block's input to its neighbour, so the answer is the same rotation with that
+// turn composed: R' = RotZ(90) R, whatever the weights.
+TEST(LearnedBaselines, TheTurnsHeadAnswersAQuarterTurnedQueryWithTheTurnComposed) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3});
+  RegressConfig c = TinyRegress();
+  c.pair.pair_feature = "matches";
+  c.head = "turns";
+  torch::manual_seed(5);
+  RegressNet net(c);
+  net->eval();
+  torch::NoGradGuard ng;
+  const torch::Tensor r = net->forward(b.ref, b.qry);
+  const torch::Tensor turned = net->forward(b.ref, torch::rot90(b.qry, 1, {3, 2}));
+  const torch::Tensor rz = learn::RotationsToTensor({RotZ(RadFromDeg(90))});
+  EXPECT_TRUE(torch::allclose(turned, torch::matmul(rz, r), 1e-4, 1e-4))
+      << turned << torch::matmul(rz, r);
+  RegressConfig bad = TinyRegress();
+  bad.head = "turns";  // on the concatenated features: no blocks
+  EXPECT_THROW(bad.Check(), std::invalid_argument);
+}
+
+// Both heads train on the cells' comparisons (relpose on the cosines, regress on the matches);
+// on XFeat there is no adapter and nothing in the encoder takes a gradient.
+TEST(LearnedBaselines, BothHeadsTrainOnTheCorrelationFeature) {
+  testing::TempDir tmp;
+  const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8});
+  RelPoseConfig r = TinyRelPose();
+  r.pair.pair_feature = "correlation";
+  RegressConfig g = TinyRegress();
+  g.pair.pair_feature = "matches";
+  torch::manual_seed(0);
+  RelPoseLearned relpose(r);
+  RegressLearned regress(g);
+  for (learn::LearnedModel* m : std::vector<learn::LearnedModel*>{&relpose, &regress}) {
+    torch::optim::Adam opt(m->module().parameters(), torch::optim::AdamOptions(3e-3));
+    const double first = m->Loss(b).item<double>();
+    double last = first;
+    for (int i = 0; i < 30; ++i) {
+      opt.zero_grad();
+      const torch::Tensor loss = m->Loss(b);
+      loss.backward();
+      opt.step();
+      last = loss.item<double>();
+    }
+    EXPECT_LT(last, first);
+  }
+  PairEncoderConfig x;
+  x.encoder = "xfeat";
+  x.pair_feature = "correlation";
+  x.backbone.encoder = "xfeat";
+  x.backbone.input_size = 64;
+  x.backbone.enc_channels = 64;
+  x.backbone.freeze_encoder = true;
+  PairEncoder enc(x);
+  EXPECT_TRUE(enc->OtherParameters().empty());
+  EXPECT_FALSE(
+      enc->forward(torch::randn({1, 3, 64, 64}), torch::randn({1, 3, 64, 64})).requires_grad());
+}
+
 TEST(LearnedBaselines, SameSeedSameWeights) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);
