@@ -1,26 +1,53 @@
 #!/usr/bin/env bash
-# Trains the weights of the ablation variants of `ours` (sweeps/ablation.json) with exactly the
-# shipped model's command and budget (README, "Training and shipped weights"): the same list,
-# split, seed, schedule and 1,200 steps of 8 pairs; only the ablated option differs. Each variant
-# goes to methods/weights/ours-grop-synth-<option>-<value>/, where `grop run --method ours --set
-# <option>=<value>` looks for it.
+# Trains the weights of the ablation variants of `ours` (sweeps/ablation-synth.json,
+# sweeps/ablation.json) by the shipped model's recipe and budget (README, "Shipped weights"), with
+# only the ablated option changed: stage 1 on self pairs turned in-plane (200 steps of 8,
+# scripts/train_xfeat_experiments.sh ours-xfeat-selfpairs-each), then stage 2 on the training
+# family from stage 1's weights (3,000 steps of 8, ours-xfeat-each-curriculum). Each variant needs
+# its own stage 1, since `attention=false` and `aggregation=false` change the network and the
+# masking options change what stage 1 learns.
 #
 #   scripts/train_ablation_weights.sh [VARIANT ...]   (default: all four, in this order)
 #   VARIANT: attention-false | aggregation-false | mask-none | mask-2d
 #
-# A variant whose weights.pt exists and whose train.log ends its last epoch is skipped; one with
-# a checkpoint.pt (an interrupted run) is resumed with --resume. About 40 minutes each on 2 idle
-# cores. --max-hours is generous on purpose: the budget is the step count, not the wall time.
-# --val-inplane off: the shipped weights were chosen on unturned validation pairs (they predate
-# the option), and the variants must be chosen the same way to compare with them.
+# The runs go to out/train/ablation-VARIANT-stage{1,2}/ (not in git); a finished stage 2's best
+# weights, config.json, train.log and validation curve are copied to
+# methods/weights/ours-grop-synth-VARIANT/, where `grop run --method ours --set OPTION=VALUE`
+# looks for them. A finished stage is skipped and an interrupted one resumed (--resume), so the
+# script can be run again in a later session to continue. About 0.15 h + 1.5 h per variant on 2
+# idle cores (README, "Speed").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=${GROP:-build/bin/grop}
-list=data/grop-synth/grop-synth-train.json
+train=data/grop-synth/grop-synth-train.json
+self=data/grop-synth/train-self.json
 [[ -x $grop ]] || { echo "build first: bash scripts/build.sh" >&2; exit 1; }
-[[ -f $list ]] || "$grop" make-pairs --protocol synth --split train
+[[ -f $train ]] || "$grop" make-pairs --protocol synth --split train
+[[ -f $self ]] || "$grop" make-pairs --protocol synth --split train --self-pairs-only --out "$self"
 variants=("$@")
 [[ ${#variants[@]} -gt 0 ]] || variants=(attention-false aggregation-false mask-none mask-2d)
+# The shipped ours' options (train_xfeat_experiments.sh: xfeat, ours and the objective).
+model=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64
+       --set blocks=2 --set train_hypotheses=256 --set val_hypotheses=50000 --set turns=4
+       --set max_gt_deg=180 --inplane-max-deg 45 --set peer_fraction=0.25
+       --set near_fraction=0.25 --set near_deg=30 --set positive_samples=8
+       --set positive_loss=each)
+# finished RUN EPOCHS: whether RUN's train.log reports its last epoch.
+finished() { [[ -f $1/train.log ]] && grep -q "^epoch $2 val_acc30" "$1/train.log"; }
+resume_of() { [[ -f $1/checkpoint.pt ]] && echo --resume || true; }
+# stage RUN EPOCHS OPTION...: trains RUN (variant $v) unless finished, resuming an interrupted one.
+stage() {
+  local run=$1 epochs=$2
+  shift 2
+  if finished "$run" "$epochs"; then
+    echo "== $v: $run trained"
+    return
+  fi
+  echo "== $v: $run $(resume_of "$run")"
+  # shellcheck disable=SC2046  # resume_of prints nothing or one word
+  "$grop" train --method ours --out "$run" --epochs "$epochs" --batch 8 --lr 3e-4 \
+    --inplane-prob 1 "${model[@]}" "${set_opt[@]}" "$@" $(resume_of "$run")
+}
 for v in "${variants[@]}"; do
   case $v in
     attention-false) set_opt=(--set attention=false) ;;
@@ -30,15 +57,14 @@ for v in "${variants[@]}"; do
     *) echo "unknown variant '$v' (attention-false, aggregation-false, mask-none, mask-2d)" >&2
        exit 2 ;;
   esac
-  out=methods/weights/ours-grop-synth-$v
-  if [[ -f $out/weights.pt && -f $out/train.log ]] && grep -q "^epoch 6 val_acc30" "$out/train.log"; then
-    echo "== $v: trained ($out)"
-    continue
-  fi
-  resume=()
-  [[ -f $out/checkpoint.pt ]] && resume=(--resume)
-  echo "== $v -> $out ${resume[*]}"
-  "$grop" train --method ours --pairs "$list" --out "$out" --epochs 6 --steps-per-epoch 200 \
-    --batch 8 --lr 3e-4 --val-pairs 128 --set blocks=2 --set train_hypotheses=256 \
-    --set val_hypotheses=4096 "${set_opt[@]}" --max-hours 6 --val-inplane off "${resume[@]}"
+  s1=out/train/ablation-$v-stage1
+  s2=out/train/ablation-$v-stage2
+  dest=methods/weights/ours-grop-synth-$v
+  stage "$s1" 2 --pairs "$self" --steps-per-epoch 100 --val-pairs 64
+  stage "$s2" 12 --pairs "$train" --steps-per-epoch 250 --val-pairs 128 --init "$s1/weights.pt"
+  mkdir -p "$dest"
+  cp "$s2"/{weights.pt,config.json,train.log,validation.csv,validation.svg} "$dest/"
+  cp "$s1/config.json" "$dest/stage1-config.json"
+  cp "$s1/train.log" "$dest/stage1-train.log"
+  echo "== $v: $dest"
 done

@@ -38,6 +38,44 @@ common=(--epochs 8 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --i
 xfeat=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64)
 ours=(--set blocks=2 --set train_hypotheses=256 --set val_hypotheses=4096 --set turns=4
       --set max_gt_deg=180 --inplane-max-deg 45)
+# The learned baselines on pair features that compare the views' cells (pair_encoder.h):
+# FEATURE is correlation (the cosines of every reference cell with every cell of the query turned
+# by 0, 90, 180, 270 degrees) or matches (per turn and reference cell, the expected position of
+# its match and its best cosine). Stage 1: self pairs turned U(-180, 180), relpose with
+# relpose-xfeat-selfpairs-hard's objective; stage 2 (*_curriculum FEATURE STAGE1 ...): ours'
+# budget on the training family, --init from stage 1, as relpose-xfeat-hard-curriculum and
+# regress-xfeat-3k.
+relpose_objective=(--set positive_samples=8 --set near_fraction=0.25 --set peer_fraction=0.25
+                   --set near_deg=30)
+relpose_cells_selfpairs() {
+  local feature=$1
+  shift
+  "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+    --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+    "${xfeat[@]}" --set pair_feature="$feature" "${relpose_objective[@]}" --threads 1 "$@"
+}
+regress_cells_selfpairs() {
+  local feature=$1
+  shift
+  "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+    --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+    "${xfeat[@]}" --set pair_feature="$feature" --threads 1 "$@"
+}
+relpose_cells_curriculum() {
+  local feature=$1 stage1=$2
+  shift 2
+  "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
+    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+    --set pair_feature="$feature" "${relpose_objective[@]}" --threads 1 \
+    --init "out/train/$stage1/weights.pt" "$@"
+}
+regress_cells_curriculum() {
+  local feature=$1 stage1=$2
+  shift 2
+  "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
+    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+    --set pair_feature="$feature" --threads 1 --init "out/train/$stage1/weights.pt" "$@"
+}
 case "$run" in
   ours-xfeat-uniform-neg)
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 8 \
@@ -166,70 +204,21 @@ case "$run" in
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
       --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       "$@" ;;
-  relpose-xfeat-corr-selfpairs)
-    # relpose-xfeat-selfpairs-hard with the correlation pair feature (pair_encoder.h: the cosines
-    # of every reference cell with every cell of the query turned by 0, 90, 180, 270 degrees)
-    # instead of the concatenated features, whose head did not read the turn.
-    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=correlation --set positive_samples=8 \
-      --set near_fraction=0.25 --set peer_fraction=0.25 --set near_deg=30 --threads 1 "$@" ;;
-  regress-xfeat-corr-selfpairs)
-    # regress's smallest case on the correlation pair feature: self pairs turned U(-180, 180).
-    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=correlation --threads 1 "$@" ;;
-  relpose-xfeat-corr-curriculum)
-    # relpose-xfeat-hard-curriculum on the correlation feature, from its smallest case.
-    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      --set pair_feature=correlation --set positive_samples=8 --set near_fraction=0.25 \
-      --set peer_fraction=0.25 --set near_deg=30 --threads 1 \
-      --init out/train/relpose-xfeat-corr-selfpairs/weights.pt "$@" ;;
-  regress-xfeat-corr-curriculum)
-    # regress-xfeat-3k on the correlation feature, from its smallest case.
-    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      --set pair_feature=correlation --threads 1 \
-      --init out/train/regress-xfeat-corr-selfpairs/weights.pt "$@" ;;
-  relpose-xfeat-match-selfpairs)
-    # relpose-xfeat-corr-selfpairs with the correspondence field (pair_feature=matches: each
-    # reference cell's expected match position and best cosine per quarter turn of the query)
-    # instead of the raw cosines, on which neither head learnt the turn in 400 steps.
-    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=matches --set positive_samples=8 \
-      --set near_fraction=0.25 --set peer_fraction=0.25 --set near_deg=30 --threads 1 "$@" ;;
-  regress-xfeat-match-selfpairs)
-    # regress's smallest case on the correspondence field: self pairs turned U(-180, 180).
-    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=matches --threads 1 "$@" ;;
-  relpose-xfeat-match-curriculum)
-    # relpose-xfeat-hard-curriculum on the correspondence field, from its smallest case.
-    "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      --set pair_feature=matches --set positive_samples=8 --set near_fraction=0.25 \
-      --set peer_fraction=0.25 --set near_deg=30 --threads 1 \
-      --init out/train/relpose-xfeat-match-selfpairs/weights.pt "$@" ;;
-  regress-xfeat-match-curriculum)
-    # regress-xfeat-3k on the correspondence field, from its smallest case.
-    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      --set pair_feature=matches --threads 1 \
-      --init out/train/regress-xfeat-match-selfpairs/weights.pt "$@" ;;
+  relpose-xfeat-corr-selfpairs) relpose_cells_selfpairs correlation "$@" ;;
+  regress-xfeat-corr-selfpairs) regress_cells_selfpairs correlation "$@" ;;
+  relpose-xfeat-corr-curriculum) relpose_cells_curriculum correlation relpose-xfeat-corr-selfpairs "$@" ;;
+  regress-xfeat-corr-curriculum) regress_cells_curriculum correlation regress-xfeat-corr-selfpairs "$@" ;;
+  relpose-xfeat-match-selfpairs) relpose_cells_selfpairs matches "$@" ;;
+  regress-xfeat-match-selfpairs) regress_cells_selfpairs matches "$@" ;;
+  relpose-xfeat-match-curriculum) relpose_cells_curriculum matches relpose-xfeat-match-selfpairs "$@" ;;
+  regress-xfeat-match-curriculum) regress_cells_curriculum matches regress-xfeat-match-selfpairs "$@" ;;
   regress-xfeat-match-45)
     # regress-xfeat-match-selfpairs with the queries turned by U(-45, 45) only: does the plain MLP
     # read a turn within XFeat's range? (validation still turns U(-180, 180))
-    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      --inplane-max-deg 45 "${xfeat[@]}" --set pair_feature=matches --threads 1 "$@" ;;
+    regress_cells_selfpairs matches --inplane-max-deg 45 "$@" ;;
   regress-xfeat-match-45-180)
     # ... then the whole circle, from its weights.
-    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=matches --threads 1 \
-      --init out/train/regress-xfeat-match-45/weights.pt "$@" ;;
+    regress_cells_selfpairs matches --init out/train/regress-xfeat-match-45/weights.pt "$@" ;;
   regress-xfeat-match-t05-lr1e3)
     # regress-xfeat-match-selfpairs with sharper matches and a higher rate.
     "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
@@ -237,15 +226,10 @@ case "$run" in
       "${xfeat[@]}" --set pair_feature=matches --set match_temperature=0.05 --threads 1 "$@" ;;
   regress-xfeat-turns-selfpairs)
     # regress's smallest case with the head shared by the quarter-turn blocks (head=turns).
-    "$grop" train --method regress --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-      "${xfeat[@]}" --set pair_feature=matches --set head=turns --threads 1 "$@" ;;
+    regress_cells_selfpairs matches --set head=turns "$@" ;;
   regress-xfeat-turns-curriculum)
     # regress-xfeat-3k with head=turns on the correspondence field, from its smallest case.
-    "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      --set pair_feature=matches --set head=turns --threads 1 \
-      --init out/train/regress-xfeat-turns-selfpairs/weights.pt "$@" ;;
+    regress_cells_curriculum matches regress-xfeat-turns-selfpairs --set head=turns "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

@@ -1,7 +1,8 @@
-// Speed of the learned baselines per pair with their default (shipped) configurations: RelPose
-// scoring a 50,000-rotation equivolumetric grid (the grid's rotation embedding is made once per
-// method, as RelPoseMethod does) and direct regression. Random weights: speed does not depend on
-// their values. Compare with BM_OursFastScore/50000 in grop_ours_bench.
+// Speed of the learned baselines per pair in their shipped configurations (the config.json
+// beside methods/weights/{relpose,regress}-grop-synth/weights.pt): RelPose scoring a
+// 50,000-rotation equivolumetric grid (the grid's rotation embedding is made once per method, as
+// RelPoseMethod does) and direct regression, the pair's encoding included. Random weights: speed
+// does not depend on their values. Compare with BM_OursFastScore/50000 in grop_ours_bench.
 #include <benchmark/benchmark.h>
 
 #include "baselines/learned/regress.h"
@@ -13,17 +14,28 @@ namespace {
 
 using namespace grop::baselines;
 
+// The model configuration of a shipped method's weights (its config.json, as the method reads it).
+template <typename Config>
+Config Shipped(const std::string& method, const std::string& weights) {
+  return Config::FromJson(grop::learn::LocateWeights(method, "", weights).model);
+}
+
+torch::Tensor Crop(int size) {
+  return torch::randn({1, 3, size, size});
+}
+
 // range(0): rotations scored per pair, range(1): threads. Pair encoding included.
 void BM_RelPosePair(benchmark::State& state) {
   torch::manual_seed(0);
   torch::set_num_threads(static_cast<int>(state.range(1)));
-  RelPoseNet net{RelPoseConfig{}};
+  const RelPoseConfig c = Shipped<RelPoseConfig>("relpose", RelPoseDefaultWeightsPath());
+  RelPoseNet net{c};
   net->eval();
   torch::NoGradGuard ng;
   const torch::Tensor grid = grop::learn::RotationsToTensor(
       grop::SuperFibonacciRotations(static_cast<int>(state.range(0))));
   const torch::Tensor grid_e = net->RotationEmbedding(grid);
-  const torch::Tensor a = torch::randn({1, 3, 128, 128}), b = torch::randn({1, 3, 128, 128});
+  const torch::Tensor a = Crop(c.pair.backbone.input_size), b = Crop(c.pair.backbone.input_size);
   for (auto _ : state) {
     const torch::Tensor pe = net->PairEmbedding(a, b);
     for (int64_t i = 0; i < grid_e.size(0); i += 10000)
@@ -36,10 +48,11 @@ BENCHMARK(BM_RelPosePair)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::k
 void BM_RegressPair(benchmark::State& state) {
   torch::manual_seed(0);
   torch::set_num_threads(static_cast<int>(state.range(0)));
-  RegressNet net{RegressConfig{}};
+  const RegressConfig c = Shipped<RegressConfig>("regress", RegressDefaultWeightsPath());
+  RegressNet net{c};
   net->eval();
   torch::NoGradGuard ng;
-  const torch::Tensor a = torch::randn({1, 3, 128, 128}), b = torch::randn({1, 3, 128, 128});
+  const torch::Tensor a = Crop(c.pair.backbone.input_size), b = Crop(c.pair.backbone.input_size);
   for (auto _ : state) benchmark::DoNotOptimize(net->forward(a, b));
   state.SetItemsProcessed(state.iterations());
 }
