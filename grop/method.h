@@ -62,6 +62,10 @@ struct OptionSpec {
   std::vector<std::string> choices;  // kString only: the allowed values (empty = any)
   double min = -std::numeric_limits<double>::infinity();  // kInt and kDouble: allowed range
   double max = std::numeric_limits<double>::infinity();
+  // false: the option changes only speed or memory, never a result (LibTorch's thread count: the
+  // methods are deterministic whatever it is), so `grop run --resume` may continue a results file
+  // with another value of it. Provenance records it all the same.
+  bool affects_results = true;
 
   // Constructors that say what they declare:
   //   OptionSpec::Int("features", 2000, "keypoints per image", 8, 100000)

@@ -135,10 +135,16 @@ std::string Mismatch(const Json& prev, const Json& now, const std::vector<Option
   const Json pm = get(prev, "method", "name"), nm = get(now, "method", "name");
   if (pm != nm) return "it was made with method " + pm.dump() + ", this run is " + nm.dump();
   Json po = get(prev, "method", "options");
-  const Json no = get(now, "method", "options");
+  Json no = get(now, "method", "options");
   if (po.is_object())
     for (const OptionSpec& spec : specs)
       if (!po.contains(spec.name)) po[spec.name] = spec.default_value;
+  // Options of speed or memory only (threads) may differ between the sessions of one file.
+  for (const OptionSpec& spec : specs)
+    if (!spec.affects_results) {
+      if (po.is_object()) po.erase(spec.name);
+      if (no.is_object()) no.erase(spec.name);
+    }
   if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
   const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");
   if (ps != ns)

@@ -107,7 +107,9 @@ std::string WeightsPath(const std::string& method, const Options& o) {
 }
 
 OptionSpec ThreadsOptionSpec() {
-  return OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024);
+  OptionSpec s = OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024);
+  s.affects_results = false;  // the methods' results do not depend on it (tested per method)
+  return s;
 }
 
 int SetMethodThreads(int64_t threads_option) {

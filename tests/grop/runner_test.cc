@@ -317,6 +317,37 @@ TEST(Runner, ResumeTakesAnOptionAddedSinceAsItsDefault) {
   EXPECT_EQ(s.ran, 4u);
 }
 
+// An option that changes only speed (affects_results = false, as LibTorch's `threads`) may
+// differ between the sessions of one results file; the others may not.
+TEST(Runner, ResumeAcceptsAnotherValueOfASpeedOnlyOption) {
+  TempDir tmp;
+  const PairList list = WriteRunnablePairList(tmp.path(), 6);
+  auto with_threads = [](int64_t threads) {
+    RunMethod m = Builtin("random");
+    OptionSpec t = OptionSpec::Int("threads", 0, "threads", 0, 8);
+    t.affects_results = false;
+    m.info.options.push_back(t);
+    Options o("random", m.info.options);
+    o.Set("threads", threads);
+    m.options = o;
+    return m;
+  };
+  RunOptions o;
+  o.out = tmp / "r.csv";
+  o.limit = 2;
+  RunPairs(list, with_threads(1), o);
+  o.limit = -1;
+  o.resume = true;
+  const RunSummary s = RunPairs(list, with_threads(2), o);
+  EXPECT_EQ(s.already_done, 2u);
+  EXPECT_EQ(s.ran, 4u);
+  const Json prov = Json::parse(ReadFile(ProvenancePath(o.out)));
+  EXPECT_EQ(prov["method"]["options"]["threads"], 2);  // recorded all the same
+  RunMethod seeded = with_threads(2);
+  seeded.options.Set("seed", 5);
+  EXPECT_NE(ErrorOf([&] { RunPairs(list, seeded, o); }).find("options"), std::string::npos);
+}
+
 class StopAfter : public Method {
  public:
   explicit StopAfter(std::atomic<int>* n) : n_(n) {}
