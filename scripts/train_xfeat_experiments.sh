@@ -13,7 +13,8 @@
 #        regress-xfeat-match-selfpairs | relpose-xfeat-match-curriculum |
 #        regress-xfeat-match-curriculum | regress-xfeat-match-45 | regress-xfeat-match-45-180 |
 #        regress-xfeat-match-t05-lr1e3 | regress-xfeat-turns-selfpairs |
-#        regress-xfeat-turns-curriculum
+#        regress-xfeat-turns-curriculum | regress-xfeat-turns-curriculum-val512 |
+#        regress-xfeat-turns16-selfpairs | regress-xfeat-turns16-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -73,7 +74,7 @@ regress_cells_curriculum() {
   local feature=$1 stage1=$2
   shift 2
   "$grop" train --method regress --pairs "$train" --out "out/train/$run" --epochs 12 \
-    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs "${val_pairs:-128}" --inplane-prob 1 "${xfeat[@]}" \
     --set pair_feature="$feature" --threads 1 --init "out/train/$stage1/weights.pt" "$@"
 }
 case "$run" in
@@ -230,6 +231,19 @@ case "$run" in
   regress-xfeat-turns-curriculum)
     # regress-xfeat-3k with head=turns on the correspondence field, from its smallest case.
     regress_cells_curriculum matches regress-xfeat-turns-selfpairs --set head=turns "$@" ;;
+  regress-xfeat-turns-curriculum-val512)
+    # regress-xfeat-turns-curriculum validated on 512 held-out pairs instead of 128 (the same
+    # training: validation draws nothing from the training's streams), so that the best epoch is
+    # chosen on less noise: on 128 pairs its epochs were within 24-29% (a few pairs).
+    val_pairs=512 regress_cells_curriculum matches regress-xfeat-turns-selfpairs --set head=turns "$@" ;;
+  regress-xfeat-turns16-selfpairs)
+    # regress-xfeat-turns-selfpairs on 16 x 16 cells (XFeat's 32 x 32 pooled 2 x 2, not 4 x 4):
+    # a finer field for a finer turn. (c3d=16 only keeps the unused 3D backbone's sizes
+    # consistent, dim = c3d x feature_size.)
+    regress_cells_selfpairs matches --set head=turns --set feature_size=16 --set c3d=16 "$@" ;;
+  regress-xfeat-turns16-curriculum)
+    val_pairs=512 regress_cells_curriculum matches regress-xfeat-turns16-selfpairs --set head=turns \
+      --set feature_size=16 --set c3d=16 "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
