@@ -14,7 +14,8 @@
 #        regress-xfeat-match-curriculum | regress-xfeat-match-45 | regress-xfeat-match-45-180 |
 #        regress-xfeat-match-t05-lr1e3 | regress-xfeat-turns-selfpairs |
 #        regress-xfeat-turns-curriculum | regress-xfeat-turns-curriculum-val512 |
-#        regress-xfeat-turns16-selfpairs | regress-xfeat-turns16-curriculum
+#        regress-xfeat-turns16-selfpairs | regress-xfeat-turns16-curriculum |
+#        relpose-xfeat-match16-selfpairs
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -244,6 +245,9 @@ case "$run" in
   regress-xfeat-turns16-curriculum)
     val_pairs=512 regress_cells_curriculum matches regress-xfeat-turns16-selfpairs --set head=turns \
       --set feature_size=16 --set c3d=16 "$@" ;;
+  relpose-xfeat-match16-selfpairs)
+    # relpose-xfeat-match-selfpairs on 16 x 16 cells, the lever that worked for regress.
+    relpose_cells_selfpairs matches --set feature_size=16 --set c3d=16 "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
