@@ -40,7 +40,10 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
              {"method", "name", "method"},
              {"method", "options", "options"},
              {"pairs", "sha256", "pair list (sha256)"}}) {
-      const Json x = field(provs[0], a, b), y = field(provs[i], a, b);
+      // Options: those that can change results (shards may differ in threads).
+      const bool options = std::string_view(b) == "options";
+      const Json x = options ? ResultOptions(provs[0]) : field(provs[0], a, b);
+      const Json y = options ? ResultOptions(provs[i]) : field(provs[i], a, b);
       if (x != y)
         throw FormatError(here, std::string(a) + "." + b,
                           std::string("another ") + what + " than " + first + ": " + y.dump() +

@@ -243,6 +243,17 @@ std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv) {
   return p.string() + ".json";
 }
 
+Json ResultOptions(const Json& provenance) {
+  if (!provenance.is_object() || !provenance.contains("method")) return nullptr;
+  const Json& m = provenance["method"];
+  if (!m.is_object() || !m.contains("options") || !m["options"].is_object()) return nullptr;
+  Json options = m["options"];
+  if (m.contains("speed_only_options") && m["speed_only_options"].is_array())
+    for (const Json& name : m["speed_only_options"])
+      if (name.is_string()) options.erase(name.get<std::string>());
+  return options;
+}
+
 Json ParseProvenance(std::string_view text, const std::string& file) {
   JsonIn in(file);
   Json j = in.Parse(text);

@@ -62,6 +62,11 @@ std::filesystem::path ProvenancePath(const std::filesystem::path& results_csv);
 std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv);
 // The same from the file's text; `file` names it in errors (FormatError: not JSON, not an object).
 Json ParseProvenance(std::string_view text, const std::string& file);
+// The method options of a provenance that can change its results: method.options without the
+// names listed in method.speed_only_options (OptionSpec::affects_results = false, such as
+// LibTorch's threads), which the files of one run (its sessions, its shards) may differ in.
+// null when the provenance has no options object.
+Json ResultOptions(const Json& provenance);
 
 // Machine and build facts for provenance: program version, git revision, build type, hostname,
 // CPU model, logical cores.

@@ -123,6 +123,14 @@ Json SessionJson(const RunOptions& o, int threads, const std::string& start) {
           {"machine", info["machine"]}};
 }
 
+// The names of the options that change only speed or memory (OptionSpec::affects_results).
+Json SpeedOnlyOptions(const std::vector<OptionSpec>& specs) {
+  Json names = Json::array();
+  for (const OptionSpec& spec : specs)
+    if (!spec.affects_results) names.push_back(spec.name);
+  return names;
+}
+
 // Why a previous run's provenance does not fit this run, or "". An option that the previous
 // provenance lacks was added to the method after that run was made, and compares as its default
 // (`specs`): an option is only ever added with a default that keeps the method as it was (ours'
@@ -134,16 +142,16 @@ std::string Mismatch(const Json& prev, const Json& now, const std::vector<Option
   };
   const Json pm = get(prev, "method", "name"), nm = get(now, "method", "name");
   if (pm != nm) return "it was made with method " + pm.dump() + ", this run is " + nm.dump();
-  Json po = get(prev, "method", "options");
-  Json no = get(now, "method", "options");
+  // Options of speed or memory only (threads) may differ between the sessions of one file: both
+  // sides without them (ResultOptions; a provenance older than its list, by this run's specs).
+  Json po = ResultOptions(prev);
+  const Json no = ResultOptions(now);
   if (po.is_object())
-    for (const OptionSpec& spec : specs)
-      if (!po.contains(spec.name)) po[spec.name] = spec.default_value;
-  // Options of speed or memory only (threads) may differ between the sessions of one file.
-  for (const OptionSpec& spec : specs)
-    if (!spec.affects_results) {
-      if (po.is_object()) po.erase(spec.name);
-      if (no.is_object()) no.erase(spec.name);
+    for (const OptionSpec& spec : specs) {
+      if (!spec.affects_results)
+        po.erase(spec.name);
+      else if (!po.contains(spec.name))
+        po[spec.name] = spec.default_value;
     }
   if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
   const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");
@@ -275,6 +283,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
       {"method",
        {{"name", method.info.name},
         {"options", method.options.Values()},
+        {"speed_only_options", SpeedOnlyOptions(method.options.Specs())},
         {"source", method.source}}},
       {"pairs",
        {{"name", list.name},

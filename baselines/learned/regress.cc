@@ -4,7 +4,6 @@
 
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
-#include "grop/rotation.h"
 #include "methods/ours/model.h"
 
 #ifndef GROP_SOURCE_DIR
@@ -42,7 +41,7 @@ RegressNetImpl::RegressNetImpl(const RegressConfig& c) : config(c) {
     // RotZ(-theta_k) for each block: [t, 3, 3].
     std::vector<Mat3> undo;
     for (int k = 0; k < c.pair.corr_turns; ++k)
-      undo.push_back(RotZ(-RadFromDeg(ours::TurnDeg(k, c.pair.corr_turns))));
+      undo.push_back(ours::TurnRotation(k, c.pair.corr_turns).transpose());
     undo_turn = learn::RotationsToTensor(undo);  // a constant, not a weight: not registered
   }
 }

@@ -126,9 +126,8 @@ class OursMethod : public Method {
           const int n = static_cast<int>(std::max<int64_t>(1, hypotheses_ / turns));
           // Within max_deg of the identity once the turn is undone (p.R below): about RotZ(turn).
           rots = learn::RotationsToTensor(
-              max_deg_ < 180
-                  ? UniformRotationsWithin(RotZ(RadFromDeg(TurnDeg(t, turns))), n, max_deg_, rng)
-                  : RandomRotations(n, rng));
+              max_deg_ < 180 ? UniformRotationsWithin(TurnRotation(t, turns), n, max_deg_, rng)
+                             : RandomRotations(n, rng));
         }
         const torch::Tensor s = score(rots);
         const int64_t b = s.argmax().item<int64_t>();
@@ -136,7 +135,7 @@ class OursMethod : public Method {
         p.score = s[b].item<double>();
       }
       // The turned query's rotation is RotZ(theta) R_query: undo the turn.
-      p.R = RotZ(-RadFromDeg(TurnDeg(t, turns))) * p.R;
+      p.R = TurnRotation(t, turns).transpose() * p.R;
       if (t == 0 || p.score > best.score) best = p;
     }
     return best;
@@ -389,7 +388,7 @@ std::vector<Mat3> OursLearned::Predict(const learn::Batch& batch) {
       };
       const torch::Tensor s = score(rots);
       const int64_t j = s.argmax().item<int64_t>();
-      const Mat3 undo = RotZ(-RadFromDeg(TurnDeg(static_cast<int>(t), static_cast<int>(turns))));
+      const Mat3 undo = TurnRotation(static_cast<int>(t), static_cast<int>(turns)).transpose();
       if (s[j].item<double>() > best_s) {
         best_s = s[j].item<double>();
         best = undo * learn::TensorToRotation(rots[j]);

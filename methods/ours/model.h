@@ -26,6 +26,7 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "grop/rotation.h"
 #include "methods/ours/config.h"
 #include "nets/xfeat.h"
 
@@ -97,6 +98,11 @@ TORCH_MODULE(OursNet);
 torch::Tensor TurnQueries(const torch::Tensor& qry, int turns);
 inline double TurnDeg(int t, int turns) {
   return 360.0 * t / turns;
+}
+// That turn as a rotation, RotZ(TurnDeg(t, turns)): a turned query's rotation is TurnRotation R,
+// so an answer for turned query t is undone by TurnRotation(t, turns).transpose().
+inline Mat3 TurnRotation(int t, int turns) {
+  return RotZ(RadFromDeg(TurnDeg(t, turns)));
 }
 
 // 2D sine-cosine positional encoding [1, dim, h, w] (Vaswani et al.; x and y halves).

@@ -354,6 +354,26 @@ TEST_F(RunCli, ShardsMergedEqualTheFullRunAndMergeRefusesBadSets) {
   EXPECT_EQ(
       RunGrop({"eval", "--pairs", Pairs(), "--results", (tmp / "all.csv").string()}).exit_code, 0);
 
+  // Shards that differ only in an option their provenance lists as speed only (LibTorch's
+  // threads, OptionSpec::affects_results) merge; differing in it otherwise, they do not.
+  for (int i = 0; i < 3; ++i) {
+    Json p = Json::parse(ReadFile(tmp / ("s" + std::to_string(i) + ".json")));
+    p["method"]["options"]["threads"] = i + 1;
+    p["method"]["speed_only_options"] = Json::array({"threads"});
+    WriteFileAtomic(tmp / ("t" + std::to_string(i) + ".json"), p.dump(2));
+    std::filesystem::copy_file(files[i], tmp / ("t" + std::to_string(i) + ".csv"));
+  }
+  const auto t = RunGrop({"merge", "--out", (tmp / "t.csv").string(), (tmp / "t0.csv").string(),
+                          (tmp / "t1.csv").string(), (tmp / "t2.csv").string()});
+  EXPECT_EQ(t.exit_code, 0) << t.err;
+  Json t1 = Json::parse(ReadFile(tmp / "t1.json"));
+  t1["method"].erase("speed_only_options");
+  WriteFileAtomic(tmp / "t1.json", t1.dump(2));
+  const auto u = RunGrop({"merge", "--out", (tmp / "u.csv").string(), (tmp / "t0.csv").string(),
+                          (tmp / "t1.csv").string(), (tmp / "t2.csv").string()});
+  EXPECT_EQ(u.exit_code, 1);
+  EXPECT_NE(u.err.find("options"), std::string::npos) << u.err;
+
   // Incomplete: a shard missing.
   auto e = RunGrop({"merge", "--out", (tmp / "bad.csv").string(), files[0], files[1]});
   EXPECT_EQ(e.exit_code, 1);
