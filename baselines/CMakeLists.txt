@@ -26,6 +26,7 @@ endif()
 # encoder, same data, same budget" holds by construction.
 add_library(grop_learned_baselines
   learned/pair_encoder.cc
+  learned/turn_back.cc
   learned/regress.cc
   learned/relpose.cc
 )

@@ -232,6 +232,11 @@ Mat3 RemoveInplaneRotation(const Mat3& r) {
   return RotationFromEulerZXZ(e);
 }
 
+double NearestInplaneAngle(const Mat3& r) {
+  const double s = r(1, 0) - r(0, 1), c = r(0, 0) + r(1, 1);
+  return s == 0 && c == 0 ? 0.0 : std::atan2(s, c);
+}
+
 Mat3 CameraAxesChange(CameraAxes from, CameraAxes to) {
   const bool from_cv = from == CameraAxes::kOpenCV;
   const bool to_cv = to == CameraAxes::kOpenCV;

@@ -86,6 +86,11 @@ Mat3 RotationFromEulerZXZ(const EulerZXZ& e);
 // R with its in-plane angle removed: Rx(b) * Rz(c) (PROTOCOL.md, LINEMOD pairs). The viewing
 // direction in the object frame, R^T * (0, 0, 1), is unchanged.
 Mat3 RemoveInplaneRotation(const Mat3& r);
+// The angle phi (radians, in (-pi, pi]) of the rotation about the camera's z axis nearest to r:
+// RotZ(phi) maximises trace(RotZ(phi)^T r) = cos(phi) (r00 + r11) + sin(phi) (r10 - r01) + r22,
+// so phi = atan2(r10 - r01, r00 + r11) (0 when both vanish), and RotZ(-phi) r is the smallest
+// rotation left once that turn is undone. Unlike the ZXZ angle a, it also takes in the angle c.
+double NearestInplaneAngle(const Mat3& r);
 
 enum class CameraAxes {
   kOpenCV,   // x right, y down, z forward (into the scene)

@@ -15,7 +15,9 @@
 #        regress-xfeat-match-t05-lr1e3 | regress-xfeat-turns-selfpairs |
 #        regress-xfeat-turns-curriculum | regress-xfeat-turns-curriculum-val512 |
 #        regress-xfeat-turns16-selfpairs | regress-xfeat-turns16-curriculum |
-#        relpose-xfeat-match16-selfpairs
+#        relpose-xfeat-match16-selfpairs | relpose-xfeat-match-pd5-selfpairs |
+#        relpose-xfeat-match-pd5-curriculum | relpose-xfeat-match-pd7-selfpairs |
+#        relpose-xfeat-match-pd7-curriculum
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -67,8 +69,8 @@ relpose_cells_curriculum() {
   local feature=$1 stage1=$2
   shift 2
   "$grop" train --method relpose --pairs "$train" --out "out/train/$run" --epochs 12 \
-    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-    --set pair_feature="$feature" "${relpose_objective[@]}" --threads 1 \
+    --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs "${val_pairs:-128}" --inplane-prob 1 \
+    "${xfeat[@]}" --set pair_feature="$feature" "${relpose_objective[@]}" --threads 1 \
     --init "out/train/$stage1/weights.pt" "$@"
 }
 regress_cells_curriculum() {
@@ -248,6 +250,17 @@ case "$run" in
   relpose-xfeat-match16-selfpairs)
     # relpose-xfeat-match-selfpairs on 16 x 16 cells, the lever that worked for regress.
     relpose_cells_selfpairs matches --set feature_size=16 --set c3d=16 "$@" ;;
+  relpose-xfeat-match-pd5-selfpairs | relpose-xfeat-match-pd7-selfpairs)
+    # relpose-xfeat-match-selfpairs with the positives drawn within 5 (7.5) degrees of the ground
+    # truth instead of 15: every positive is held above the negatives, so the energy is flat over
+    # the positives' ball and its argmax lands anywhere in it (median error 11.7 degrees on the
+    # held-out objects' in-plane pairs, that of a uniform draw in a 15-degree ball: 11.9).
+    pd=5; [[ $run == *pd7* ]] && pd=7.5
+    relpose_cells_selfpairs matches --set positive_deg=$pd "$@" ;;
+  relpose-xfeat-match-pd5-curriculum | relpose-xfeat-match-pd7-curriculum)
+    pd=5; [[ $run == *pd7* ]] && pd=7.5
+    val_pairs=512 relpose_cells_curriculum matches "${run%-curriculum}-selfpairs" \
+      --set positive_deg=$pd "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;

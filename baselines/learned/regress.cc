@@ -2,6 +2,7 @@
 
 #include <tuple>
 
+#include "baselines/learned/turn_back.h"
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
 #include "methods/ours/model.h"
@@ -78,7 +79,7 @@ namespace {
 
 class RegressMethod : public Method {
  public:
-  explicit RegressMethod(const Options& o) {
+  explicit RegressMethod(const Options& o) : turn_back_(static_cast<int>(o.Int("turn_back"))) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
         "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
   }
@@ -86,15 +87,19 @@ class RegressMethod : public Method {
   Prediction Predict(const PairInput& pair) override {
     torch::NoGradGuard ng;
     const int s = config_.pair.backbone.input_size;
-    const torch::Tensor r = net_->forward(learn::CropToTensor(pair.reference.crop, s).unsqueeze(0),
-                                          learn::CropToTensor(pair.query.crop, s).unsqueeze(0));
+    const torch::Tensor ref = learn::CropToTensor(pair.reference.crop, s).unsqueeze(0);
+    const auto answer = [&](const cv::Mat& query_crop) {
+      const torch::Tensor r = net_->forward(ref, learn::CropToTensor(query_crop, s).unsqueeze(0));
+      // Gram-Schmidt in float32: re-orthonormalised in double so the result passes IsRotation.
+      return NearestRotation(learn::TensorToRotation(r[0]));
+    };
     Prediction p;
-    // Gram-Schmidt in float32: re-orthonormalised in double so the result passes IsRotation.
-    p.R = NearestRotation(learn::TensorToRotation(r[0]));
+    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
     return p;
   }
 
  private:
+  int turn_back_;
   RegressConfig config_;
   RegressNet net_{nullptr};
 };
@@ -107,7 +112,9 @@ MethodInfo RegressMethodInfo() {
   info.description =
       "Direct regression of the 6D rotation representation from the pair's features (the "
       "paper's Regress baseline)";
-  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
+  // turn_back 1: on the held-out training objects' in-plane pairs Acc@15 88.7 -> 92.0, on their
+  // family pairs Acc@30 unchanged (README, "Test-time turn-back").
+  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(), TurnBackOptionSpec(1),
                   learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;

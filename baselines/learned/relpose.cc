@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "baselines/learned/turn_back.h"
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
@@ -137,7 +138,8 @@ class RelPoseMethod : public Method {
       : chunk_(o.Int("chunk")),
         refine_(static_cast<int>(o.Int("refine"))),
         refine_deg_(o.Double("refine_deg")),
-        seed_(static_cast<uint64_t>(o.Int("seed"))) {
+        seed_(static_cast<uint64_t>(o.Int("seed"))),
+        turn_back_(static_cast<int>(o.Int("turn_back"))) {
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
         "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
@@ -149,9 +151,21 @@ class RelPoseMethod : public Method {
   Prediction Predict(const PairInput& pair) override {
     torch::NoGradGuard ng;
     const int s = config_.pair.backbone.input_size;
-    const torch::Tensor pe =
-        net_->PairEmbedding(learn::CropToTensor(pair.reference.crop, s).unsqueeze(0),
-                            learn::CropToTensor(pair.query.crop, s).unsqueeze(0));
+    const torch::Tensor ref = learn::CropToTensor(pair.reference.crop, s).unsqueeze(0);
+    Prediction p;
+    const auto answer = [&](const cv::Mat& query_crop) {
+      p = Search(pair.pair_id,
+                 net_->PairEmbedding(ref, learn::CropToTensor(query_crop, s).unsqueeze(0)));
+      return p.R;
+    };
+    // The score is the last search's (of the turned-back query when turn_back > 0).
+    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
+    return p;
+  }
+
+ private:
+  // The argmax over the grid for one pair embedding, then the optional local refinement.
+  Prediction Search(const std::string& pair_id, const torch::Tensor& pe) {
     std::vector<torch::Tensor> parts;
     for (int64_t i = 0; i < grid_e_.size(0); i += chunk_)
       parts.push_back(net_->Scores(pe, grid_e_.slice(0, i, i + chunk_))[0]);
@@ -162,7 +176,7 @@ class RelPoseMethod : public Method {
     p.score = scores[best].item<double>();
     if (refine_ > 0) {
       // Local refinement: random rotations near the grid's best, rescored; keeps the best.
-      Rng rng(seed_, "relpose/refine/" + pair.pair_id);
+      Rng rng(seed_, "relpose/refine/" + pair_id);
       const torch::Tensor near =
           learn::RotationsToTensor(RotationsNear(p.R, refine_, refine_deg_, rng));
       const torch::Tensor ns = net_->Scores(pe, net_->RotationEmbedding(near))[0];
@@ -180,6 +194,7 @@ class RelPoseMethod : public Method {
   int refine_;
   double refine_deg_;
   uint64_t seed_;
+  int turn_back_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
   torch::Tensor grid_, grid_e_;
@@ -202,6 +217,7 @@ MethodInfo RelPoseMethodInfo() {
       OptionSpec::Double("refine_deg", 5.0, "largest angle of the refinement set, degrees", 0, 180),
       OptionSpec::Int("seed", 0, "seed of the refinement set", 0, 1e15),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
+      TurnBackOptionSpec(0),
       learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;

@@ -6,6 +6,7 @@
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
+#include "baselines/learned/turn_back.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/data.h"
@@ -365,6 +366,41 @@ TEST(LearnedBaselines, BothHeadsTrainOnTheCorrelationFeature) {
       enc->forward(torch::randn({1, 3, 64, 64}), torch::randn({1, 3, 64, 64})).requires_grad());
 }
 
+// Turning a crop about its centre moves camera-frame points by RotZ(deg): a pixel right of the
+// centre goes below it for +90 degrees (x right, y down), and back for -90.
+TEST(TurnBack, TurningACropAboutItsCentreFollowsRotZ) {
+  cv::Mat crop(33, 33, CV_8UC3, cv::Scalar::all(0));
+  crop.at<cv::Vec3b>(16, 26) = cv::Vec3b(255, 255, 255);  // (u, v) = (26, 16): 10 px right
+  const cv::Mat turned = TurnCropAboutCentre(crop, 90.0);
+  EXPECT_EQ(turned.at<cv::Vec3b>(26, 16), cv::Vec3b(255, 255, 255));  // 10 px below
+  EXPECT_EQ(turned.at<cv::Vec3b>(16, 26), cv::Vec3b(0, 0, 0));
+  const cv::Mat back = TurnCropAboutCentre(turned, -90.0);
+  EXPECT_EQ(cv::norm(back, crop, cv::NORM_INF), 0.0);
+}
+
+// Each pass predicts on the original query crop turned back by the current answer's in-plane
+// angle and composes the answer with that turn; 0 passes return the first answer unchanged.
+TEST(TurnBack, EachPassTurnsTheQueryBackAndComposesTheTurn) {
+  cv::Mat query(32, 32, CV_8UC3);
+  cv::randu(query, cv::Scalar::all(0), cv::Scalar::all(255));
+  const Mat3 first = RotZ(0.9) * RotX(0.3), residual = RotY(0.1) * RotZ(-0.05);
+  std::vector<cv::Mat> seen;
+  const auto predict = [&](const cv::Mat& q) {
+    seen.push_back(q.clone());
+    return residual;
+  };
+  EXPECT_EQ(RefineByTurningBack(query, first, 0, predict), first);
+  EXPECT_TRUE(seen.empty());
+  const Mat3 r2 = RefineByTurningBack(query, first, 2, predict);
+  ASSERT_EQ(seen.size(), 2u);
+  const double phi1 = NearestInplaneAngle(first);
+  const Mat3 r1 = RotZ(phi1) * residual;
+  const double phi2 = NearestInplaneAngle(r1);
+  EXPECT_LT((r2 - RotZ(phi2) * residual).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(cv::norm(seen[0], TurnCropAboutCentre(query, -DegFromRad(phi1)), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(seen[1], TurnCropAboutCentre(query, -DegFromRad(phi2)), cv::NORM_INF), 0.0);
+}
+
 TEST(LearnedBaselines, SameSeedSameWeights) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);
@@ -416,8 +452,23 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   learn::Train(regress, data.train, data.val, o);
   Options go("regress", RegressMethodInfo().options);
   go.Set("weights", (o.out / "weights.pt").string());
+  go.Set("turn_back", 0);
   const Prediction g = CreateRegressMethod(go)->Predict(in);
   EXPECT_TRUE(IsRotation(g.R, 1e-9));
+
+  // turn_back = 1: the answer for the query turned back by g's in-plane angle, turned forward.
+  go.Set("turn_back", 1);
+  const Prediction g1 = CreateRegressMethod(go)->Predict(in);
+  EXPECT_TRUE(IsRotation(g1.R, 1e-9));
+  const double phi = NearestInplaneAngle(g.R);
+  PairInput back = in;
+  back.query.crop = TurnCropAboutCentre(in.query.crop, -DegFromRad(phi));
+  go.Set("turn_back", 0);
+  const Prediction g_back = CreateRegressMethod(go)->Predict(back);
+  EXPECT_LT((g1.R - RotZ(phi) * g_back.R).cwiseAbs().maxCoeff(), 1e-6);
+  ro.Set("turn_back", 2);
+  const Prediction r3 = CreateRelPoseMethod(ro)->Predict(in);
+  EXPECT_TRUE(IsRotation(r3.R, 1e-5));
 
   // Weights of one method given to the other: a clear error naming config.json's field.
   Options wrong("regress", RegressMethodInfo().options);

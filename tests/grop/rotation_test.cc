@@ -187,6 +187,23 @@ TEST(RemoveInplaneRotation, ZeroesTheFirstAngleAndKeepsTheViewingDirection) {
   }
 }
 
+TEST(NearestInplaneAngle, IsTheTurnAboutZNearestTheRotation) {
+  // A pure turn is read back exactly, half turns included.
+  for (double phi : {0.0, 0.4, -1.3, 3.0, -3.0})
+    EXPECT_NEAR(NearestInplaneAngle(RotZ(phi)), phi, 1e-12);
+  Rng rng(17);
+  for (int i = 0; i < 200; ++i) {
+    const Mat3 r = RandomRotation(rng);
+    const double phi = NearestInplaneAngle(r);
+    // No other turn on a 0.5-degree grid is nearer to r (the nearest is the trace's maximiser).
+    const double best = GeodesicAngle(RotZ(phi), r);
+    for (int k = -360; k < 360; ++k)
+      EXPECT_LE(best, GeodesicAngle(RotZ(kPi * k / 360.0), r) + 1e-9);
+    // A camera roll on top of r adds to the angle.
+    EXPECT_NEAR(std::remainder(NearestInplaneAngle(RotZ(0.5) * r) - phi - 0.5, 2 * kPi), 0.0, 1e-9);
+  }
+}
+
 TEST(CameraAxes, BlenderAndOpenGLFlipYAndZAgainstOpenCV) {
   const Mat3 m = CameraAxesChange(CameraAxes::kBlender, CameraAxes::kOpenCV);
   EXPECT_EQ(m, Mat3(Eigen::Vector3d(1, -1, -1).asDiagonal()));

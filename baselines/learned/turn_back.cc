@@ -1,0 +1,33 @@
+#include "baselines/learned/turn_back.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "grop/view_loader.h"
+
+namespace grop::baselines {
+
+OptionSpec TurnBackOptionSpec(int default_passes) {
+  return OptionSpec::Int("turn_back", default_passes,
+                         "test-time passes that turn the query crop back by the answer's "
+                         "in-plane angle and predict again (0: off)",
+                         0, 8);
+}
+
+cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
+  // The centre in pixel-centre coordinates (as warpAffine's): (size - 1) / 2.
+  Mat3 k = Mat3::Identity();
+  k(0, 2) = (crop.cols - 1) / 2.0;
+  k(1, 2) = (crop.rows - 1) / 2.0;
+  return RotateInplane(crop, k, deg, cv::INTER_LINEAR);
+}
+
+Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict) {
+  for (int i = 0; i < passes; ++i) {
+    const double phi = NearestInplaneAngle(R);
+    R = RotZ(phi) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(phi)));
+  }
+  return R;
+}
+
+}  // namespace grop::baselines

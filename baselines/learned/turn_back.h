@@ -1,0 +1,37 @@
+// Test-time in-plane refinement for the learned baselines that read a pair of crops (`relpose`,
+// `regress`; option `turn_back`): the answer R for a query is refined by turning the query crop
+// back about its centre by R's in-plane angle phi (grop::NearestInplaneAngle) and predicting
+// again on the nearly unturned pair, `passes` times. Why: XFeat's descriptors follow a turn of
+// the image of about +-45 degrees only, so the correspondence field (pair_encoder.h) is sharpest
+// near one of its quarter turns; a query turned back by its own estimated angle sits at the
+// unturned block, where the match is cleanest. (It is the idea of iterative pose refinement, e.g.
+// DeepIM, Li et al. ECCV 2018, applied to the one degree of freedom an image warp undoes exactly.)
+//
+// Frames: turning a crop about its centre by deg moves camera-frame points by RotZ(deg). A turn is
+// rigid in the image, so it equals the list's own turn about the principal point followed by a
+// crop re-centred on the object (grop::RotateInplane, view_loader.h). The turned-back query's
+// ground truth is RotZ(-phi) R_gt, so its answer R2 gives RotZ(phi) R2. Each pass turns the
+// original crop (one interpolation, not one per pass).
+#pragma once
+
+#include <functional>
+
+#include <opencv2/core.hpp>
+
+#include "grop/method.h"
+#include "grop/rotation.h"
+
+namespace grop::baselines {
+
+// The option `turn_back` (passes; 0: off) of the methods that offer it, with their default.
+OptionSpec TurnBackOptionSpec(int default_passes);
+
+// The crop (CV_8UC3, square) turned by `deg` degrees about its centre, bilinear, zero outside.
+cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);
+
+// R refined `passes` times (0: R itself); `predict` answers a query crop against the fixed
+// reference, query from reference.
+Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict);
+
+}  // namespace grop::baselines
