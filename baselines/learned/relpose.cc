@@ -111,6 +111,18 @@ torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
   return ours::InfoNce(scores, positive, 1.0, torch::ones({b}), true);
 }
 
+Mat3 ModeMean(const torch::Tensor& rots, const torch::Tensor& scores, int64_t best,
+              double mode_deg) {
+  const torch::Tensor r = rots.to(torch::kFloat64), s = scores.to(torch::kFloat64);
+  // trace(R_best^T R_i) = sum of the entries of R_best * R_i; within mode_deg when above
+  // 1 + 2 cos(mode_deg).
+  const torch::Tensor tr = (r * r[best].unsqueeze(0)).sum({1, 2});
+  const torch::Tensor in = tr >= 1.0 + 2.0 * std::cos(mode_deg * M_PI / 180.0) - 1e-12;
+  const torch::Tensor w = torch::softmax(s.index({in}), 0);
+  const torch::Tensor mean = (w.view({-1, 1, 1}) * r.index({in})).sum(0);
+  return NearestRotation(learn::TensorToRotation(mean));
+}
+
 std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {
   // The grid's embedding depends on the weights: recomputed for every validation batch.
   const torch::Tensor grid_e = net_->RotationEmbedding(val_grid_);
@@ -139,7 +151,8 @@ class RelPoseMethod : public Method {
         refine_(static_cast<int>(o.Int("refine"))),
         refine_deg_(o.Double("refine_deg")),
         seed_(static_cast<uint64_t>(o.Int("seed"))),
-        turn_back_(static_cast<int>(o.Int("turn_back"))) {
+        turn_back_(static_cast<int>(o.Int("turn_back"))),
+        mode_deg_(o.Double("mode_deg")) {
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
         "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
@@ -174,6 +187,7 @@ class RelPoseMethod : public Method {
     Prediction p;
     p.R = learn::TensorToRotation(grid_[best]);
     p.score = scores[best].item<double>();
+    if (mode_deg_ > 0) p.R = ModeMean(grid_, scores, best, mode_deg_);
     if (refine_ > 0) {
       // Local refinement: random rotations near the grid's best, rescored; keeps the best.
       Rng rng(seed_, "relpose/refine/" + pair_id);
@@ -195,6 +209,7 @@ class RelPoseMethod : public Method {
   double refine_deg_;
   uint64_t seed_;
   int turn_back_;
+  double mode_deg_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
   torch::Tensor grid_, grid_e_;
@@ -209,16 +224,20 @@ MethodInfo RelPoseMethodInfo() {
       "RelPose (Zhang et al., ECCV 2022): energy-based scores of an equivolumetric rotation "
       "grid from the pair's features; argmax";
   info.options = {
-      learn::WeightsOptionSpec(),
-      learn::CheckpointOptionSpec(),
+      learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
       OptionSpec::Int("rotations", 50000, "equivolumetric (super-Fibonacci) grid size", 1,
                       10000000),
       OptionSpec::Int("refine", 0, "rotations rescored near the grid's best (0: off)", 0, 10000000),
       OptionSpec::Double("refine_deg", 5.0, "largest angle of the refinement set, degrees", 0, 180),
       OptionSpec::Int("seed", 0, "seed of the refinement set", 0, 1e15),
+      OptionSpec::Double("mode_deg", 0.0,
+                         "answer the softmax-weighted mean of the grid rotations within this "
+                         "many degrees of the argmax, degrees (0: the argmax)",
+                         0, 180),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
-      TurnBackOptionSpec(0),
-      learn::ThreadsOptionSpec()};
+      // 1 pass: on the held-out training objects' in-plane pairs Acc@15 60.5 -> 71.1, on their
+      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back").
+      TurnBackOptionSpec(1), learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }
