@@ -16,9 +16,21 @@ constexpr int kMaxK = 64;
 // table slices one output voxel reads.
 constexpr int kBatch = 16;
 
-// 16 floats: one AVX-512 register, two AVX2 registers, four SSE registers; GCC lowers the
-// operators for whichever clone it compiles. Loads and stores go through memcpy (unaligned).
-typedef float V16 __attribute__((vector_size(64)));
+// L floats (8 or 16): GCC lowers the operators for the instruction set of the function they are
+// inlined into. Loads and stores go through memcpy (unaligned). 16 floats are one AVX-512
+// register; for AVX2 and the baseline the kernels use 8 (one AVX2 register): with 16, GCC kept
+// the accumulators of the 3 planes x (32 / 16) blocks in memory on AVX2 and BM_OursFastScore/50000
+// took 7.8 s on 1 thread of an AMD EPYC (Zen 3, no AVX-512), against 2.9 s with 8.
+template <int L>
+struct Vec;
+template <>
+struct Vec<8> {
+  typedef float type __attribute__((vector_size(32)));
+};
+template <>
+struct Vec<16> {
+  typedef float type __attribute__((vector_size(64)));
+};
 
 // Trilinear sampling of an S^3 grid at the output voxel whose normalised centre is (x, y, z),
 // rotated by r (row-major 3x3): calls corner(voxel index, weight) for each of the eight corners
@@ -59,19 +71,35 @@ inline float Coord(int i, int s) {
   return (2.0f * i + 1.0f) / s - 1.0f;
 }
 
-// GCC function multi-versioning: each function so marked is compiled for AVX-512, AVX2+FMA and
-// the baseline, the best chosen at load time. clang before 16 does not multiversion function
-// templates (its sanitizer build, scripts/fuzz.sh, compiles the baseline only).
+// Each kernel is a body inlined into three wrappers: AVX-512 (x86-64-v4, 16 lanes), AVX2 + FMA
+// (x86-64-v3, 8 lanes) and the baseline (8 lanes), the best chosen at run time by the CPU's
+// feature bits (CpuLevel). Not GCC's target_clones, which compiles one body, hence one vector
+// width, for every level; and its "arch=haswell" clone was chosen by the CPU model
+// (__builtin_cpu_is), so every AVX2 machine that is not a Haswell, AMD's Zen included, ran the
+// baseline. v4 and v3 do the same operations on each channel in the same order, multiply-adds
+// fused in both (the baseline has no FMA, so its last bits may differ); the v4 body is the one
+// the kernels had before (not re-measured here: this machine has no AVX-512). clang before 16 lacks
+// the ISA-level names of __builtin_cpu_supports (its sanitizer build, scripts/fuzz.sh, compiles the
+// baseline only).
 #if defined(__clang__) && __clang_major__ < 16
-#define GROP_MULTIVERSION
+#define GROP_DISPATCH 0
 #else
-#define GROP_MULTIVERSION \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=haswell", "default")))
+#define GROP_DISPATCH 1
 #endif
 
-// Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out. Compiled for
-// AVX-512, AVX2+FMA and the baseline, chosen at load time (GCC function multi-versioning), so the
-// binary stays portable.
+#if GROP_DISPATCH
+// 2: x86-64-v4 (AVX-512), 1: x86-64-v3 (AVX2, FMA), 0: the baseline.
+int CpuLevel() {
+  static const int level = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("x86-64-v4") ? 2 : __builtin_cpu_supports("x86-64-v3") ? 1 : 0;
+  }();
+  return level;
+}
+#endif
+
+// Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out, with vectors of L
+// floats; inlined into one wrapper per instruction set (above), so the binary stays portable.
 //
 // Loop order and accumulation are what make it fast (2.8 to 3 times the straightforward loop of
 // one hypothesis at a time that blended each corner straight into the plane accumulator; see
@@ -84,11 +112,14 @@ inline float Coord(int i, int s) {
 //   spent its time waiting on store-to-load forwarding).
 // Per hypothesis the order of the floating-point additions depends only on the hypothesis, not on
 // the batch it is in or the thread count: results are bit-identical for any threading.
-template <int KD>
-GROP_MULTIVERSION void ScoreBatch(const float* rs, int nb, int s, const float* __restrict__ u,
-                                  const float* b1, const float* w2, const float* b2,
-                                  const float* query, float* __restrict__ accs, float* out) {
-  constexpr int kd = KD, nv = KD / 16;
+template <int KD, int L>
+__attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int nb, int s,
+                                                          const float* __restrict__ u,
+                                                          const float* b1, const float* w2,
+                                                          const float* b2, const float* query,
+                                                          float* __restrict__ accs, float* out) {
+  typedef typename Vec<L>::type V16;
+  constexpr int kd = KD, nv = KD / L;
   const int planes = s * s, s3 = s * s * s;
   for (int b = 0; b < nb; ++b)
     for (int p = 0; p < planes; ++p)
@@ -110,9 +141,9 @@ GROP_MULTIVERSION void ScoreBatch(const float* rs, int nb, int s, const float* _
 #pragma GCC unroll 4
             for (int j = 0; j < nv; ++j) {
               V16 vd, vh, vw;
-              std::memcpy(&vd, ud + vi + 16 * j, sizeof(V16));
-              std::memcpy(&vh, uh + vi + 16 * j, sizeof(V16));
-              std::memcpy(&vw, uw + vi + 16 * j, sizeof(V16));
+              std::memcpy(&vd, ud + vi + L * j, sizeof(V16));
+              std::memcpy(&vh, uh + vi + L * j, sizeof(V16));
+              std::memcpy(&vw, uw + vi + L * j, sizeof(V16));
               ad[j] += wt * vd;
               ah[j] += wt * vh;
               aw[j] += wt * vw;
@@ -126,9 +157,9 @@ GROP_MULTIVERSION void ScoreBatch(const float* rs, int nb, int s, const float* _
 #pragma GCC unroll 4
             for (int j = 0; j < nv; ++j) {
               V16 v;
-              std::memcpy(&v, dsts[a] + 16 * j, sizeof(V16));
+              std::memcpy(&v, dsts[a] + L * j, sizeof(V16));
               v += blends[a][j];
-              std::memcpy(dsts[a] + 16 * j, &v, sizeof(V16));
+              std::memcpy(dsts[a] + L * j, &v, sizeof(V16));
             }
         }
       }
@@ -163,10 +194,12 @@ GROP_MULTIVERSION void ScoreBatch(const float* rs, int nb, int s, const float* _
 // normalises each voxel's channel vector; a voxel that samples only padding is 0 and adds 0).
 // u: the reference volume [S^3][KD]; query: the normalised query volume [S^3][KD]. The whole
 // volume is 32 KiB at the paper's sizes, so one hypothesis at a time stays in L1.
-template <int KD>
-GROP_MULTIVERSION float RawScore(const float* r, int s, const float* __restrict__ u,
-                                 const float* __restrict__ query) {
-  constexpr int kd = KD, nv = KD / 16;
+template <int KD, int L>
+__attribute__((always_inline)) inline float RawScoreBody(const float* r, int s,
+                                                         const float* __restrict__ u,
+                                                         const float* __restrict__ query) {
+  typedef typename Vec<L>::type V16;
+  constexpr int kd = KD, nv = KD / L;
   float total = 0;
   for (int d = 0; d < s; ++d) {
     const float z = Coord(d, s);
@@ -180,22 +213,66 @@ GROP_MULTIVERSION float RawScore(const float* r, int s, const float* __restrict_
 #pragma GCC unroll 4
           for (int j = 0; j < nv; ++j) {
             V16 v;
-            std::memcpy(&v, src + 16 * j, sizeof(V16));
+            std::memcpy(&v, src + L * j, sizeof(V16));
             a[j] += wt * v;
           }
         });
         const float* qv = query + ((d * s + h) * s + w) * kd;
         float nn = 0, dot = 0;
         for (int j = 0; j < nv; ++j)
-          for (int k = 0; k < 16; ++k) {
+          for (int k = 0; k < L; ++k) {
             nn += a[j][k] * a[j][k];
-            dot += a[j][k] * qv[16 * j + k];
+            dot += a[j][k] * qv[L * j + k];
           }
         total += dot / std::max(std::sqrt(nn), 1e-12f);
       }
     }
   }
   return total / (s * s * s);
+}
+
+#define GROP_SCORE_BATCH_ARGS                                                                    \
+  const float *rs, int nb, int s, const float *__restrict__ u, const float *b1, const float *w2, \
+      const float *b2, const float *query, float *__restrict__ accs, float *out
+#define GROP_RAW_SCORE_ARGS \
+  const float *r, int s, const float *__restrict__ u, const float *__restrict__ query
+
+#if GROP_DISPATCH
+template <int KD>
+__attribute__((target("arch=x86-64-v4"))) void ScoreBatchV4(GROP_SCORE_BATCH_ARGS) {
+  ScoreBatchBody<KD, 16>(rs, nb, s, u, b1, w2, b2, query, accs, out);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v3"))) void ScoreBatchV3(GROP_SCORE_BATCH_ARGS) {
+  ScoreBatchBody<KD, 8>(rs, nb, s, u, b1, w2, b2, query, accs, out);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v4"))) float RawScoreV4(GROP_RAW_SCORE_ARGS) {
+  return RawScoreBody<KD, 16>(r, s, u, query);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v3"))) float RawScoreV3(GROP_RAW_SCORE_ARGS) {
+  return RawScoreBody<KD, 8>(r, s, u, query);
+}
+#endif
+
+// Scores nb <= kBatch hypotheses with the best kernel for this CPU (CpuLevel).
+template <int KD>
+void ScoreBatch(GROP_SCORE_BATCH_ARGS) {
+#if GROP_DISPATCH
+  if (CpuLevel() == 2) return ScoreBatchV4<KD>(rs, nb, s, u, b1, w2, b2, query, accs, out);
+  if (CpuLevel() == 1) return ScoreBatchV3<KD>(rs, nb, s, u, b1, w2, b2, query, accs, out);
+#endif
+  ScoreBatchBody<KD, 8>(rs, nb, s, u, b1, w2, b2, query, accs, out);
+}
+
+template <int KD>
+float RawScore(GROP_RAW_SCORE_ARGS) {
+#if GROP_DISPATCH
+  if (CpuLevel() == 2) return RawScoreV4<KD>(r, s, u, query);
+  if (CpuLevel() == 1) return RawScoreV3<KD>(r, s, u, query);
+#endif
+  return RawScoreBody<KD, 8>(r, s, u, query);
 }
 
 }  // namespace
