@@ -152,7 +152,8 @@ class RelPoseMethod : public Method {
         refine_deg_(o.Double("refine_deg")),
         seed_(static_cast<uint64_t>(o.Int("seed"))),
         turn_back_(static_cast<int>(o.Int("turn_back"))),
-        mode_deg_(o.Double("mode_deg")) {
+        mode_deg_(o.Double("mode_deg")),
+        spread_deg_(o.Double("turn_back_spread")) {
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
         "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
@@ -172,7 +173,8 @@ class RelPoseMethod : public Method {
       return p.R;
     };
     // The score is the last search's (of the turned-back query when turn_back > 0).
-    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
+    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer,
+                              spread_deg_);
     return p;
   }
 
@@ -210,6 +212,7 @@ class RelPoseMethod : public Method {
   uint64_t seed_;
   int turn_back_;
   double mode_deg_;
+  double spread_deg_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
   torch::Tensor grid_, grid_e_;
@@ -237,7 +240,7 @@ MethodInfo RelPoseMethodInfo() {
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
       // 1 pass: on the held-out training objects' in-plane pairs Acc@15 60.5 -> 71.1, on their
       // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back").
-      TurnBackOptionSpec(1), learn::ThreadsOptionSpec()};
+      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(), learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

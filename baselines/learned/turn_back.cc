@@ -13,6 +13,13 @@ OptionSpec TurnBackOptionSpec(int default_passes) {
                          0, 8);
 }
 
+OptionSpec TurnBackSpreadOptionSpec() {
+  return OptionSpec::Double("turn_back_spread", 0.0,
+                            "with turn_back, also turn the query back by the angle -+ this many "
+                            "degrees and answer the chordal mean of the three answers (0: off)",
+                            0, 90);
+}
+
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
   // The centre in pixel-centre coordinates (as warpAffine's): (size - 1) / 2.
   Mat3 k = Mat3::Identity();
@@ -22,10 +29,21 @@ cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
 }
 
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
-                         const std::function<Mat3(const cv::Mat& query_crop)>& predict) {
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict,
+                         double spread_deg) {
   for (int i = 0; i < passes; ++i) {
     const double phi = NearestInplaneAngle(R);
-    R = RotZ(phi) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(phi)));
+    if (spread_deg <= 0) {
+      R = RotZ(phi) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(phi)));
+      continue;
+    }
+    // The chordal mean of the answers for the query turned back by phi - spread, phi, phi + spread.
+    Mat3 sum = Mat3::Zero();
+    for (double d : {-spread_deg, 0.0, spread_deg}) {
+      const double a = phi + RadFromDeg(d);
+      sum += RotZ(a) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(a)));
+    }
+    R = NearestRotation(sum);
   }
   return R;
 }

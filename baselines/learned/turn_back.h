@@ -25,13 +25,19 @@ namespace grop::baselines {
 
 // The option `turn_back` (passes; 0: off) of the methods that offer it, with their default.
 OptionSpec TurnBackOptionSpec(int default_passes);
+// The option `turn_back_spread` (degrees; default 0, off).
+OptionSpec TurnBackSpreadOptionSpec();
 
 // The crop (CV_8UC3, square) turned by `deg` degrees about its centre, bilinear, zero outside.
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);
 
 // R refined `passes` times (0: R itself); `predict` answers a query crop against the fixed
 // reference, query from reference.
+// With spread_deg > 0 each pass is a test-time ensemble: the query turned back by phi - spread,
+// phi and phi + spread, each answer composed with its own turn, and the chordal mean of the three
+// (NearestRotation of their sum): it averages out answers that vary with small changes of the crop.
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
-                         const std::function<Mat3(const cv::Mat& query_crop)>& predict);
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict,
+                         double spread_deg = 0.0);
 
 }  // namespace grop::baselines

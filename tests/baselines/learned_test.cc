@@ -399,6 +399,20 @@ TEST(TurnBack, EachPassTurnsTheQueryBackAndComposesTheTurn) {
   EXPECT_LT((r2 - RotZ(phi2) * residual).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_EQ(cv::norm(seen[0], TurnCropAboutCentre(query, -DegFromRad(phi1)), cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(seen[1], TurnCropAboutCentre(query, -DegFromRad(phi2)), cv::NORM_INF), 0.0);
+
+  // With a spread, one pass answers three turned-back queries and averages the composed answers.
+  seen.clear();
+  const Mat3 e = RefineByTurningBack(query, first, 1, predict, 10.0);
+  ASSERT_EQ(seen.size(), 3u);
+  Mat3 sum = Mat3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const double a = phi1 + RadFromDeg(10.0 * (k - 1));
+    EXPECT_EQ(cv::norm(seen[k], TurnCropAboutCentre(query, -DegFromRad(a)), cv::NORM_INF), 0.0);
+    sum += RotZ(a) * residual;
+  }
+  EXPECT_LT((e - NearestRotation(sum)).cwiseAbs().maxCoeff(), 1e-12);
+  // A constant answer turned by -10, 0, +10 degrees averages to the middle one.
+  EXPECT_LT((e - RotZ(phi1) * residual).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 // A plateau of equal scores from -7 to 13 degrees about z, whose argmax is its first entry: the
