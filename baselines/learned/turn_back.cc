@@ -31,18 +31,20 @@ cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
                          const std::function<Mat3(const cv::Mat& query_crop)>& predict,
                          double spread_deg) {
+  // The answer for the query turned back by a, turned forward again.
+  const auto turned_answer = [&](double a) {
+    return RotZ(a) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(a)));
+  };
   for (int i = 0; i < passes; ++i) {
     const double phi = NearestInplaneAngle(R);
     if (spread_deg <= 0) {
-      R = RotZ(phi) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(phi)));
+      R = turned_answer(phi);
       continue;
     }
     // The chordal mean of the answers for the query turned back by phi - spread, phi, phi + spread.
+    // (One call after the other: the operands of + are evaluated in no fixed order.)
     Mat3 sum = Mat3::Zero();
-    for (double d : {-spread_deg, 0.0, spread_deg}) {
-      const double a = phi + RadFromDeg(d);
-      sum += RotZ(a) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(a)));
-    }
+    for (double d : {-spread_deg, 0.0, spread_deg}) sum += turned_answer(phi + RadFromDeg(d));
     R = NearestRotation(sum);
   }
   return R;
