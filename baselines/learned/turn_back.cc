@@ -31,8 +31,10 @@ cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
                          const std::function<Mat3(const cv::Mat& query_crop)>& predict,
                          double spread_deg) {
-  // The answer for the query turned back by a, turned forward again.
-  const auto turned_answer = [&](double a) {
+  // The answer for the query turned back by a, turned forward again. The return type is Mat3,
+  // not deduced: `auto` would return Eigen's product expression, which refers to the two
+  // temporary operands after they are destroyed (an ASan stack-buffer-underflow in CI).
+  const auto turned_answer = [&](double a) -> Mat3 {
     return RotZ(a) * predict(TurnCropAboutCentre(query_crop, -DegFromRad(a)));
   };
   for (int i = 0; i < passes; ++i) {
