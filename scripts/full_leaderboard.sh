@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The full-list leaderboard (reports/leaderboard/grop-synth-test.*): every built-in method on the
+# published test list pairs/lists/grop-synth-test.json (8,118 pairs of the 128 unseen objects)
+# with its defaults and shipped weights, then `grop report`, and the three published files copied
+# into reports/leaderboard/. Hours on 2 cores (ours about 1.2 s a pair on 2 threads of an AVX2
+# machine, so 2.7 h; the rest about 2.5 h together), so each method runs with --resume: a killed
+# or interrupted run, or a new session, continues where it stopped by running this command again,
+# and a finished method is skipped (its results file is complete).
+#
+#   scripts/full_leaderboard.sh                 # every method, cheapest first
+#   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
+#                                               # needs every method's results in out/full/
+#   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all
+#
+# Needs the build (scripts/build.sh) and the test renders (`grop make-pairs`).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+grop=build/bin/grop
+out=out/full
+list=pairs/lists/grop-synth-test.json
+all=(identity inplane sparse dense xfeat-lg regress relpose xfeat-dense ours)
+read -r -a methods <<<"${METHODS:-${all[*]}}"
+threads=${THREADS:-$(nproc)}
+mkdir -p "$out"
+for m in "${methods[@]}"; do
+  echo "== $m ($(date -u +%H:%M))"
+  "$grop" run --method "$m" --pairs "$list" --out "$out/$m.csv" --threads "$threads" --resume
+done
+results=()
+for m in "${all[@]}"; do
+  if [[ ! -f $out/$m.json ]] || ! grep -q '"status": *"complete"' "$out/$m.json"; then
+    echo "full_leaderboard: $out/$m.csv is not complete yet; no report (run this again)" >&2
+    exit 0
+  fi
+  results+=("$out/$m.csv")
+done
+"$grop" report --results "${results[@]}" --out "$out/report" --no-plots
+mkdir -p reports/leaderboard
+for f in leaderboard.csv leaderboard.md significance.csv; do
+  cp "$out/report/$f" "reports/leaderboard/grop-synth-test.$f"
+done
+echo "leaderboard: reports/leaderboard/grop-synth-test.*"
