@@ -9,6 +9,7 @@
 #include "baselines/learned/relpose.h"
 #include "grop/learn/tensor.h"
 #include "grop/rotation.h"
+#include "tests/grop/learn/train_step_bench.h"
 
 namespace {
 
@@ -58,53 +59,27 @@ void BM_RegressPair(benchmark::State& state) {
 }
 BENCHMARK(BM_RegressPair)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
-// Training throughput: one optimisation step of `grop train --method relpose|regress` (Loss,
-// backward, AdamW over the trainable parameters) on a batch of 8 random pairs, with the shipped
-// weights' configuration (its objective included: relpose's train_queries rotations per pair, its
-// sampled positives and hard negatives; the frozen XFeat encoder), 2 LibTorch threads; compare
-// with BM_OursTrainStep in grop_ours_bench. items_per_second = training pairs per second; the
-// counter `rotations_per_pair` says what each relpose pair scored.
-template <typename Learned, typename Config>
-void TrainSteps(benchmark::State& state, const Config& c, int input_size) {
+// Training throughput: one optimisation step of `grop train --method relpose|regress` on a batch
+// of 8 random pairs (grop/learn/train_step_bench.h), with the shipped weights' configuration (its
+// objective included: relpose's train_queries rotations per pair, its sampled positives and hard
+// negatives; the frozen XFeat encoder), 2 LibTorch threads; compare with BM_OursTrainStep in
+// grop_ours_bench. items_per_second = training pairs per second; the counter
+// `rotations_per_pair` says what each relpose pair scored.
+void BM_RelPoseTrainStep(benchmark::State& state) {
   torch::manual_seed(0);
   torch::set_num_threads(2);
-  Learned model(c);
-  model.module().train();
-  std::vector<torch::Tensor> params;
-  for (auto& p : model.module().parameters())
-    if (p.requires_grad()) params.push_back(p);
-  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(3e-4));
-  grop::learn::Batch b;
-  const int64_t n = 8;
-  b.ref = torch::randn({n, 3, input_size, input_size});
-  b.qry = torch::randn({n, 3, input_size, input_size});
-  grop::Rng rng(0, "bench");
-  std::vector<grop::Mat3> gts;
-  for (int64_t i = 0; i < n; ++i) {
-    gts.push_back(grop::RandomRotation(rng));
-    b.pair_ids.push_back(std::to_string(i));  // (not "p" + ...: a GCC 12 false -Wstringop-overflow)
-  }
-  b.R_gt = grop::learn::RotationsToTensor(gts);
-  for (auto _ : state) {
-    opt.zero_grad();
-    torch::Tensor loss = model.Loss(b);
-    loss.backward();
-    opt.step();
-    ++b.step;
-  }
-  state.SetItemsProcessed(n * state.iterations());
-}
-
-void BM_RelPoseTrainStep(benchmark::State& state) {
   const RelPoseConfig c = Shipped<RelPoseConfig>("relpose", RelPoseDefaultWeightsPath());
-  TrainSteps<RelPoseLearned>(state, c, c.pair.backbone.input_size);
+  RelPoseLearned model(c);
+  grop::learn::bench::TimeTrainSteps(state, model);
   state.counters["rotations_per_pair"] = c.train_queries;
 }
 BENCHMARK(BM_RelPoseTrainStep)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_RegressTrainStep(benchmark::State& state) {
-  const RegressConfig c = Shipped<RegressConfig>("regress", RegressDefaultWeightsPath());
-  TrainSteps<RegressLearned>(state, c, c.pair.backbone.input_size);
+  torch::manual_seed(0);
+  torch::set_num_threads(2);
+  RegressLearned model(Shipped<RegressConfig>("regress", RegressDefaultWeightsPath()));
+  grop::learn::bench::TimeTrainSteps(state, model);
 }
 BENCHMARK(BM_RegressTrainStep)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -8,6 +8,7 @@
 #include "methods/ours/fast_verify.h"
 #include "methods/ours/method.h"
 #include "methods/ours/model.h"
+#include "tests/grop/learn/train_step_bench.h"
 
 namespace {
 
@@ -100,30 +101,7 @@ void BM_OursTrainStep(benchmark::State& state) {
   t.train_hypotheses = static_cast<int>(state.range(0));
   t.max_gt_deg = 180;
   grop::ours::OursLearned model(c, t);
-  model.module().train();
-  std::vector<torch::Tensor> params;
-  for (auto& p : model.module().parameters())
-    if (p.requires_grad()) params.push_back(p);
-  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(3e-4));
-  grop::learn::Batch b;
-  const int64_t n = 8, s = c.input_size;
-  b.ref = torch::randn({n, 3, s, s});
-  b.qry = torch::randn({n, 3, s, s});
-  grop::Rng rng(0, "bench");
-  std::vector<grop::Mat3> gts;
-  for (int64_t i = 0; i < n; ++i) {
-    gts.push_back(grop::RandomRotation(rng));
-    b.pair_ids.push_back("p" + std::to_string(i));
-  }
-  b.R_gt = grop::learn::RotationsToTensor(gts);
-  for (auto _ : state) {
-    opt.zero_grad();
-    torch::Tensor loss = model.Loss(b);
-    loss.backward();
-    opt.step();
-    ++b.step;
-  }
-  state.SetItemsProcessed(n * state.iterations());
+  grop::learn::bench::TimeTrainSteps(state, model);
   state.counters["hyps_per_pair"] = static_cast<double>(state.range(0));
 }
 BENCHMARK(BM_OursTrainStep)

@@ -1,0 +1,55 @@
+// Training-step benchmarks shared by every learned method's bench (grop_ours_bench,
+// grop_learned_bench): one optimisation step as `grop train` takes it (Loss, backward, AdamW over
+// the trainable parameters), on a batch of random pairs. Random inputs and weights: the step's
+// cost does not depend on their values.
+#pragma once
+
+#include <benchmark/benchmark.h>
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "grop/learn/tensor.h"
+#include "grop/learn/trainer.h"
+#include "grop/random.h"
+#include "grop/rotation.h"
+
+namespace grop::learn::bench {
+
+// `n` pairs of random crops of side `size` px with seeded uniform ground-truth rotations.
+inline Batch RandomBatch(int64_t n, int size) {
+  Batch b;
+  b.ref = torch::randn({n, 3, size, size});
+  b.qry = torch::randn({n, 3, size, size});
+  Rng rng(0, "bench");
+  std::vector<Mat3> gts;
+  for (int64_t i = 0; i < n; ++i) {
+    gts.push_back(RandomRotation(rng));
+    b.pair_ids.push_back(std::to_string(i));  // (not "p" + ...: a GCC 12 false -Wstringop-overflow)
+  }
+  b.R_gt = RotationsToTensor(gts);
+  return b;
+}
+
+// Times one training step per iteration of `state` on a batch of 8 random pairs at the model's
+// input size; items_per_second = training pairs per second. The step counter advances as in
+// training, so each step draws its own hypotheses.
+inline void TimeTrainSteps(benchmark::State& state, LearnedModel& model) {
+  model.module().train();
+  std::vector<torch::Tensor> params;
+  for (auto& p : model.module().parameters())
+    if (p.requires_grad()) params.push_back(p);
+  torch::optim::AdamW opt(params, torch::optim::AdamWOptions(3e-4));
+  Batch b = RandomBatch(8, model.InputSize());
+  for (auto _ : state) {
+    opt.zero_grad();
+    torch::Tensor loss = model.Loss(b);
+    loss.backward();
+    opt.step();
+    ++b.step;
+  }
+  state.SetItemsProcessed(b.ref.size(0) * state.iterations());
+}
+
+}  // namespace grop::learn::bench
