@@ -1,6 +1,7 @@
-// grop eval --pairs P --results R [--json]
+// grop eval --pairs P --results R [--json] [--present-only]
 #include <iostream>
 #include <memory>
+#include <unordered_set>
 
 #include "grop/cli/commands.h"
 #include "grop/eval.h"
@@ -13,6 +14,7 @@ namespace {
 struct EvalArgs {
   std::string pairs, results;
   bool json = false;
+  bool present_only = false;
 };
 
 int RunEval(const EvalArgs& a) {
@@ -29,7 +31,20 @@ int RunEval(const EvalArgs& a) {
     warnings.push_back(a.results + ": the last line is incomplete (" +
                        std::to_string(results.truncated_tail_bytes) +
                        " bytes; a run killed mid-write?) and was ignored");
-  EvalReport report = Evaluate(list, results, a.results);
+  // --present-only: the pairs without a row (a run still going, one shard) are left out of the
+  // figures instead of counted as failures (PROTOCOL.md's rule, the default), and the report says
+  // so: such figures are not a list's result and not comparable with a complete run's.
+  PairList scored = list;
+  if (a.present_only) {
+    std::unordered_set<std::string> present;
+    for (const auto& r : results.rows) present.insert(r.pair_id);
+    std::erase_if(scored.pairs, [&](const Pair& p) { return !present.count(p.id); });
+    scored.Reindex();
+    warnings.push_back("--present-only: scored the " + std::to_string(scored.pairs.size()) +
+                       " of " + std::to_string(list.pairs.size()) +
+                       " pairs that have a row; the others are left out, not counted as failures");
+  }
+  EvalReport report = Evaluate(scored, results, a.results);
   report.warnings = warnings;
   for (const auto& w : warnings) std::cerr << "grop: warning: " << w << "\n";
   if (a.json)
@@ -56,6 +71,9 @@ Command AddEvalCommand(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_flag("--json", args->json, "Print one JSON object instead of a table");
+  sub->add_flag("--present-only", args->present_only,
+                "Score only the pairs that have a row (a partial run, a shard); by default a "
+                "missing pair counts as a failure");
   return {sub, [args] { return RunEval(*args); }};
 }
 

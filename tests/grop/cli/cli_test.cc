@@ -98,6 +98,50 @@ TEST_F(CliWithFiles, EvalTablePrintsFailuresAlways) {
   EXPECT_NE(r.out.find("cat"), std::string::npos);
 }
 
+// A partial results file (a run still going, one shard): by default each missing pair is a
+// failure scored as the identity (PROTOCOL.md); --present-only scores only the pairs with a row
+// and says so in a warning.
+TEST_F(CliWithFiles, EvalPresentOnlyScoresOnlyThePairsWithARowAndSaysSo) {
+  WriteProvenance(list.sha256);
+  int cats = 0;
+  {
+    ResultsAppender app(tmp / "cat.csv");
+    for (const auto& p : list.pairs) {
+      if (p.object != "cat") continue;
+      ResultRow row;
+      row.pair_id = p.id;
+      row.R = p.R_gt * RotZ(RadFromDeg(10));
+      app.Append(row);
+      ++cats;
+    }
+  }
+  std::filesystem::copy_file(tmp / "r.json", tmp / "cat.json");
+  ASSERT_GT(cats, 0);
+  ASSERT_LT(cats, static_cast<int>(list.pairs.size()));
+  const std::vector<std::string> base = {
+      "eval",  "--pairs", (tmp / "pairs.json").string(), "--results", (tmp / "cat.csv").string(),
+      "--json"};
+  const auto all = RunGrop(base);
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  const Json ja = Json::parse(all.out);
+  EXPECT_EQ(ja["n"], static_cast<int>(list.pairs.size()));
+  EXPECT_EQ(ja["failures"], static_cast<int>(list.pairs.size()) - cats);
+  std::vector<std::string> args = base;
+  args.push_back("--present-only");
+  const auto some = RunGrop(args);
+  ASSERT_EQ(some.exit_code, 0) << some.err;
+  const Json js = Json::parse(some.out);
+  EXPECT_EQ(js["n"], cats);
+  EXPECT_EQ(js["failures"], 0);
+  EXPECT_NEAR(js["mean_err_deg"].get<double>(), 10.0, 1e-6);
+  EXPECT_NEAR(js["acc15_pct"].get<double>(), 100.0, 1e-9);
+  EXPECT_FALSE(js["per_object"].contains("duck"));
+  EXPECT_NE(some.err.find("--present-only: scored the " + std::to_string(cats) + " of " +
+                          std::to_string(list.pairs.size())),
+            std::string::npos)
+      << some.err;
+}
+
 TEST_F(CliWithFiles, EvalWarnsWithoutProvenanceAndRefusesAnotherList) {
   auto r = RunGrop({"eval", "--pairs", (tmp / "pairs.json").string(), "--results",
                     (tmp / "r.csv").string(), "--json"});
