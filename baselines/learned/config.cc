@@ -146,9 +146,12 @@ void RelPoseConfig::Check() const {
   pair.Check();
   if (embed_dim < 1 || freqs < 1 || layers < 0)
     throw std::invalid_argument("embed_dim and freqs must be positive, layers at least 0");
-  // The rotation encoding's length, computed in int by RelPoseNet.
-  if (learn::SizeProduct({18, freqs}) > kIntMax)
-    throw std::invalid_argument("freqs too large: 18 * freqs must fit an int");
+  // The encoding's frequencies 2^k are float: 2^128 is inf (its sin NaN), and long before that
+  // sin(2^k x) of a rotation entry is rounding noise (float's 24-bit mantissa). RelPose uses 8.
+  if (freqs > kMaxFreqs)
+    throw std::invalid_argument("freqs must be at most " + std::to_string(kMaxFreqs) +
+                                ": the encoding's sin(2^k x) in float is rounding noise beyond, "
+                                "and inf from k = 128");
   if (train_queries < 2) throw std::invalid_argument("train_queries must be at least 2");
   if (val_rotations < 1) throw std::invalid_argument("val_rotations must be positive");
   if (positive_samples < 0 || positive_samples >= train_queries)

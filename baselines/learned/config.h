@@ -56,6 +56,9 @@ struct RegressConfig {
   static RegressConfig FromJson(const Json& j);
 };
 
+// The largest `freqs` of RelPose's rotation encoding (RelPoseConfig::Check says why).
+inline constexpr int kMaxFreqs = 32;
+
 struct RelPoseConfig {
   PairEncoderConfig pair;
   int embed_dim = 256;       // E

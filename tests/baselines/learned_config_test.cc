@@ -185,9 +185,24 @@ TEST(LearnedConfigJson, AHugePairFeatureIsRefusedWithoutOverflow) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sizes too large"), std::string::npos) << e.what();
   }
+}
+
+// RelPose's rotation encoding: frequencies 2^k in float, inf from k = 128 (NaN scores), noise
+// long before; more than kMaxFreqs is refused with the reason.
+TEST(LearnedConfigJson, RelPoseFrequenciesBeyondFloatPrecisionAreRefused) {
   RelPoseConfig r;
-  r.freqs = 200000000;  // 18 * freqs past int
-  EXPECT_THROW(r.Check(), std::invalid_argument);
+  r.freqs = kMaxFreqs;
+  EXPECT_NO_THROW(r.Check());
+  for (int freqs : {kMaxFreqs + 1, 129, 200000000}) {
+    r.freqs = freqs;
+    try {
+      r.Check();
+      FAIL() << "no error for freqs = " << freqs;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("freqs must be at most 32"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 }  // namespace
