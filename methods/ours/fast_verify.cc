@@ -118,7 +118,7 @@ __attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int n
                                                           const float* b1, const float* w2,
                                                           const float* b2, const float* query,
                                                           float* __restrict__ accs, float* out) {
-  typedef typename Vec<L>::type V16;
+  typedef typename Vec<L>::type VecL;  // L floats
   constexpr int kd = KD, nv = KD / L;
   const int planes = s * s, s3 = s * s * s;
   for (int b = 0; b < nb; ++b)
@@ -135,15 +135,15 @@ __attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int n
         const float* uw = u + static_cast<size_t>(2 * s + w) * s3 * kd;
         for (int b = 0; b < nb; ++b) {
           // Blends for the plane positions (h, w) of the D projection, (d, w) of H, (d, h) of W.
-          V16 ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
+          VecL ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
           ForEachCorner(rs + 9 * b, s, x, y, z, [&](int voxel, float wt) {
             const int vi = voxel * kd;
 #pragma GCC unroll 4
             for (int j = 0; j < nv; ++j) {
-              V16 vd, vh, vw;
-              std::memcpy(&vd, ud + vi + L * j, sizeof(V16));
-              std::memcpy(&vh, uh + vi + L * j, sizeof(V16));
-              std::memcpy(&vw, uw + vi + L * j, sizeof(V16));
+              VecL vd, vh, vw;
+              std::memcpy(&vd, ud + vi + L * j, sizeof(VecL));
+              std::memcpy(&vh, uh + vi + L * j, sizeof(VecL));
+              std::memcpy(&vw, uw + vi + L * j, sizeof(VecL));
               ad[j] += wt * vd;
               ah[j] += wt * vh;
               aw[j] += wt * vw;
@@ -151,15 +151,15 @@ __attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int n
           });
           // The three positions can coincide (h == d, ...): added one after the other.
           float* acc = accs + static_cast<size_t>(b) * planes * kd;
-          const V16* blends[3] = {ad, ah, aw};
+          const VecL* blends[3] = {ad, ah, aw};
           float* dsts[3] = {acc + (h * s + w) * kd, acc + (d * s + w) * kd, acc + (d * s + h) * kd};
           for (int a = 0; a < 3; ++a)
 #pragma GCC unroll 4
             for (int j = 0; j < nv; ++j) {
-              V16 v;
-              std::memcpy(&v, dsts[a] + L * j, sizeof(V16));
+              VecL v;
+              std::memcpy(&v, dsts[a] + L * j, sizeof(VecL));
               v += blends[a][j];
-              std::memcpy(dsts[a] + L * j, &v, sizeof(V16));
+              std::memcpy(dsts[a] + L * j, &v, sizeof(VecL));
             }
         }
       }
@@ -198,7 +198,7 @@ template <int KD, int L>
 __attribute__((always_inline)) inline float RawScoreBody(const float* r, int s,
                                                          const float* __restrict__ u,
                                                          const float* __restrict__ query) {
-  typedef typename Vec<L>::type V16;
+  typedef typename Vec<L>::type VecL;  // L floats
   constexpr int kd = KD, nv = KD / L;
   float total = 0;
   for (int d = 0; d < s; ++d) {
@@ -207,13 +207,13 @@ __attribute__((always_inline)) inline float RawScoreBody(const float* r, int s,
       const float y = Coord(h, s);
       for (int w = 0; w < s; ++w) {
         const float x = Coord(w, s);
-        V16 a[nv] = {};
+        VecL a[nv] = {};
         ForEachCorner(r, s, x, y, z, [&](int voxel, float wt) {
           const float* src = u + voxel * kd;
 #pragma GCC unroll 4
           for (int j = 0; j < nv; ++j) {
-            V16 v;
-            std::memcpy(&v, src + L * j, sizeof(V16));
+            VecL v;
+            std::memcpy(&v, src + L * j, sizeof(VecL));
             a[j] += wt * v;
           }
         });
