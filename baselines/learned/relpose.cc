@@ -153,13 +153,27 @@ class RelPoseMethod : public Method {
         seed_(static_cast<uint64_t>(o.Int("seed"))),
         turn_back_(static_cast<int>(o.Int("turn_back"))),
         mode_deg_(o.Double("mode_deg")),
-        spread_deg_(o.Double("turn_back_spread")) {
+        spread_deg_(o.Double("turn_back_spread")),
+        fuse_energy_(o.String("turn_back_fuse") == "energy") {
+    if (fuse_energy_ && refine_ > 0)
+      throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
         "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
     torch::NoGradGuard ng;
     grid_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("rotations"))));
     grid_e_ = net_->RotationEmbedding(grid_);
+    if (fuse_energy_) {
+      // FusedPass's turns d (degrees) and the grid turned by -d, embedded: RotZ(-d) G.
+      turn_deg_ = spread_deg_ > 0 ? std::vector<double>{-spread_deg_, 0.0, spread_deg_}
+                                  : std::vector<double>{0.0};
+      for (double d : turn_deg_) {
+        const torch::Tensor back =
+            learn::RotationsToTensor({RotZ(-RadFromDeg(d))}).to(grid_.dtype())[0];
+        turned_e_.push_back(d == 0.0 ? grid_e_
+                                     : net_->RotationEmbedding(torch::matmul(back, grid_)));
+      }
+    }
   }
 
   Prediction Predict(const PairInput& pair) override {
@@ -172,19 +186,60 @@ class RelPoseMethod : public Method {
                  net_->PairEmbedding(ref, learn::CropToTensor(query_crop, s).unsqueeze(0)));
       return p.R;
     };
+    const Mat3 first = answer(pair.query.crop);
+    if (fuse_energy_ && turn_back_ > 0) {
+      p.R = first;
+      for (int i = 0; i < turn_back_; ++i) p = FusedPass(ref, pair.query.crop, p.R);
+      return p;
+    }
     // The score is the last search's (of the turned-back query when turn_back > 0).
-    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer,
-                              spread_deg_);
+    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer, spread_deg_);
     return p;
   }
 
  private:
+  // One turn-back pass of `turn_back_fuse=energy`: the query crop turned back by a = phi + d for
+  // d in {-spread, 0, +spread} (phi: R's in-plane angle; spread 0: d = 0 alone), and one
+  // distribution over the candidates RotZ(phi) G (G: the grid) from all of them. The answer for a
+  // turned query is RotZ(a) R', R' the turned query's own answer (as RefineByTurningBack composes
+  // it), so candidate RotZ(phi) g is scored by the turned query's energy at
+  // RotZ(-a) RotZ(phi) g = RotZ(-d) g: the grid turned by -d, whose embeddings are made once
+  // (turned_e_). Each turn's scores are normalised by their log-softmax over the grid and summed,
+  // a product of the turns' distributions; the answer is RotZ(phi) times its argmax (with
+  // mode_deg, the mode's mean, as Search), its score the summed log-probability there. With
+  // spread 0 that is exactly the plain turn-back pass.
+  Prediction FusedPass(const torch::Tensor& ref, const cv::Mat& query_crop, const Mat3& R) {
+    const int s = config_.pair.backbone.input_size;
+    const double phi = NearestInplaneAngle(R);
+    torch::Tensor total;
+    for (size_t t = 0; t < turned_e_.size(); ++t) {
+      const double a = phi + RadFromDeg(turn_deg_[t]);
+      const torch::Tensor pe = net_->PairEmbedding(
+          ref,
+          learn::CropToTensor(TurnCropAboutCentre(query_crop, -DegFromRad(a)), s).unsqueeze(0));
+      const torch::Tensor lp = torch::log_softmax(GridScores(pe, turned_e_[t]), 0);
+      total = t == 0 ? lp : total + lp;
+    }
+    const int64_t best = total.argmax().item<int64_t>();
+    Prediction p;
+    const Mat3 g = mode_deg_ > 0 ? ModeMean(grid_, total, best, mode_deg_)
+                                 : learn::TensorToRotation(grid_[best]);
+    p.R = RotZ(phi) * g;
+    p.score = total[best].item<double>();
+    return p;
+  }
+
+  // The scores of every grid rotation (embeddings e) for one pair embedding, chunk by chunk.
+  torch::Tensor GridScores(const torch::Tensor& pe, const torch::Tensor& e) {
+    std::vector<torch::Tensor> parts;
+    for (int64_t i = 0; i < e.size(0); i += chunk_)
+      parts.push_back(net_->Scores(pe, e.slice(0, i, i + chunk_))[0]);
+    return torch::cat(parts);
+  }
+
   // The argmax over the grid for one pair embedding, then the optional local refinement.
   Prediction Search(const std::string& pair_id, const torch::Tensor& pe) {
-    std::vector<torch::Tensor> parts;
-    for (int64_t i = 0; i < grid_e_.size(0); i += chunk_)
-      parts.push_back(net_->Scores(pe, grid_e_.slice(0, i, i + chunk_))[0]);
-    const torch::Tensor scores = torch::cat(parts);
+    const torch::Tensor scores = GridScores(pe, grid_e_);
     const int64_t best = scores.argmax().item<int64_t>();
     Prediction p;
     p.R = learn::TensorToRotation(grid_[best]);
@@ -213,9 +268,12 @@ class RelPoseMethod : public Method {
   int turn_back_;
   double mode_deg_;
   double spread_deg_;
+  bool fuse_energy_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
   torch::Tensor grid_, grid_e_;
+  std::vector<double> turn_deg_;         // turn_back_fuse=energy: FusedPass's turns, degrees
+  std::vector<torch::Tensor> turned_e_;  // ... and the embeddings of the grid turned back by each
 };
 
 }  // namespace
@@ -239,8 +297,16 @@ MethodInfo RelPoseMethodInfo() {
                          0, 180),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
       // 1 pass: on the held-out training objects' in-plane pairs Acc@15 60.5 -> 71.1, on their
-      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back").
-      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(), learn::ThreadsOptionSpec()};
+      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back"). Spread 10
+      // (with the weights retrained December 18): in-plane Acc@15 77.3 -> 84.2, family Acc@30
+      // 26.7 -> 26.9, at 4 searches a pair instead of 2.
+      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(10.0),
+      OptionSpec::String("turn_back_fuse", "mean",
+                         "how a turn-back pass combines its turned queries: mean (the chordal "
+                         "mean of their answers) or energy (the argmax of their summed "
+                         "log-probabilities on one grid)",
+                         {"mean", "energy"}),
+      learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

@@ -13,8 +13,8 @@ OptionSpec TurnBackOptionSpec(int default_passes) {
                          0, 8);
 }
 
-OptionSpec TurnBackSpreadOptionSpec() {
-  return OptionSpec::Double("turn_back_spread", 0.0,
+OptionSpec TurnBackSpreadOptionSpec(double default_deg) {
+  return OptionSpec::Double("turn_back_spread", default_deg,
                             "with turn_back, also turn the query back by the angle -+ this many "
                             "degrees and answer the chordal mean of the three answers (0: off)",
                             0, 90);

@@ -25,8 +25,8 @@ namespace grop::baselines {
 
 // The option `turn_back` (passes; 0: off) of the methods that offer it, with their default.
 OptionSpec TurnBackOptionSpec(int default_passes);
-// The option `turn_back_spread` (degrees; default 0, off).
-OptionSpec TurnBackSpreadOptionSpec();
+// The option `turn_back_spread` (degrees; 0: off), with its default.
+OptionSpec TurnBackSpreadOptionSpec(double default_deg);
 
 // The crop (CV_8UC3, square) turned by `deg` degrees about its centre, bilinear, zero outside.
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);

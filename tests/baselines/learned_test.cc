@@ -506,6 +506,22 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   go.Set("turn_back", 0);
   const Prediction g_back = CreateRegressMethod(go)->Predict(back);
   EXPECT_LT((g1.R - RotZ(phi) * g_back.R).cwiseAbs().maxCoeff(), 1e-6);
+  // turn_back_fuse=energy sums the turned queries' log-probabilities on one grid; with no spread
+  // (one turn) its argmax is the plain pass's answer, and with a spread it is still a rotation.
+  ro.Set("refine", 0);
+  ro.Set("turn_back", 1);
+  ro.Set("turn_back_spread", 0.0);
+  const Prediction plain = CreateRelPoseMethod(ro)->Predict(in);
+  ro.Set("turn_back_fuse", "energy");
+  const Prediction fused = CreateRelPoseMethod(ro)->Predict(in);
+  EXPECT_LT((fused.R - plain.R).cwiseAbs().maxCoeff(), 1e-9);
+  ro.Set("turn_back_spread", 10.0);
+  const Prediction fused3 = CreateRelPoseMethod(ro)->Predict(in);
+  EXPECT_TRUE(IsRotation(fused3.R, 1e-5));
+  ro.Set("refine", 100);
+  EXPECT_THROW(CreateRelPoseMethod(ro), UsageError);
+  ro.Set("turn_back_fuse", "mean");
+  ro.Set("turn_back_spread", 0.0);
   ro.Set("turn_back", 2);
   ro.Set("mode_deg", 20.0);
   const Prediction r3 = CreateRelPoseMethod(ro)->Predict(in);
