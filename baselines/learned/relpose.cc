@@ -291,7 +291,10 @@ MethodInfo RelPoseMethodInfo() {
       OptionSpec::Int("refine", 0, "rotations rescored near the grid's best (0: off)", 0, 10000000),
       OptionSpec::Double("refine_deg", 5.0, "largest angle of the refinement set, degrees", 0, 180),
       OptionSpec::Int("seed", 0, "seed of the refinement set", 0, 1e15),
-      OptionSpec::Double("mode_deg", 0.0,
+      // 15 since December 18 (with turn_back_spread 10, the retrained weights): on the held-out
+      // training objects' in-plane pairs Acc@15 84.2 -> 86.3, family Acc@30 26.9 both (543
+      // pairs; README, "Test-time turn-back").
+      OptionSpec::Double("mode_deg", 15.0,
                          "answer the softmax-weighted mean of the grid rotations within this "
                          "many degrees of the argmax, degrees (0: the argmax)",
                          0, 180),

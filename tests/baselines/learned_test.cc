@@ -511,6 +511,7 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   ro.Set("refine", 0);
   ro.Set("turn_back", 1);
   ro.Set("turn_back_spread", 0.0);
+  ro.Set("mode_deg", 0.0);
   const Prediction plain = CreateRelPoseMethod(ro)->Predict(in);
   ro.Set("turn_back_fuse", "energy");
   const Prediction fused = CreateRelPoseMethod(ro)->Predict(in);
