@@ -25,7 +25,9 @@ torch::Tensor Crop(int size) {
   return torch::randn({1, 3, size, size});
 }
 
-// range(0): rotations scored per pair, range(1): threads. Pair encoding included.
+// range(0): rotations scored per pair, range(1): threads. Pair encoding included. One search:
+// `relpose` with its defaults (turn_back 1, turn_back_spread 10) makes 4 a pair, the first answer
+// and the three turned-back queries, each with its mode's mean (mode_deg 15).
 void BM_RelPosePair(benchmark::State& state) {
   torch::manual_seed(0);
   torch::set_num_threads(static_cast<int>(state.range(1)));
