@@ -300,10 +300,11 @@ MethodInfo RelPoseMethodInfo() {
                          0, 180),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
       // 1 pass: on the held-out training objects' in-plane pairs Acc@15 60.5 -> 71.1, on their
-      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back"). Spread 10
-      // (with the weights retrained December 18): in-plane Acc@15 77.3 -> 84.2, family Acc@30
-      // 26.7 -> 26.9, at 4 searches a pair instead of 2.
-      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(10.0),
+      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back"). Spread
+      // (with the weights retrained December 18): 10 took in-plane Acc@15 77.3 -> 84.2, family
+      // Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10: in-plane Acc@15 86.3 -> 88.6,
+      // family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
+      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(20.0),
       OptionSpec::String("turn_back_fuse", "mean",
                          "how a turn-back pass combines its turned queries: mean (the chordal "
                          "mean of their answers) or energy (the argmax of their summed "
