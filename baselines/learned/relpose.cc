@@ -165,8 +165,7 @@ class RelPoseMethod : public Method {
     grid_e_ = net_->RotationEmbedding(grid_);
     if (fuse_energy_) {
       // FusedPass's turns d (degrees) and the grid turned by -d, embedded: RotZ(-d) G.
-      turn_deg_ = spread_deg_ > 0 ? std::vector<double>{-spread_deg_, 0.0, spread_deg_}
-                                  : std::vector<double>{0.0};
+      turn_deg_ = TurnBackOffsetsDeg(spread_deg_);
       for (double d : turn_deg_) {
         const torch::Tensor back =
             learn::RotationsToTensor({RotZ(-RadFromDeg(d))}).to(grid_.dtype())[0];

@@ -20,6 +20,11 @@ OptionSpec TurnBackSpreadOptionSpec(double default_deg) {
                             0, 90);
 }
 
+std::vector<double> TurnBackOffsetsDeg(double spread_deg) {
+  if (spread_deg <= 0) return {0.0};
+  return {-spread_deg, 0.0, spread_deg};
+}
+
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
   // The centre in pixel-centre coordinates (as warpAffine's): (size - 1) / 2.
   Mat3 k = Mat3::Identity();
@@ -46,7 +51,7 @@ Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
     // The chordal mean of the answers for the query turned back by phi - spread, phi, phi + spread.
     // (One call after the other: the operands of + are evaluated in no fixed order.)
     Mat3 sum = Mat3::Zero();
-    for (double d : {-spread_deg, 0.0, spread_deg}) sum += turned_answer(phi + RadFromDeg(d));
+    for (double d : TurnBackOffsetsDeg(spread_deg)) sum += turned_answer(phi + RadFromDeg(d));
     R = NearestRotation(sum);
   }
   return R;

@@ -18,6 +18,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <vector>
+
 #include "grop/method.h"
 #include "grop/rotation.h"
 
@@ -27,6 +29,10 @@ namespace grop::baselines {
 OptionSpec TurnBackOptionSpec(int default_passes);
 // The option `turn_back_spread` (degrees; 0: off), with its default.
 OptionSpec TurnBackSpreadOptionSpec(double default_deg);
+
+// The turns of one pass relative to its angle phi, degrees: {-spread, 0, +spread}, or {0} when
+// spread_deg <= 0 (RefineByTurningBack's ensemble, and relpose's turn_back_fuse=energy).
+std::vector<double> TurnBackOffsetsDeg(double spread_deg);
 
 // The crop (CV_8UC3, square) turned by `deg` degrees about its centre, bilinear, zero outside.
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);

@@ -26,7 +26,7 @@ torch::Tensor Crop(int size) {
 }
 
 // range(0): rotations scored per pair, range(1): threads. Pair encoding included. One search:
-// `relpose` with its defaults (turn_back 1, turn_back_spread 10) makes 4 a pair, the first answer
+// `relpose` with its defaults (turn_back 1, turn_back_spread 20) makes 4 a pair, the first answer
 // and the three turned-back queries, each with its mode's mean (mode_deg 15).
 void BM_RelPosePair(benchmark::State& state) {
   torch::manual_seed(0);
