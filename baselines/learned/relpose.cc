@@ -154,6 +154,7 @@ class RelPoseMethod : public Method {
         turn_back_(static_cast<int>(o.Int("turn_back"))),
         mode_deg_(o.Double("mode_deg")),
         spread_deg_(o.Double("turn_back_spread")),
+        turns_(static_cast<int>(o.Int("turn_back_turns"))),
         fuse_energy_(o.String("turn_back_fuse") == "energy") {
     if (fuse_energy_ && refine_ > 0)
       throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
@@ -165,7 +166,7 @@ class RelPoseMethod : public Method {
     grid_e_ = net_->RotationEmbedding(grid_);
     if (fuse_energy_) {
       // FusedPass's turns d (degrees) and the grid turned by -d, embedded: RotZ(-d) G.
-      turn_deg_ = TurnBackOffsetsDeg(spread_deg_);
+      turn_deg_ = TurnBackOffsetsDeg(spread_deg_, turns_);
       for (double d : turn_deg_) {
         const torch::Tensor back =
             learn::RotationsToTensor({RotZ(-RadFromDeg(d))}).to(grid_.dtype())[0];
@@ -192,7 +193,7 @@ class RelPoseMethod : public Method {
       return p;
     }
     // The score is the last search's (of the turned-back query when turn_back > 0).
-    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer, spread_deg_);
+    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer, spread_deg_, turns_);
     return p;
   }
 
@@ -267,6 +268,7 @@ class RelPoseMethod : public Method {
   int turn_back_;
   double mode_deg_;
   double spread_deg_;
+  int turns_;
   bool fuse_energy_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
@@ -303,7 +305,7 @@ MethodInfo RelPoseMethodInfo() {
       // (with the weights retrained December 18): 10 took in-plane Acc@15 77.3 -> 84.2, family
       // Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10: in-plane Acc@15 86.3 -> 88.6,
       // family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
-      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(20.0),
+      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(20.0), TurnBackTurnsOptionSpec(3),
       OptionSpec::String("turn_back_fuse", "mean",
                          "how a turn-back pass combines its turned queries: mean (the chordal "
                          "mean of their answers) or energy (the argmax of their summed "

@@ -20,9 +20,20 @@ OptionSpec TurnBackSpreadOptionSpec(double default_deg) {
                             0, 90);
 }
 
-std::vector<double> TurnBackOffsetsDeg(double spread_deg) {
-  if (spread_deg <= 0) return {0.0};
-  return {-spread_deg, 0.0, spread_deg};
+OptionSpec TurnBackTurnsOptionSpec(int default_turns) {
+  return OptionSpec::Int("turn_back_turns", default_turns,
+                         "with turn_back_spread, the turned queries of a pass, evenly spaced from "
+                         "-spread to +spread (odd, so that the answer's own angle is one)",
+                         1, 9);
+}
+
+std::vector<double> TurnBackOffsetsDeg(double spread_deg, int turns) {
+  if (spread_deg <= 0 || turns <= 1) return {0.0};
+  // -spread + 2 spread i / (turns - 1): exactly -spread, 0 and +spread for 3 turns (and for the
+  // middle one of any odd count), so that 3 turns answer bit for bit what they did before.
+  std::vector<double> d;
+  for (int i = 0; i < turns; ++i) d.push_back(-spread_deg + 2.0 * spread_deg * i / (turns - 1));
+  return d;
 }
 
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
@@ -35,7 +46,7 @@ cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg) {
 
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
                          const std::function<Mat3(const cv::Mat& query_crop)>& predict,
-                         double spread_deg) {
+                         double spread_deg, int turns) {
   // The answer for the query turned back by a, turned forward again. The return type is Mat3,
   // not deduced: `auto` would return Eigen's product expression, which refers to the two
   // temporary operands after they are destroyed (an ASan stack-buffer-underflow in CI).
@@ -44,14 +55,15 @@ Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
   };
   for (int i = 0; i < passes; ++i) {
     const double phi = NearestInplaneAngle(R);
-    if (spread_deg <= 0) {
+    if (spread_deg <= 0 || turns <= 1) {
       R = turned_answer(phi);
       continue;
     }
-    // The chordal mean of the answers for the query turned back by phi - spread, phi, phi + spread.
-    // (One call after the other: the operands of + are evaluated in no fixed order.)
+    // The chordal mean of the answers for the query turned back by phi + d, d from -spread to
+    // +spread. (One call after the other: the operands of + are evaluated in no fixed order.)
     Mat3 sum = Mat3::Zero();
-    for (double d : TurnBackOffsetsDeg(spread_deg)) sum += turned_answer(phi + RadFromDeg(d));
+    for (double d : TurnBackOffsetsDeg(spread_deg, turns))
+      sum += turned_answer(phi + RadFromDeg(d));
     R = NearestRotation(sum);
   }
   return R;

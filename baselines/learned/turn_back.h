@@ -29,21 +29,25 @@ namespace grop::baselines {
 OptionSpec TurnBackOptionSpec(int default_passes);
 // The option `turn_back_spread` (degrees; 0: off), with its default.
 OptionSpec TurnBackSpreadOptionSpec(double default_deg);
+// The option `turn_back_turns` (turned queries a pass makes with a spread; odd), with its default.
+OptionSpec TurnBackTurnsOptionSpec(int default_turns);
 
-// The turns of one pass relative to its angle phi, degrees: {-spread, 0, +spread}, or {0} when
-// spread_deg <= 0 (RefineByTurningBack's ensemble, and relpose's turn_back_fuse=energy).
-std::vector<double> TurnBackOffsetsDeg(double spread_deg);
+// The turns of one pass relative to its angle phi, degrees: `turns` angles evenly spaced from
+// -spread to +spread ({-spread, 0, +spread} for 3), or {0} when spread_deg <= 0 or turns <= 1
+// (RefineByTurningBack's ensemble, and relpose's turn_back_fuse=energy).
+std::vector<double> TurnBackOffsetsDeg(double spread_deg, int turns = 3);
 
 // The crop (CV_8UC3, square) turned by `deg` degrees about its centre, bilinear, zero outside.
 cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);
 
 // R refined `passes` times (0: R itself); `predict` answers a query crop against the fixed
 // reference, query from reference.
-// With spread_deg > 0 each pass is a test-time ensemble: the query turned back by phi - spread,
-// phi and phi + spread, each answer composed with its own turn, and the chordal mean of the three
-// (NearestRotation of their sum): it averages out answers that vary with small changes of the crop.
+// With spread_deg > 0 each pass is a test-time ensemble: the query turned back by phi + d for each
+// of TurnBackOffsetsDeg(spread_deg, turns) (phi - spread, phi, phi + spread for 3 turns), each
+// answer composed with its own turn, and the chordal mean of them (NearestRotation of their sum):
+// it averages out answers that vary with small changes of the crop.
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
                          const std::function<Mat3(const cv::Mat& query_crop)>& predict,
-                         double spread_deg = 0.0);
+                         double spread_deg = 0.0, int turns = 3);
 
 }  // namespace grop::baselines

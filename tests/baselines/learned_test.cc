@@ -415,6 +415,40 @@ TEST(TurnBack, EachPassTurnsTheQueryBackAndComposesTheTurn) {
   EXPECT_LT((e - RotZ(phi1) * residual).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+// The turns of a pass are evenly spaced from -spread to +spread; 3 are exactly -s, 0, +s, and no
+// spread or one turn is the answer's own angle alone. Five turns answer five turned queries.
+TEST(TurnBack, TurnsAreEvenlySpacedAcrossTheSpread) {
+  EXPECT_EQ(TurnBackOffsetsDeg(0.0, 5), std::vector<double>{0.0});
+  EXPECT_EQ(TurnBackOffsetsDeg(20.0, 1), std::vector<double>{0.0});
+  EXPECT_EQ(TurnBackOffsetsDeg(20.0), (std::vector<double>{-20.0, 0.0, 20.0}));
+  EXPECT_EQ(TurnBackOffsetsDeg(20.0, 5), (std::vector<double>{-20.0, -10.0, 0.0, 10.0, 20.0}));
+
+  cv::Mat query(32, 32, CV_8UC3);
+  cv::randu(query, cv::Scalar::all(0), cv::Scalar::all(255));
+  const Mat3 first = RotZ(-1.2) * RotY(0.4);
+  int calls = 0;
+  // An answer that depends on the turned crop (its mean grey level), so that the mean is not
+  // that of one repeated rotation.
+  const auto predict = [&](const cv::Mat& q) {
+    ++calls;
+    return Mat3(RotX(cv::mean(q)[0] / 255.0));
+  };
+  const Mat3 r5 = RefineByTurningBack(query, first, 1, predict, 20.0, 5);
+  EXPECT_EQ(calls, 5);
+  const double phi = NearestInplaneAngle(first);
+  Mat3 sum = Mat3::Zero();
+  for (double d : {-20.0, -10.0, 0.0, 10.0, 20.0}) {
+    const double a = phi + RadFromDeg(d);
+    sum += RotZ(a) * RotX(cv::mean(TurnCropAboutCentre(query, -DegFromRad(a)))[0] / 255.0);
+  }
+  EXPECT_LT((r5 - NearestRotation(sum)).cwiseAbs().maxCoeff(), 1e-12);
+  // One turn with a spread is the plain pass.
+  calls = 0;
+  EXPECT_EQ(RefineByTurningBack(query, first, 1, predict, 20.0, 1),
+            RefineByTurningBack(query, first, 1, predict));
+  EXPECT_EQ(calls, 2);
+}
+
 // A plateau of equal scores from -7 to 13 degrees about z, whose argmax is its first entry: the
 // mode mean is its centre, 3 degrees; a higher-scoring rotation beyond mode_deg (another mode)
 // does not pull it, and a mode of one rotation is that rotation.
