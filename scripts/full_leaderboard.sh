@@ -11,7 +11,12 @@
 #   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
 #                                               # needs every method's results in out/full/
 #   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all
+#   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
+#                                               # (each method's progress in out/full/M.log)
 #
+# Two one-thread runs side by side finish more pairs an hour on 2 cores than one two-thread run
+# (LibTorch's and OpenCV's threads do not scale linearly), and threads are speed-only: a run may
+# resume with another THREADS or JOBS.
 # Needs the build (scripts/build.sh) and the test renders (`grop make-pairs`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,12 +25,27 @@ out=out/full
 list=pairs/lists/grop-synth-test.json
 all=(identity inplane sparse dense xfeat-lg regress relpose xfeat-dense ours)
 read -r -a methods <<<"${METHODS:-${all[*]}}"
-threads=${THREADS:-$(nproc)}
+jobs=${JOBS:-1}
+threads=${THREADS:-$(( $(nproc) / jobs > 0 ? $(nproc) / jobs : 1 ))}
 mkdir -p "$out"
-for m in "${methods[@]}"; do
-  echo "== $m ($(date -u +%H:%M))"
-  "$grop" run --method "$m" --pairs "$list" --out "$out/$m.csv" --threads "$threads" --resume
-done
+run_one() {
+  echo "== $1 ($(date -u +%H:%M))"
+  "$grop" run --method "$1" --pairs "$list" --out "$out/$1.csv" --threads "$threads" --resume
+}
+if ((jobs <= 1)); then
+  for m in "${methods[@]}"; do run_one "$m"; done
+else
+  # At most `jobs` methods at a time; a failed method fails the script after the others finish.
+  pids=()
+  failed=0
+  for m in "${methods[@]}"; do
+    while (($(jobs -rp | wc -l) >= jobs)); do wait -n || failed=1; done
+    run_one "$m" >"$out/$m.log" 2>&1 &
+    pids+=("$!")
+  done
+  for p in "${pids[@]}"; do wait "$p" || failed=1; done
+  ((failed == 0)) || { echo "full_leaderboard: a method failed (see $out/*.log)" >&2; exit 1; }
+fi
 results=()
 for m in "${all[@]}"; do
   if [[ ! -f $out/$m.json ]] || ! grep -q '"status": *"complete"' "$out/$m.json"; then
