@@ -14,9 +14,9 @@
 #   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
 #                                               # (each method's progress in out/full/M.log)
 #
-# Side by side pays where a method's threads scale poorly (relpose's searches of small batches);
-# ours scales nearly linearly, so on its own it is as fast on all cores. Threads are speed-only:
-# a run may resume with another THREADS or JOBS.
+# Side by side pays only where a method's threads scale poorly (compare its results' time_s
+# column at each thread count). Threads are speed-only: a run may resume with another THREADS
+# or JOBS.
 # Needs the build (scripts/build.sh) and the test renders (`grop make-pairs`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
