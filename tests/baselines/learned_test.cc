@@ -553,6 +553,34 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   ro.Set("turn_back_spread", 10.0);
   const Prediction fused3 = CreateRelPoseMethod(ro)->Predict(in);
   EXPECT_TRUE(IsRotation(fused3.R, 1e-5));
+  {
+    // The fused pass recomputed from the network by its definition: phi the plain answer's
+    // in-plane angle, and for d in {-10, 0, 10} the query turned back by phi + d scored on the
+    // grid turned back by -d; the answer is RotZ(phi) times the grid rotation whose summed
+    // log-softmax is highest.
+    auto [cfg, net] = LoadTrained<RelPoseNet, RelPoseConfig>(
+        "relpose", (tmp / "relpose" / "weights.pt").string(), "", 0);
+    torch::NoGradGuard ng;
+    const int s = cfg.pair.backbone.input_size;
+    const torch::Tensor grid = learn::RotationsToTensor(SuperFibonacciRotations(2000));
+    const torch::Tensor ref = learn::CropToTensor(in.reference.crop, s).unsqueeze(0);
+    const torch::Tensor pe0 =
+        net->PairEmbedding(ref, learn::CropToTensor(in.query.crop, s).unsqueeze(0));
+    const torch::Tensor first = net->Scores(pe0, net->RotationEmbedding(grid))[0];
+    const double phi =
+        NearestInplaneAngle(learn::TensorToRotation(grid[first.argmax().item<int64_t>()]));
+    torch::Tensor total = torch::zeros({grid.size(0)}, first.options());
+    for (double d : {-10.0, 0.0, 10.0}) {
+      const cv::Mat q = TurnCropAboutCentre(in.query.crop, -DegFromRad(phi + RadFromDeg(d)));
+      const torch::Tensor pe = net->PairEmbedding(ref, learn::CropToTensor(q, s).unsqueeze(0));
+      const torch::Tensor back =
+          learn::RotationsToTensor({RotZ(-RadFromDeg(d))}).to(grid.dtype())[0];
+      total += torch::log_softmax(
+          net->Scores(pe, net->RotationEmbedding(torch::matmul(back, grid)))[0], 0);
+    }
+    const Mat3 want = RotZ(phi) * learn::TensorToRotation(grid[total.argmax().item<int64_t>()]);
+    EXPECT_LT((fused3.R - want).cwiseAbs().maxCoeff(), 1e-6);
+  }
   ro.Set("refine", 100);
   EXPECT_THROW(CreateRelPoseMethod(ro), UsageError);
   ro.Set("turn_back_fuse", "mean");
