@@ -155,12 +155,9 @@ class RelPoseMethod : public Method {
         mode_deg_(o.Double("mode_deg")),
         spread_deg_(o.Double("turn_back_spread")),
         turns_(static_cast<int>(o.Int("turn_back_turns"))),
-        swap_(o.Bool("turn_back_swap")),
         fuse_energy_(o.String("turn_back_fuse") == "energy") {
     if (fuse_energy_ && refine_ > 0)
       throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
-    if (fuse_energy_ && swap_)
-      throw UsageError("relpose: turn_back_fuse=energy does not combine with turn_back_swap");
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
         "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
     // The grid and its embedding are the same for every pair: made once.
@@ -189,17 +186,6 @@ class RelPoseMethod : public Method {
                  net_->PairEmbedding(ref, learn::CropToTensor(query_crop, s).unsqueeze(0)));
       return p.R;
     };
-    // turn_back_swap: a turned-back query also answered with the crops' roles swapped (the
-    // turned query as reference, the reference as query), whose answer is the inverse of the
-    // pair's; the chordal mean of the two. The training lists hold both orders of every pair.
-    const auto answer_both = [&](const cv::Mat& query_crop) {
-      const Mat3 fwd = answer(query_crop);
-      const Mat3 rev =
-          Search(pair.pair_id + "/swap",
-                 net_->PairEmbedding(learn::CropToTensor(query_crop, s).unsqueeze(0), ref))
-              .R;
-      return Mat3(NearestRotation(fwd + rev.transpose()));
-    };
     const Mat3 first = answer(pair.query.crop);
     if (fuse_energy_ && turn_back_ > 0) {
       p.R = first;
@@ -207,9 +193,7 @@ class RelPoseMethod : public Method {
       return p;
     }
     // The score is the last search's (of the turned-back query when turn_back > 0).
-    const std::function<Mat3(const cv::Mat&)> pass =
-        swap_ ? std::function<Mat3(const cv::Mat&)>(answer_both) : answer;
-    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, pass, spread_deg_, turns_);
+    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer, spread_deg_, turns_);
     return p;
   }
 
@@ -285,7 +269,6 @@ class RelPoseMethod : public Method {
   double mode_deg_;
   double spread_deg_;
   int turns_;
-  bool swap_;
   bool fuse_energy_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
@@ -323,9 +306,6 @@ MethodInfo RelPoseMethodInfo() {
       // Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10: in-plane Acc@15 86.3 -> 88.6,
       // family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
       TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(20.0), TurnBackTurnsOptionSpec(3),
-      OptionSpec::Bool("turn_back_swap", false,
-                       "with turn_back, also answer each turned query with the crops' roles "
-                       "swapped and average the pair's answer with that answer's inverse"),
       OptionSpec::String("turn_back_fuse", "mean",
                          "how a turn-back pass combines its turned queries: mean (the chordal "
                          "mean of their answers) or energy (the argmax of their summed "
