@@ -9,6 +9,8 @@
 #
 #   scripts/train_ablation_weights.sh [VARIANT ...]   (default: all four, in this order)
 #   VARIANT: attention-false | aggregation-false | mask-none | mask-2d
+#   THREADS=1 scripts/train_ablation_weights.sh ...   LibTorch threads (default 0: all cores),
+#                                                     e.g. one core beside a leaderboard run
 #
 # The runs go to out/train/ablation-VARIANT-stage{1,2}/ (not in git); a finished stage 2's best
 # weights, config.json, train.log and validation curve are copied to
@@ -46,6 +48,7 @@ stage() {
   echo "== $v: $run $(resume_of "$run")"
   # shellcheck disable=SC2046  # resume_of prints nothing or one word
   "$grop" train --method ours --out "$run" --epochs "$epochs" --batch 8 --lr 3e-4 \
+    --threads "${THREADS:-0}" \
     --inplane-prob 1 "${model[@]}" "${set_opt[@]}" "$@" $(resume_of "$run")
 }
 for v in "${variants[@]}"; do
