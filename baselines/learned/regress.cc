@@ -79,7 +79,10 @@ namespace {
 
 class RegressMethod : public Method {
  public:
-  explicit RegressMethod(const Options& o) : turn_back_(static_cast<int>(o.Int("turn_back"))) {
+  explicit RegressMethod(const Options& o)
+      : turn_back_(static_cast<int>(o.Int("turn_back"))),
+        spread_deg_(o.Double("turn_back_spread")),
+        turns_(static_cast<int>(o.Int("turn_back_turns"))) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
         "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
   }
@@ -94,12 +97,15 @@ class RegressMethod : public Method {
       return NearestRotation(learn::TensorToRotation(r[0]));
     };
     Prediction p;
-    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
+    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer,
+                              spread_deg_, turns_);
     return p;
   }
 
  private:
   int turn_back_;
+  double spread_deg_;
+  int turns_;
   RegressConfig config_;
   RegressNet net_{nullptr};
 };
@@ -113,9 +119,12 @@ MethodInfo RegressMethodInfo() {
       "Direct regression of the 6D rotation representation from the pair's features (the "
       "paper's Regress baseline)";
   // turn_back 1: on the held-out training objects' in-plane pairs Acc@15 88.7 -> 92.0, on their
-  // family pairs Acc@30 unchanged (README, "Test-time turn-back").
-  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(), TurnBackOptionSpec(1),
-                  learn::ThreadsOptionSpec()};
+  // family pairs Acc@30 unchanged (README, "Test-time turn-back"). Spread 20 (relpose's, not
+  // tuned again): in-plane Acc@15 92.0 -> 96.7 (38 pairs gained, 9 lost), family (1,086 pairs)
+  // Acc@30 30.9 -> 31.2 (8 gained, 5 lost), Acc@15 20.5 -> 22.0. 4 forward passes a pair, not 2.
+  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
+                  TurnBackOptionSpec(1),      TurnBackSpreadOptionSpec(20.0),
+                  TurnBackTurnsOptionSpec(3), learn::ThreadsOptionSpec()};
   info.internally_parallel = true;
   return info;
 }

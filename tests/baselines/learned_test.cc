@@ -530,8 +530,10 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   const Prediction g = CreateRegressMethod(go)->Predict(in);
   EXPECT_TRUE(IsRotation(g.R, 1e-9));
 
-  // turn_back = 1: the answer for the query turned back by g's in-plane angle, turned forward.
+  // turn_back = 1 (no spread): the answer for the query turned back by g's in-plane angle,
+  // turned forward.
   go.Set("turn_back", 1);
+  go.Set("turn_back_spread", 0.0);
   const Prediction g1 = CreateRegressMethod(go)->Predict(in);
   EXPECT_TRUE(IsRotation(g1.R, 1e-9));
   const double phi = NearestInplaneAngle(g.R);
@@ -540,6 +542,19 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   go.Set("turn_back", 0);
   const Prediction g_back = CreateRegressMethod(go)->Predict(back);
   EXPECT_LT((g1.R - RotZ(phi) * g_back.R).cwiseAbs().maxCoeff(), 1e-6);
+  // With the default spread (20 degrees): the chordal mean of the answers for the query turned
+  // back by phi - 20, phi and phi + 20 degrees, each turned forward by its own turn.
+  Mat3 sum = Mat3::Zero();
+  for (double d : {-20.0, 0.0, 20.0}) {
+    const double a = phi + RadFromDeg(d);
+    PairInput turned = in;
+    turned.query.crop = TurnCropAboutCentre(in.query.crop, -DegFromRad(a));
+    sum += RotZ(a) * CreateRegressMethod(go)->Predict(turned).R;
+  }
+  Options gs("regress", RegressMethodInfo().options);
+  gs.Set("weights", (o.out / "weights.pt").string());
+  EXPECT_LT((CreateRegressMethod(gs)->Predict(in).R - NearestRotation(sum)).cwiseAbs().maxCoeff(),
+            1e-6);
   // turn_back_fuse=energy sums the turned queries' log-probabilities on one grid; with no spread
   // (one turn) its argmax is the plain pass's answer, and with a spread it is still a rotation.
   ro.Set("refine", 0);
