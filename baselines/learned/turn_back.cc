@@ -23,7 +23,7 @@ OptionSpec TurnBackSpreadOptionSpec(double default_deg) {
 OptionSpec TurnBackTurnsOptionSpec(int default_turns) {
   return OptionSpec::Int("turn_back_turns", default_turns,
                          "with turn_back_spread, the turned queries of a pass, evenly spaced from "
-                         "-spread to +spread (odd, so that the answer's own angle is one)",
+                         "-spread to +spread (an odd count includes the answer's own angle)",
                          1, 9);
 }
 

@@ -29,7 +29,7 @@ namespace grop::baselines {
 OptionSpec TurnBackOptionSpec(int default_passes);
 // The option `turn_back_spread` (degrees; 0: off), with its default.
 OptionSpec TurnBackSpreadOptionSpec(double default_deg);
-// The option `turn_back_turns` (turned queries a pass makes with a spread; odd), with its default.
+// The option `turn_back_turns` (turned queries a pass makes with a spread), with its default.
 OptionSpec TurnBackTurnsOptionSpec(int default_turns);
 
 // The turns of one pass relative to its angle phi, degrees: `turns` angles evenly spaced from

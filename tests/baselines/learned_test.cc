@@ -556,7 +556,8 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   EXPECT_LT((CreateRegressMethod(gs)->Predict(in).R - NearestRotation(sum)).cwiseAbs().maxCoeff(),
             1e-6);
   // turn_back_fuse=energy sums the turned queries' log-probabilities on one grid; with no spread
-  // (one turn) its argmax is the plain pass's answer, and with a spread it is still a rotation.
+  // (one turn) its argmax is the plain pass's answer, and with a spread it is the fused pass
+  // recomputed from the network below.
   ro.Set("refine", 0);
   ro.Set("turn_back", 1);
   ro.Set("turn_back_spread", 0.0);
