@@ -79,10 +79,7 @@ namespace {
 
 class RegressMethod : public Method {
  public:
-  explicit RegressMethod(const Options& o)
-      : turn_back_(static_cast<int>(o.Int("turn_back"))),
-        spread_deg_(o.Double("turn_back_spread")),
-        turns_(static_cast<int>(o.Int("turn_back_turns"))) {
+  explicit RegressMethod(const Options& o) : turn_back_(TurnBackOptions::Read(o)) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
         "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
   }
@@ -97,15 +94,12 @@ class RegressMethod : public Method {
       return NearestRotation(learn::TensorToRotation(r[0]));
     };
     Prediction p;
-    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer,
-                              spread_deg_, turns_);
+    p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
     return p;
   }
 
  private:
-  int turn_back_;
-  double spread_deg_;
-  int turns_;
+  TurnBackOptions turn_back_;
   RegressConfig config_;
   RegressNet net_{nullptr};
 };
@@ -122,9 +116,9 @@ MethodInfo RegressMethodInfo() {
   // family pairs Acc@30 unchanged (README, "Test-time turn-back"). Spread 20 (relpose's, not
   // tuned again): in-plane Acc@15 92.0 -> 96.7 (38 pairs gained, 9 lost), family (1,086 pairs)
   // Acc@30 30.9 -> 31.2 (8 gained, 5 lost), Acc@15 20.5 -> 22.0. 4 forward passes a pair, not 2.
-  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec(),
-                  TurnBackOptionSpec(1),      TurnBackSpreadOptionSpec(20.0),
-                  TurnBackTurnsOptionSpec(3), learn::ThreadsOptionSpec()};
+  info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec()};
+  for (const OptionSpec& spec : TurnBackOptions{1, 20.0, 3}.Specs()) info.options.push_back(spec);
+  info.options.push_back(learn::ThreadsOptionSpec());
   info.internally_parallel = true;
   return info;
 }

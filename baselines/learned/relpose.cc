@@ -151,10 +151,8 @@ class RelPoseMethod : public Method {
         refine_(static_cast<int>(o.Int("refine"))),
         refine_deg_(o.Double("refine_deg")),
         seed_(static_cast<uint64_t>(o.Int("seed"))),
-        turn_back_(static_cast<int>(o.Int("turn_back"))),
+        turn_back_(TurnBackOptions::Read(o)),
         mode_deg_(o.Double("mode_deg")),
-        spread_deg_(o.Double("turn_back_spread")),
-        turns_(static_cast<int>(o.Int("turn_back_turns"))),
         fuse_energy_(o.String("turn_back_fuse") == "energy") {
     if (fuse_energy_ && refine_ > 0)
       throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
@@ -166,7 +164,7 @@ class RelPoseMethod : public Method {
     grid_e_ = net_->RotationEmbedding(grid_);
     if (fuse_energy_) {
       // FusedPass's turns d (degrees) and the grid turned by -d, embedded: RotZ(-d) G.
-      turn_deg_ = TurnBackOffsetsDeg(spread_deg_, turns_);
+      turn_deg_ = TurnBackOffsetsDeg(turn_back_.spread_deg, turn_back_.turns);
       for (double d : turn_deg_) {
         const torch::Tensor back =
             learn::RotationsToTensor({RotZ(-RadFromDeg(d))}).to(grid_.dtype())[0];
@@ -187,13 +185,13 @@ class RelPoseMethod : public Method {
       return p.R;
     };
     const Mat3 first = answer(pair.query.crop);
-    if (fuse_energy_ && turn_back_ > 0) {
+    if (fuse_energy_ && turn_back_.passes > 0) {
       p.R = first;
-      for (int i = 0; i < turn_back_; ++i) p = FusedPass(ref, pair.query.crop, p.R);
+      for (int i = 0; i < turn_back_.passes; ++i) p = FusedPass(ref, pair.query.crop, p.R);
       return p;
     }
     // The score is the last search's (of the turned-back query when turn_back > 0).
-    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer, spread_deg_, turns_);
+    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer);
     return p;
   }
 
@@ -265,10 +263,8 @@ class RelPoseMethod : public Method {
   int refine_;
   double refine_deg_;
   uint64_t seed_;
-  int turn_back_;
+  TurnBackOptions turn_back_;
   double mode_deg_;
-  double spread_deg_;
-  int turns_;
   bool fuse_energy_;
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
@@ -300,18 +296,19 @@ MethodInfo RelPoseMethodInfo() {
                          "many degrees of the argmax, degrees (0: the argmax)",
                          0, 180),
       OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
-      // 1 pass: on the held-out training objects' in-plane pairs Acc@15 60.5 -> 71.1, on their
-      // family pairs Acc@30 23.4 -> 26.2 (543 pairs; README, "Test-time turn-back"). Spread
-      // (with the weights retrained December 18): 10 took in-plane Acc@15 77.3 -> 84.2, family
-      // Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10: in-plane Acc@15 86.3 -> 88.6,
-      // family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
-      TurnBackOptionSpec(1), TurnBackSpreadOptionSpec(20.0), TurnBackTurnsOptionSpec(3),
       OptionSpec::String("turn_back_fuse", "mean",
                          "how a turn-back pass combines its turned queries: mean (the chordal "
                          "mean of their answers) or energy (the argmax of their summed "
                          "log-probabilities on one grid)",
                          {"mean", "energy"}),
       learn::ThreadsOptionSpec()};
+  // The turn-back's options, before turn_back_fuse. 1 pass: on the held-out training objects'
+  // in-plane pairs Acc@15 60.5 -> 71.1, on their family pairs Acc@30 23.4 -> 26.2 (543 pairs;
+  // README, "Test-time turn-back"). Spread (with the weights retrained December 18): 10 took
+  // in-plane Acc@15 77.3 -> 84.2, family Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10:
+  // in-plane Acc@15 86.3 -> 88.6, family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
+  const std::vector<OptionSpec> turn_back = TurnBackOptions{1, 20.0, 3}.Specs();
+  info.options.insert(info.options.end() - 2, turn_back.begin(), turn_back.end());
   info.internally_parallel = true;
   return info;
 }

@@ -6,25 +6,28 @@
 
 namespace grop::baselines {
 
-OptionSpec TurnBackOptionSpec(int default_passes) {
-  return OptionSpec::Int("turn_back", default_passes,
-                         "test-time passes that turn the query crop back by the answer's "
-                         "in-plane angle and predict again (0: off)",
-                         0, 8);
+std::vector<OptionSpec> TurnBackOptions::Specs() const {
+  return {OptionSpec::Int("turn_back", passes,
+                          "test-time passes that turn the query crop back by the answer's "
+                          "in-plane angle and predict again (0: off)",
+                          0, 8),
+          OptionSpec::Double("turn_back_spread", spread_deg,
+                             "with turn_back, also turn the query back by the angle -+ this "
+                             "many degrees and answer the chordal mean of the answers (0: off)",
+                             0, 90),
+          OptionSpec::Int("turn_back_turns", turns,
+                          "with turn_back_spread, the turned queries of a pass, evenly spaced "
+                          "from -spread to +spread (an odd count includes the answer's own "
+                          "angle; ignored without a spread)",
+                          1, 9)};
 }
 
-OptionSpec TurnBackSpreadOptionSpec(double default_deg) {
-  return OptionSpec::Double("turn_back_spread", default_deg,
-                            "with turn_back, also turn the query back by the angle -+ this many "
-                            "degrees and answer the chordal mean of the three answers (0: off)",
-                            0, 90);
-}
-
-OptionSpec TurnBackTurnsOptionSpec(int default_turns) {
-  return OptionSpec::Int("turn_back_turns", default_turns,
-                         "with turn_back_spread, the turned queries of a pass, evenly spaced from "
-                         "-spread to +spread (an odd count includes the answer's own angle)",
-                         1, 9);
+TurnBackOptions TurnBackOptions::Read(const Options& o) {
+  TurnBackOptions t;
+  t.passes = static_cast<int>(o.Int("turn_back"));
+  t.spread_deg = o.Double("turn_back_spread");
+  t.turns = static_cast<int>(o.Int("turn_back_turns"));
+  return t;
 }
 
 std::vector<double> TurnBackOffsetsDeg(double spread_deg, int turns) {
@@ -67,6 +70,12 @@ Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
     R = NearestRotation(sum);
   }
   return R;
+}
+
+Mat3 RefineByTurningBack(const cv::Mat& query_crop, const Mat3& R, const TurnBackOptions& options,
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict) {
+  return RefineByTurningBack(query_crop, R, options.passes, predict, options.spread_deg,
+                             options.turns);
 }
 
 }  // namespace grop::baselines

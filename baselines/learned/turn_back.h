@@ -25,12 +25,20 @@
 
 namespace grop::baselines {
 
-// The option `turn_back` (passes; 0: off) of the methods that offer it, with their default.
-OptionSpec TurnBackOptionSpec(int default_passes);
-// The option `turn_back_spread` (degrees; 0: off), with its default.
-OptionSpec TurnBackSpreadOptionSpec(double default_deg);
-// The option `turn_back_turns` (turned queries a pass makes with a spread), with its default.
-OptionSpec TurnBackTurnsOptionSpec(int default_turns);
+// The three options of the methods that offer the turn-back: `turn_back` (passes; 0: off),
+// `turn_back_spread` (degrees; 0: off) and `turn_back_turns` (turned queries a pass makes with a
+// spread; ignored without one). One reader and one spec list, so that every method spells and
+// bounds them alike.
+struct TurnBackOptions {
+  int passes = 0;
+  double spread_deg = 0.0;
+  int turns = 3;
+
+  // The three option specs, with this object's values as their defaults.
+  std::vector<OptionSpec> Specs() const;
+  // The values of a method's options (made from Specs()).
+  static TurnBackOptions Read(const Options& o);
+};
 
 // The turns of one pass relative to its angle phi, degrees: `turns` angles evenly spaced from
 // -spread to +spread ({-spread, 0, +spread} for 3), or {0} when spread_deg <= 0 or turns <= 1
@@ -49,5 +57,8 @@ cv::Mat TurnCropAboutCentre(const cv::Mat& crop, double deg);
 Mat3 RefineByTurningBack(const cv::Mat& query_crop, Mat3 R, int passes,
                          const std::function<Mat3(const cv::Mat& query_crop)>& predict,
                          double spread_deg = 0.0, int turns = 3);
+// The same with a method's options.
+Mat3 RefineByTurningBack(const cv::Mat& query_crop, const Mat3& R, const TurnBackOptions& options,
+                         const std::function<Mat3(const cv::Mat& query_crop)>& predict);
 
 }  // namespace grop::baselines

@@ -2,6 +2,7 @@
 // training on a tiny drawn set, save/load, determinism, and the methods loading shipped weights.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "baselines/learned/regress.h"
@@ -447,6 +448,37 @@ TEST(TurnBack, TurnsAreEvenlySpacedAcrossTheSpread) {
   EXPECT_EQ(RefineByTurningBack(query, first, 1, predict, 20.0, 1),
             RefineByTurningBack(query, first, 1, predict));
   EXPECT_EQ(calls, 2);
+}
+
+// relpose and regress declare the three turn-back options alike (one spec list), with their
+// defaults (1 pass, spread 20, 3 turns), and the reader returns what was set.
+TEST(TurnBack, RelposeAndRegressDeclareTheSameOptionsAndReadThem) {
+  const std::vector<OptionSpec> expected = TurnBackOptions{1, 20.0, 3}.Specs();
+  ASSERT_EQ(expected.size(), 3u);
+  for (const MethodInfo& info : {RelPoseMethodInfo(), RegressMethodInfo()}) {
+    for (const OptionSpec& e : expected) {
+      const auto it = std::find_if(info.options.begin(), info.options.end(),
+                                   [&](const OptionSpec& s) { return s.name == e.name; });
+      ASSERT_NE(it, info.options.end()) << info.name << " " << e.name;
+      EXPECT_EQ(it->type, e.type) << info.name << " " << e.name;
+      EXPECT_EQ(it->default_value, e.default_value) << info.name << " " << e.name;
+      EXPECT_EQ(it->min, e.min) << info.name << " " << e.name;
+      EXPECT_EQ(it->max, e.max) << info.name << " " << e.name;
+      EXPECT_EQ(it->help, e.help) << info.name << " " << e.name;
+    }
+    Options o(info.name, info.options);
+    const TurnBackOptions d = TurnBackOptions::Read(o);
+    EXPECT_EQ(d.passes, 1);
+    EXPECT_EQ(d.spread_deg, 20.0);
+    EXPECT_EQ(d.turns, 3);
+    o.SetFromString("turn_back=2");
+    o.SetFromString("turn_back_spread=7.5");
+    o.SetFromString("turn_back_turns=5");
+    const TurnBackOptions t = TurnBackOptions::Read(o);
+    EXPECT_EQ(t.passes, 2);
+    EXPECT_EQ(t.spread_deg, 7.5);
+    EXPECT_EQ(t.turns, 5);
+  }
 }
 
 // A plateau of equal scores from -7 to 13 degrees about z, whose argmax is its first entry: the
