@@ -303,6 +303,12 @@ std::vector<OptionSpec> CommonSpecs(const XFeatMatchOptions& d) {
   };
 }
 
+// The XFeat network file a run reads (MethodInfo::input_files).
+std::vector<std::pair<std::string, std::string>> XFeatInputFile(const Options& o) {
+  const std::string x = o.String("xfeat_weights");
+  return {{"xfeat", x.empty() ? nets::XFeatDefaultPath() : x}};
+}
+
 }  // namespace
 
 MethodInfo XFeatLgMethodInfo() {
@@ -330,6 +336,12 @@ MethodInfo XFeatLgMethodInfo() {
   for (auto& s : RelativePoseOptionSpecs(/*default_threshold_px=*/2.0))
     info.options.push_back(std::move(s));
   info.crop_size_option = "crop_size";
+  info.input_files = [](const Options& o) {
+    std::vector<std::pair<std::string, std::string>> files = XFeatInputFile(o);
+    const std::string lg = o.String("lighterglue_weights");
+    files.emplace_back("lighterglue", lg.empty() ? nets::LighterGlueDefaultPath() : lg);
+    return files;
+  };
   return info;
 }
 
@@ -359,6 +371,7 @@ MethodInfo XFeatDenseMethodInfo() {
   for (auto& s : RelativePoseOptionSpecs(/*default_threshold_px=*/1.0))
     info.options.push_back(std::move(s));
   info.crop_size_option = "crop_size";
+  info.input_files = XFeatInputFile;
   return info;
 }
 

@@ -50,6 +50,12 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
                               " vs " + x.dump());
     }
   }
+  // The shards' input files (a learned method's weights) by content, where they record them.
+  for (size_t i = 1; i < shards.size(); ++i)
+    if (ResultInputs(provs[0]) != ResultInputs(provs[i]))
+      throw FormatError(ProvenancePath(shards[i]).string(), "method.inputs",
+                        "other input files than " + first + ": " + ResultInputs(provs[i]).dump() +
+                            " vs " + ResultInputs(provs[0]).dump());
   const Json sha = field(provs[0], "pairs", "sha256");
   if (!sha.is_string()) throw FormatError(first, "pairs.sha256", "missing");
 

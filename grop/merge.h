@@ -1,7 +1,8 @@
 // Joining shard results (`grop run --shard I/N`) into one results file: `grop merge`.
 //
 // Checks, each refused with a message naming the files: every shard has its provenance; all come
-// from the same method, the same options and the same pair list (sha256); none has a torn last
+// from the same method, the same options, the same input files (sha256, where recorded: a
+// learned method's weights) and the same pair list (sha256); none has a torn last
 // line; together they cover the list exactly once (a pair in two shards, a pair in none, or a pair
 // not in the list is refused). Writes the merged CSV in list order and its provenance, both
 // atomically; the provenance is that of a complete unsharded run, with `merged_from` listing each

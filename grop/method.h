@@ -22,6 +22,7 @@
 #include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grop/crop.h"
@@ -117,6 +118,11 @@ struct MethodInfo {
   bool wants_full_images = false;
   // The crop side the method wants, as an option name to read it from ("" = 256 fixed).
   std::string crop_size_option;
+  // Files its results depend on beyond its options, resolved from them: {name, path} (a learned
+  // method's weights, which the default path names whatever file is there now). The runner
+  // records each one's sha256 in the provenance, and `grop run --resume` and `grop merge` refuse
+  // to join results made with other contents. Unset: none.
+  std::function<std::vector<std::pair<std::string, std::string>>(const Options&)> input_files;
 };
 
 // What the runner tells an instance about the run, once, before its first pair. Methods that need

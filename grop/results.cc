@@ -254,6 +254,16 @@ Json ResultOptions(const Json& provenance) {
   return options;
 }
 
+Json ResultInputs(const Json& provenance) {
+  if (!provenance.is_object() || !provenance.contains("method")) return nullptr;
+  const Json& m = provenance["method"];
+  if (!m.is_object() || !m.contains("inputs") || !m["inputs"].is_object()) return nullptr;
+  Json out = Json::object();
+  for (const auto& [name, file] : m["inputs"].items())
+    out[name] = file.is_object() && file.contains("sha256") ? file["sha256"] : Json();
+  return out;
+}
+
 Json ParseProvenance(std::string_view text, const std::string& file) {
   JsonIn in(file);
   Json j = in.Parse(text);

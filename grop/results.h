@@ -67,6 +67,10 @@ Json ParseProvenance(std::string_view text, const std::string& file);
 // LibTorch's threads), which the files of one run (its sessions, its shards) may differ in.
 // null when the provenance has no options object.
 Json ResultOptions(const Json& provenance);
+// The sha256 of each input file a provenance records (method.inputs, MethodInfo::input_files):
+// {"weights": "ab12...", ...}; null when it records none (a method without input files, or a
+// provenance written before GROP recorded them).
+Json ResultInputs(const Json& provenance);
 
 // Machine and build facts for provenance: program version, git revision, build type, hostname,
 // CPU model, logical cores.

@@ -24,6 +24,7 @@
 #include "grop/files.h"
 #include "grop/progress.h"
 #include "grop/results.h"
+#include "grop/sha256.h"
 #include "grop/view_loader.h"
 
 namespace grop {
@@ -131,6 +132,22 @@ Json SpeedOnlyOptions(const std::vector<OptionSpec>& specs) {
   return names;
 }
 
+// The method's input files (MethodInfo::input_files) for provenance: {name: {"path", "sha256"}},
+// the path absolute; a file that cannot be read gets sha256 null (the method then fails to start
+// with its own message). null when the method has none.
+Json InputFiles(const RunMethod& method) {
+  if (!method.info.input_files) return nullptr;
+  Json out = Json::object();
+  for (const auto& [name, path] : method.info.input_files(method.options)) {
+    Json sha;
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) sha = Sha256Hex(ReadFile(path));
+    out[name] = {{"path", std::filesystem::absolute(path).lexically_normal().string()},
+                 {"sha256", sha}};
+  }
+  return out.empty() ? Json() : out;
+}
+
 // Why a previous run's provenance does not fit this run, or "". An option that the previous
 // provenance lacks was added to the method after that run was made, and compares as its default
 // (`specs`): an option is only ever added with a default that keeps the method as it was (ours'
@@ -154,6 +171,12 @@ std::string Mismatch(const Json& prev, const Json& now, const std::vector<Option
         po[spec.name] = spec.default_value;
     }
   if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
+  // Input files by content: the same default weights path names other weights after an update.
+  // A provenance from before GROP recorded them (no method.inputs) cannot be checked.
+  const Json pi = ResultInputs(prev), ni = ResultInputs(now);
+  if (pi.is_object() && pi != ni)
+    return "it was made with input files (sha256) " + pi.dump() + ", this run's are " + ni.dump() +
+           "; finish it with those files, or write the new results to another file";
   const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");
   if (ps != ns)
     return "it was made on pair list sha256 " + ps.dump() + ", this run's list is " + ns.dump();
@@ -294,6 +317,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
                      : std::filesystem::absolute(list.source).lexically_normal().string()}}},
       {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
   if (!method.source_sha256.empty()) prov["method"]["source_sha256"] = method.source_sha256;
+  if (const Json inputs = InputFiles(method); !inputs.is_null()) prov["method"]["inputs"] = inputs;
 
   // The selection and what is already done.
   const std::vector<size_t> selected = SelectPairs(list, o.shard_index, o.shard_count, o.limit);

@@ -21,7 +21,15 @@ std::vector<std::pair<MethodInfo, MethodFactory>> TorchMethods() {
                    });
   // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
-  out.emplace_back(ours::OursMethodInfo(), [](const Options& o) -> std::unique_ptr<Method> {
+  MethodInfo ours_info = ours::OursMethodInfo();
+  // The weights file each head reads (below), so that the provenance records its sha256.
+  ours_info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
+    const std::string given = learn::WeightsPath("ours", o);
+    if (!given.empty()) return {{"weights", given}};
+    return {{"weights", o.String("head") == "energy" ? baselines::RelPoseStarDefaultWeightsPath()
+                                                     : ours::VariantWeightsPath(o)}};
+  };
+  out.emplace_back(std::move(ours_info), [](const Options& o) -> std::unique_ptr<Method> {
     if (o.String("head") != "energy") return ours::CreateOursMethod(o);
     const std::string given = learn::WeightsPath("ours", o);
     const std::string weights = given.empty() ? baselines::RelPoseStarDefaultWeightsPath() : given;

@@ -119,6 +119,10 @@ MethodInfo RegressMethodInfo() {
   info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec()};
   for (const OptionSpec& spec : TurnBackOptions{1, 20.0, 3}.Specs()) info.options.push_back(spec);
   info.options.push_back(learn::ThreadsOptionSpec());
+  info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
+    const std::string given = learn::WeightsPath("regress", o);
+    return {{"weights", given.empty() ? RegressDefaultWeightsPath() : given}};
+  };
   info.internally_parallel = true;
   return info;
 }

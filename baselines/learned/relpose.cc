@@ -309,6 +309,10 @@ MethodInfo RelPoseMethodInfo() {
   // in-plane Acc@15 86.3 -> 88.6, family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
   const std::vector<OptionSpec> turn_back = TurnBackOptions{1, 20.0, 3}.Specs();
   info.options.insert(info.options.end() - 2, turn_back.begin(), turn_back.end());
+  info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
+    const std::string given = learn::WeightsPath("relpose", o);
+    return {{"weights", given.empty() ? RelPoseDefaultWeightsPath() : given}};
+  };
   info.internally_parallel = true;
   return info;
 }

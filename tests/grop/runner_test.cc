@@ -10,8 +10,10 @@
 #include "grop/builtin_methods.h"
 #include "grop/error.h"
 #include "grop/files.h"
+#include "grop/merge.h"
 #include "grop/progress.h"
 #include "grop/results.h"
+#include "grop/sha256.h"
 #include "grop/trivial_methods.h"
 #include "run_fixture.h"
 #include "test_util.h"
@@ -346,6 +348,59 @@ TEST(Runner, ResumeAcceptsAnotherValueOfASpeedOnlyOption) {
   RunMethod seeded = with_threads(2);
   seeded.options.Set("seed", 5);
   EXPECT_NE(ErrorOf([&] { RunPairs(list, seeded, o); }).find("options"), std::string::npos);
+}
+
+// A method's input files (MethodInfo::input_files: a learned method's weights) are recorded by
+// content; a results file made with other contents at the same path is neither resumed nor
+// merged with, while a provenance from before they were recorded resumes.
+TEST(Runner, ResumeAndMergeRefuseResultsOfOtherInputFileContents) {
+  TempDir tmp;
+  const PairList list = WriteRunnablePairList(tmp.path(), 6);
+  const std::filesystem::path weights = tmp / "weights.pt";
+  WriteFileAtomic(weights, "first weights");
+  RunMethod m = Builtin("random");
+  m.info.input_files = [weights](const Options&) {
+    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()}};
+  };
+  RunOptions o;
+  o.out = tmp / "r.csv";
+  o.limit = 2;
+  RunPairs(list, m, o);
+  const Json prov = Json::parse(ReadFile(ProvenancePath(o.out)));
+  EXPECT_EQ(prov["method"]["inputs"]["weights"]["sha256"], Sha256Hex("first weights"));
+  EXPECT_EQ(prov["method"]["inputs"]["weights"]["path"], weights.string());
+
+  o.limit = -1;
+  o.resume = true;
+  WriteFileAtomic(weights, "retrained weights");
+  const std::string e = ErrorOf([&] { RunPairs(list, m, o); });
+  EXPECT_NE(e.find("input files"), std::string::npos) << e;
+  EXPECT_NE(e.find(Sha256Hex("first weights")), std::string::npos) << e;
+  EXPECT_EQ(ReadResults(o.out).rows.size(), 2u);  // nothing written
+
+  // A provenance without method.inputs (an older build's) cannot be checked, and resumes.
+  Json old = prov;
+  old["method"].erase("inputs");
+  WriteFileAtomic(ProvenancePath(o.out), old.dump(2));
+  const RunSummary s = RunPairs(list, m, o);
+  EXPECT_EQ(s.already_done, 2u);
+  EXPECT_EQ(s.ran, 4u);
+
+  // Two shards of one list made with other weights are not merged.
+  RunOptions a;
+  a.out = tmp / "s0.csv";
+  a.shard_count = 2;
+  RunOptions b = a;
+  b.out = tmp / "s1.csv";
+  b.shard_index = 1;
+  RunPairs(list, m, a);
+  WriteFileAtomic(weights, "first weights");
+  RunPairs(list, m, b);
+  const std::string me = ErrorOf([&] {
+    MergeShards({a.out, b.out}, tmp / "merged.csv", list.source);
+  });
+  EXPECT_NE(me.find("method.inputs"), std::string::npos) << me;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "merged.csv"));
 }
 
 class StopAfter : public Method {
