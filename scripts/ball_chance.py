@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Chance level of a hypothesis prior: a rotation drawn uniformly (Haar) within MAX_DEG degrees of
-the identity, scored against a pair list's ground truths (README, "Real LM-O": what `ours
+the identity, scored against a pair list's ground truths (docs/experiments.md, "Real LM-O": what `ours
 --set max_deg=90` would get if its scores carried no information). Prints the mean geodesic
 error in degrees and Acc@30 (%), pooled over DRAWS draws per pair. Standard library only; seeded.
 

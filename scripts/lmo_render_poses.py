@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Poses for rendering the LM-O training objects at LINEMOD-like views (`grop render --poses`).
 
-The synthetic-to-real bridge of the LM-O experiment (README, "Real LM-O"): the LINEMOD protocol
+The synthetic-to-real bridge of the LM-O experiment (docs/experiments.md, "Real LM-O"): the LINEMOD protocol
 trains on the training objects (ape, can, eggbox, glue, holepuncher; PROTOCOL.md), but
 ../shared/data/lmo-mini shows them in 24 frames only. This script writes, per training object,
 VIEWS poses near that object's own real poses in those frames: a real pose (object-to-camera R,
