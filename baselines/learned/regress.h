@@ -12,8 +12,8 @@
 // answer is the Gram-Schmidt of the softmax-weighted mean of the candidates' first two columns.
 // Why: the turn a pair needs moves its informative block; one head per block position would have
 // to learn the same comparison four times, and a plain MLP trained on self pairs turned
-// U(-180, 180) did not learn it at all, while it did learn turns of +-45 degrees (docs/experiments.md,
-// "Making the learned methods learn").
+// U(-180, 180) did not learn it at all, while it did learn turns of +-45 degrees
+// (docs/experiments.md, "Making the learned methods learn").
 #pragma once
 
 #include <torch/torch.h>

@@ -1,10 +1,10 @@
 // The training hypotheses of one pair beyond plain uniform draws: sampled positives, negatives
 // near the ground truth and negatives near the batch's other ground truths. Shared by the
 // objectives that score rotations against each other, `ours` (methods/ours/method.h) and
-// `relpose` (baselines/learned/relpose.h), so that both take the same shortcuts away (docs/experiments.md,
-// "Making the learned methods learn"): with uniform negatives alone a ground truth drawn from a
-// narrow family (view pairs under 90 degrees, in-plane turns of self pairs) is told apart from
-// its negatives by the rotation alone, and the images need not be read.
+// `relpose` (baselines/learned/relpose.h), so that both take the same shortcuts away
+// (docs/experiments.md, "Making the learned methods learn"): with uniform negatives alone a
+// ground truth drawn from a narrow family (view pairs under 90 degrees, in-plane turns of self
+// pairs) is told apart from its negatives by the rotation alone, and the images need not be read.
 // No tensors here: rotations are grop::Mat3 (query from reference, as everywhere).
 #pragma once
 
