@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The training experiments of README "Making the learned methods learn": each run's exact command.
+# The training experiments of docs/experiments.md ("Making the learned methods learn"): each run's
+# exact command.
 # Usage: scripts/train_xfeat_experiments.sh RUN [--resume]
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
@@ -15,9 +16,11 @@
 #        regress-xfeat-match-t05-lr1e3 | regress-xfeat-turns-selfpairs |
 #        regress-xfeat-turns-curriculum | regress-xfeat-turns-curriculum-val512 |
 #        regress-xfeat-turns16-selfpairs | regress-xfeat-turns16-curriculum |
-#        relpose-xfeat-match16-selfpairs | relpose-xfeat-match-pd5-selfpairs |
+#        relpose-xfeat-match16-selfpairs | relpose-xfeat-match16-curriculum |
+#        relpose-xfeat-match-pd5-selfpairs |
 #        relpose-xfeat-match-pd5-curriculum | relpose-xfeat-match-pd7-selfpairs |
-#        relpose-xfeat-match-pd7-curriculum
+#        relpose-xfeat-match-pd7-curriculum | relpose-xfeat-match-stage3 |
+#        relpose-xfeat-match-stage3-lr1e4
 # Outputs go to out/train/RUN/ (not in git). An interrupted run continues with --resume (the
 # options must be the ones it started with, which this script guarantees). Needs the training
 # lists: `grop make-pairs --protocol synth --split train` and, for ours-xfeat-selfpairs,
@@ -25,7 +28,7 @@
 # (ours-xfeat-selfpairs*); for ours-lmo-finetune, the LM-O training objects' list:
 # `grop make-pairs --protocol lmo --root ../shared/data/lmo-mini --split train
 #  --pairs-per-object 250 --out data/lmo/lmo-train.json`; for ours-lmo-render, renders of the LM-O
-# training meshes near their real poses over the real frames (README, "Real LM-O"):
+# training meshes near their real poses over the real frames (docs/experiments.md, "Real LM-O"):
 # `python3 scripts/lmo_render_poses.py --root ../shared/data/lmo-mini --out data/lmo-render/poses.json`,
 # `grop render --meshes data/lmo-render/meshes --poses data/lmo-render/poses.json
 #  --background images:../shared/data/lmo-mini/test/000002/rgb --out data/lmo-render/views`
@@ -250,6 +253,12 @@ case "$run" in
   relpose-xfeat-match16-selfpairs)
     # relpose-xfeat-match-selfpairs on 16 x 16 cells, the lever that worked for regress.
     relpose_cells_selfpairs matches --set feature_size=16 --set c3d=16 "$@" ;;
+  relpose-xfeat-match16-curriculum)
+    # Its stage 2 on the training family: stage 1's Acc@30 (76.6 against 75.0 on 8 x 8) measured
+    # the turn's reading, not its precision, which is what the in-plane sanity list's Acc@15 asks
+    # of relpose (regress's 16 x 16 cells took its sanity mini Acc@15 from 80.5 to 87.9).
+    val_pairs=512 relpose_cells_curriculum matches relpose-xfeat-match16-selfpairs \
+      --set feature_size=16 --set c3d=16 "$@" ;;
   relpose-xfeat-match-pd5-selfpairs | relpose-xfeat-match-pd7-selfpairs)
     # relpose-xfeat-match-selfpairs with the positives drawn within 5 (7.5) degrees of the ground
     # truth instead of 15: every positive is held above the negatives, so the energy is flat over
@@ -261,6 +270,18 @@ case "$run" in
     pd=5; [[ $run == *pd7* ]] && pd=7.5
     val_pairs=512 relpose_cells_curriculum matches "${run%-curriculum}-selfpairs" \
       --set positive_deg=$pd "$@" ;;
+  relpose-xfeat-match-stage3 | relpose-xfeat-match-stage3-lr1e4)
+    # A short third stage on self pairs at a tenth of the rate, from the shipped weights (stage 2,
+    # relpose-xfeat-match-curriculum): stage 2 on the family costs the in-plane precision that
+    # stage 1 had (PROTOCOL's in-plane sanity list: Acc@15 87.4 on the whole list); does a little
+    # of stage 1's data bring it back without losing the family's Acc@30? (-lr1e4: 4 epochs at a
+    # third of stage 1's rate, after 2 at 3e-5 moved nothing.)
+    epochs=2 lr=3e-5
+    [[ $run == *lr1e4 ]] && epochs=4 lr=1e-4
+    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs "$epochs" --steps-per-epoch 100 --batch 8 --lr "$lr" --val-pairs 64 \
+      --inplane-prob 1 "${xfeat[@]}" --set pair_feature=matches "${relpose_objective[@]}" \
+      --threads 1 --init out/train/relpose-xfeat-match-curriculum/weights.pt "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
