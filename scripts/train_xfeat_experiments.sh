@@ -58,8 +58,9 @@ relpose_cells_selfpairs() {
   local feature=$1
   shift
   "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-    --epochs 4 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
-    "${xfeat[@]}" --set pair_feature="$feature" "${relpose_objective[@]}" --threads 1 "$@"
+    --epochs "${epochs:-4}" --steps-per-epoch 100 --batch 8 --lr "${lr:-3e-4}" --val-pairs 64 \
+    --inplane-prob 1 "${xfeat[@]}" --set pair_feature="$feature" "${relpose_objective[@]}" \
+    --threads 1 "$@"
 }
 regress_cells_selfpairs() {
   local feature=$1
@@ -271,17 +272,15 @@ case "$run" in
     val_pairs=512 relpose_cells_curriculum matches "${run%-curriculum}-selfpairs" \
       --set positive_deg=$pd "$@" ;;
   relpose-xfeat-match-stage3 | relpose-xfeat-match-stage3-lr1e4)
-    # A short third stage on self pairs at a tenth of the rate, from the shipped weights (stage 2,
-    # relpose-xfeat-match-curriculum): stage 2 on the family costs the in-plane precision that
-    # stage 1 had (PROTOCOL's in-plane sanity list: Acc@15 87.4 on the whole list); does a little
-    # of stage 1's data bring it back without losing the family's Acc@30? (-lr1e4: 4 epochs at a
-    # third of stage 1's rate, after 2 at 3e-5 moved nothing.)
+    # A short third stage on self pairs at a tenth of stage 1's rate, from stage 2's best weights
+    # (relpose-xfeat-match-curriculum): stage 2 on the family costs the in-plane precision that
+    # stage 1 had (the in-plane sanity list: Acc@15 87.4 on the whole list); does a little of
+    # stage 1's data bring it back without losing the family's Acc@30? (-lr1e4: 4 epochs at a
+    # third of stage 1's rate, after 2 at 3e-5 moved nothing; shipped.)
     epochs=2 lr=3e-5
     [[ $run == *lr1e4 ]] && epochs=4 lr=1e-4
-    "$grop" train --method relpose --pairs data/grop-synth/train-self.json --out "out/train/$run" \
-      --epochs "$epochs" --steps-per-epoch 100 --batch 8 --lr "$lr" --val-pairs 64 \
-      --inplane-prob 1 "${xfeat[@]}" --set pair_feature=matches "${relpose_objective[@]}" \
-      --threads 1 --init out/train/relpose-xfeat-match-curriculum/weights.pt "$@" ;;
+    epochs=$epochs lr=$lr relpose_cells_selfpairs matches \
+      --init out/train/relpose-xfeat-match-curriculum/weights.pt "$@" ;;
   regress-xfeat)
     "$grop" train --method regress --pairs "$train" --out "out/train/$run" "${common[@]}" \
       "${xfeat[@]}" --threads 1 --max-hours 1.0 "$@" ;;
