@@ -172,9 +172,15 @@ std::string Mismatch(const Json& prev, const Json& now, const std::vector<Option
     }
   if (po != no) return "it was made with options " + po.dump() + ", this run has " + no.dump();
   // Input files by content: the same default weights path names other weights after an update.
-  // A provenance from before GROP recorded them (no method.inputs) cannot be checked.
+  // A provenance from before GROP recorded them (no method.inputs) cannot be checked, and an
+  // input it lacks was added to the method's list after it was made (the learned methods'
+  // config.json, December 21): as with options, what the previous run recorded must match.
   const Json pi = ResultInputs(prev), ni = ResultInputs(now);
-  if (pi.is_object() && pi != ni)
+  bool inputs_differ = false;
+  if (pi.is_object())
+    for (const auto& [name, sha] : pi.items())
+      inputs_differ |= !ni.is_object() || !ni.contains(name) || ni[name] != sha;
+  if (inputs_differ)
     return "it was made with input files (sha256) " + pi.dump() + ", this run's are " + ni.dump() +
            "; finish it with those files, or write the new results to another file";
   const Json ps = get(prev, "pairs", "sha256"), ns = get(now, "pairs", "sha256");

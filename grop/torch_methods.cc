@@ -5,6 +5,7 @@
 #include "baselines/xfeat_matching.h"
 #include "grop/error.h"
 #include "grop/learn/trainer.h"
+#include "grop/learn/weights_file.h"
 #include "methods/ours/method.h"
 
 namespace grop {
@@ -22,17 +23,18 @@ std::vector<std::pair<MethodInfo, MethodFactory>> TorchMethods() {
   // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
   MethodInfo ours_info = ours::OursMethodInfo();
-  // The weights file each head reads (below), so that the provenance records its sha256.
-  ours_info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
-    const std::string given = learn::WeightsPath("ours", o);
-    if (!given.empty()) return {{"weights", given}};
-    return {{"weights", o.String("head") == "energy" ? baselines::RelPoseStarDefaultWeightsPath()
-                                                     : ours::VariantWeightsPath(o)}};
+  // The weights file each head reads (below) and its config.json, so that the provenance records
+  // their sha256.
+  ours_info.input_files = [](const Options& o) {
+    return learn::WeightsInputFiles(learn::WeightsPath("ours", o),
+                                    o.String("head") == "energy"
+                                        ? baselines::RelPoseStarDefaultWeightsPath()
+                                        : ours::VariantWeightsPath(o));
   };
   out.emplace_back(std::move(ours_info), [](const Options& o) -> std::unique_ptr<Method> {
     if (o.String("head") != "energy") return ours::CreateOursMethod(o);
-    const std::string given = learn::WeightsPath("ours", o);
-    const std::string weights = given.empty() ? baselines::RelPoseStarDefaultWeightsPath() : given;
+    const std::string weights = learn::WeightsFileOf(learn::WeightsPath("ours", o),
+                                                     baselines::RelPoseStarDefaultWeightsPath());
     // RelPose* is relpose on the 3D-aware backbone: weights of plain RelPose (encoder=cnn) would
     // run another model under this name.
     const learn::TrainedWeights w = learn::LocateWeights("relpose", weights, weights);

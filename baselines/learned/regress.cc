@@ -5,6 +5,7 @@
 #include "baselines/learned/turn_back.h"
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
+#include "grop/learn/weights_file.h"
 #include "methods/ours/model.h"
 
 #ifndef GROP_SOURCE_DIR
@@ -119,9 +120,8 @@ MethodInfo RegressMethodInfo() {
   info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec()};
   for (const OptionSpec& spec : TurnBackOptions{1, 20.0, 3}.Specs()) info.options.push_back(spec);
   info.options.push_back(learn::ThreadsOptionSpec());
-  info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
-    const std::string given = learn::WeightsPath("regress", o);
-    return {{"weights", given.empty() ? RegressDefaultWeightsPath() : given}};
+  info.input_files = [](const Options& o) {
+    return learn::WeightsInputFiles(learn::WeightsPath("regress", o), RegressDefaultWeightsPath());
   };
   info.internally_parallel = true;
   return info;

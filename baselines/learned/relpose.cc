@@ -8,6 +8,7 @@
 #include "baselines/learned/turn_back.h"
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
+#include "grop/learn/weights_file.h"
 #include "grop/random.h"
 #include "grop/rotation.h"
 #include "methods/ours/method.h"
@@ -295,23 +296,22 @@ MethodInfo RelPoseMethodInfo() {
                          "answer the softmax-weighted mean of the grid rotations within this "
                          "many degrees of the argmax, degrees (0: the argmax)",
                          0, 180),
-      OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7),
+      OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7)};
+  // The turn-back's options, then how a pass fuses its turns. 1 pass: on the held-out training
+  // objects' in-plane pairs Acc@15 60.5 -> 71.1, on their family pairs Acc@30 23.4 -> 26.2 (543
+  // pairs; README, "Test-time turn-back"). Spread (with the weights retrained December 18): 10
+  // took in-plane Acc@15 77.3 -> 84.2, family Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against
+  // 10: in-plane Acc@15 86.3 -> 88.6, family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
+  for (const OptionSpec& spec : TurnBackOptions{1, 20.0, 3}.Specs()) info.options.push_back(spec);
+  info.options.push_back(
       OptionSpec::String("turn_back_fuse", "mean",
                          "how a turn-back pass combines its turned queries: mean (the chordal "
                          "mean of their answers) or energy (the argmax of their summed "
                          "log-probabilities on one grid)",
-                         {"mean", "energy"}),
-      learn::ThreadsOptionSpec()};
-  // The turn-back's options, before turn_back_fuse. 1 pass: on the held-out training objects'
-  // in-plane pairs Acc@15 60.5 -> 71.1, on their family pairs Acc@30 23.4 -> 26.2 (543 pairs;
-  // README, "Test-time turn-back"). Spread (with the weights retrained December 18): 10 took
-  // in-plane Acc@15 77.3 -> 84.2, family Acc@30 26.7 -> 26.9; with mode_deg 15, 20 against 10:
-  // in-plane Acc@15 86.3 -> 88.6, family Acc@30 26.9 -> 27.1. 4 searches a pair instead of 2.
-  const std::vector<OptionSpec> turn_back = TurnBackOptions{1, 20.0, 3}.Specs();
-  info.options.insert(info.options.end() - 2, turn_back.begin(), turn_back.end());
-  info.input_files = [](const Options& o) -> std::vector<std::pair<std::string, std::string>> {
-    const std::string given = learn::WeightsPath("relpose", o);
-    return {{"weights", given.empty() ? RelPoseDefaultWeightsPath() : given}};
+                         {"mean", "energy"}));
+  info.options.push_back(learn::ThreadsOptionSpec());
+  info.input_files = [](const Options& o) {
+    return learn::WeightsInputFiles(learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath());
   };
   info.internally_parallel = true;
   return info;

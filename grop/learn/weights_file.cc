@@ -10,7 +10,7 @@ namespace fs = std::filesystem;
 TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
                              const std::string& default_path) {
   TrainedWeights t;
-  t.weights = weights.empty() ? fs::path(default_path) : fs::path(weights);
+  t.weights = WeightsFileOf(weights, default_path);
   if (!fs::exists(t.weights))
     throw UsageError(method + ": no weights at " + t.weights.string() +
                      "; train them with `grop train --method " + method +

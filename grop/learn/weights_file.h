@@ -5,6 +5,8 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "grop/json_fields.h"
 
@@ -19,5 +21,21 @@ struct TrainedWeights {
 };
 TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
                              const std::string& default_path);
+
+// The weights file a run reads: `weights` (the method's weights option) or, when that is empty,
+// `default_path`. LocateWeights and every MethodInfo::input_files go through it, so that the file
+// a provenance records is the file the method loads.
+inline std::string WeightsFileOf(const std::string& weights, const std::string& default_path) {
+  return weights.empty() ? default_path : weights;
+}
+
+// A learned method's input files (MethodInfo::input_files, recorded by sha256 in a run's
+// provenance): the weights file and the config.json beside it, whose model sizes shape the
+// results as much as the weights do.
+inline std::vector<std::pair<std::string, std::string>> WeightsInputFiles(
+    const std::string& weights, const std::string& default_path) {
+  const std::filesystem::path w = WeightsFileOf(weights, default_path);
+  return {{"weights", w.string()}, {"config", (w.parent_path() / "config.json").string()}};
+}
 
 }  // namespace grop::learn

@@ -453,31 +453,46 @@ TEST(TurnBack, TurnsAreEvenlySpacedAcrossTheSpread) {
 // relpose and regress declare the three turn-back options alike (one spec list), with their
 // defaults (1 pass, spread 20, 3 turns), and the reader returns what was set.
 TEST(TurnBack, RelposeAndRegressDeclareTheSameOptionsAndReadThem) {
-  const std::vector<OptionSpec> expected = TurnBackOptions{1, 20.0, 3}.Specs();
-  ASSERT_EQ(expected.size(), 3u);
+  // The two methods' turn-back options, compared with each other (not with Specs(), which both
+  // call): same names, types, defaults, ranges and help.
+  const auto turn_back_specs = [](const MethodInfo& info) {
+    std::vector<OptionSpec> out;
+    for (const OptionSpec& s : info.options)
+      if (s.name.rfind("turn_back", 0) == 0 && s.name != "turn_back_fuse") out.push_back(s);
+    return out;
+  };
+  const std::vector<OptionSpec> r = turn_back_specs(RelPoseMethodInfo());
+  const std::vector<OptionSpec> g = turn_back_specs(RegressMethodInfo());
+  ASSERT_EQ(r.size(), 3u);
+  ASSERT_EQ(g.size(), 3u);
+  for (size_t i = 0; i < r.size(); ++i) {
+    EXPECT_EQ(r[i].name, g[i].name);
+    EXPECT_EQ(r[i].type, g[i].type) << r[i].name;
+    EXPECT_EQ(r[i].default_value, g[i].default_value) << r[i].name;
+    EXPECT_EQ(r[i].min, g[i].min) << r[i].name;
+    EXPECT_EQ(r[i].max, g[i].max) << r[i].name;
+    EXPECT_EQ(r[i].help, g[i].help) << r[i].name;
+  }
   for (const MethodInfo& info : {RelPoseMethodInfo(), RegressMethodInfo()}) {
-    for (const OptionSpec& e : expected) {
-      const auto it = std::find_if(info.options.begin(), info.options.end(),
-                                   [&](const OptionSpec& s) { return s.name == e.name; });
-      ASSERT_NE(it, info.options.end()) << info.name << " " << e.name;
-      EXPECT_EQ(it->type, e.type) << info.name << " " << e.name;
-      EXPECT_EQ(it->default_value, e.default_value) << info.name << " " << e.name;
-      EXPECT_EQ(it->min, e.min) << info.name << " " << e.name;
-      EXPECT_EQ(it->max, e.max) << info.name << " " << e.name;
-      EXPECT_EQ(it->help, e.help) << info.name << " " << e.name;
-    }
     Options o(info.name, info.options);
     const TurnBackOptions d = TurnBackOptions::Read(o);
-    EXPECT_EQ(d.passes, 1);
-    EXPECT_EQ(d.spread_deg, 20.0);
-    EXPECT_EQ(d.turns, 3);
+    EXPECT_EQ(d.passes, 1) << info.name;
+    EXPECT_EQ(d.spread_deg, 20.0) << info.name;
+    EXPECT_EQ(d.turns, 3) << info.name;
     o.SetFromString("turn_back=2");
     o.SetFromString("turn_back_spread=7.5");
     o.SetFromString("turn_back_turns=5");
     const TurnBackOptions t = TurnBackOptions::Read(o);
-    EXPECT_EQ(t.passes, 2);
-    EXPECT_EQ(t.spread_deg, 7.5);
-    EXPECT_EQ(t.turns, 5);
+    EXPECT_EQ(t.passes, 2) << info.name;
+    EXPECT_EQ(t.spread_deg, 7.5) << info.name;
+    EXPECT_EQ(t.turns, 5) << info.name;
+    // The ranges: up to 8 passes, a spread within 90 degrees, 1 to 9 turns.
+    for (const char* ok : {"turn_back=0", "turn_back=8", "turn_back_spread=0",
+                           "turn_back_spread=90", "turn_back_turns=1", "turn_back_turns=9"})
+      EXPECT_NO_THROW(o.SetFromString(ok)) << info.name << " " << ok;
+    for (const char* bad : {"turn_back=-1", "turn_back=9", "turn_back_spread=-1",
+                            "turn_back_spread=90.5", "turn_back_turns=0", "turn_back_turns=10"})
+      EXPECT_THROW(o.SetFromString(bad), UsageError) << info.name << " " << bad;
   }
 }
 

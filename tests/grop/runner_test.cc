@@ -403,6 +403,49 @@ TEST(Runner, ResumeAndMergeRefuseResultsOfOtherInputFileContents) {
   EXPECT_FALSE(std::filesystem::exists(tmp / "merged.csv"));
 }
 
+// An input file that a method lists since a run was made (the learned methods' config.json,
+// added after their weights) is not in that run's provenance and cannot be checked: the run
+// resumes, and the files it did record are still checked; the resumed run records both.
+TEST(Runner, ResumeChecksTheInputFilesThePreviousRunRecordedAndNoOthers) {
+  TempDir tmp;
+  const PairList list = WriteRunnablePairList(tmp.path(), 6);
+  const std::filesystem::path weights = tmp / "weights.pt", config = tmp / "config.json";
+  WriteFileAtomic(weights, "weights");
+  WriteFileAtomic(config, "config");
+  RunMethod m = Builtin("random");
+  m.info.input_files = [weights](const Options&) {
+    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()}};
+  };
+  RunOptions o;
+  o.out = tmp / "r.csv";
+  o.limit = 2;
+  RunPairs(list, m, o);
+  m.info.input_files = [weights, config](const Options&) {
+    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()},
+                                                            {"config", config.string()}};
+  };
+  o.limit = 4;
+  o.resume = true;
+  const RunSummary s = RunPairs(list, m, o);
+  EXPECT_EQ(s.already_done, 2u);
+  EXPECT_EQ(s.ran, 2u);
+  const Json prov = Json::parse(ReadFile(ProvenancePath(o.out)));
+  EXPECT_EQ(prov["method"]["inputs"]["config"]["sha256"], Sha256Hex("config"));
+  // Now recorded, the config is checked like the weights.
+  o.limit = -1;
+  WriteFileAtomic(config, "other sizes");
+  const std::string e = ErrorOf([&] { RunPairs(list, m, o); });
+  EXPECT_NE(e.find(Sha256Hex("config")), std::string::npos) << e;
+  EXPECT_EQ(ReadResults(o.out).rows.size(), 4u);
+  // A file the previous run recorded but this method no longer lists is a mismatch.
+  WriteFileAtomic(config, "config");
+  m.info.input_files = [config](const Options&) {
+    return std::vector<std::pair<std::string, std::string>>{{"config", config.string()}};
+  };
+  EXPECT_NE(ErrorOf([&] { RunPairs(list, m, o); }).find("input files"), std::string::npos);
+  EXPECT_EQ(ReadResults(o.out).rows.size(), 4u);
+}
+
 class StopAfter : public Method {
  public:
   explicit StopAfter(std::atomic<int>* n) : n_(n) {}
