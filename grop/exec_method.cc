@@ -13,6 +13,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -26,13 +27,14 @@ extern char** environ;
 
 namespace grop {
 
-std::vector<std::string> SplitCommandLine(const std::string& cmd) {
+std::vector<std::string> SplitCommandLine(const std::string& cmd, const std::string& option,
+                                          bool allow_empty) {
   std::vector<std::string> out;
   std::string cur;
   bool have = false;  // an argument has started (possibly empty: "")
   size_t i = 0;
   auto fail = [&](const std::string& what) {
-    throw UsageError("method 'exec', option 'cmd': " + what + " in \"" + cmd + "\"");
+    throw UsageError("method 'exec', option '" + option + "': " + what + " in \"" + cmd + "\"");
   };
   while (i < cmd.size()) {
     const char c = cmd[i];
@@ -79,7 +81,7 @@ std::vector<std::string> SplitCommandLine(const std::string& cmd) {
     }
   }
   if (have) out.push_back(cur);
-  if (out.empty()) fail("empty command");
+  if (out.empty() && !allow_empty) fail("empty command");
   return out;
 }
 
@@ -613,11 +615,26 @@ void RegisterExecMethod(MethodRegistry& registry) {
       OptionSpec::Bool("keep_crops", false, "keep the crop PNGs in the temporary folder"),
       OptionSpec::Int("max_consecutive_crashes", 5,
                       "stop the run when the process dies on this many pairs in a row (0 = never)",
-                      0)};
+                      0),
+      OptionSpec::String("inputs", "",
+                         "files the process's answers depend on (its script, model, config), "
+                         "split like cmd: the provenance records each one's sha256 and "
+                         "--resume refuses other contents")};
   info.crop_size_option = "crop_size";
+  // Each file under the name it was given: the runner hashes it (MethodInfo::input_files).
+  info.input_files = [](const Options& o) {
+    std::vector<std::pair<std::string, std::string>> files;
+    for (const std::string& f : SplitCommandLine(o.String("inputs"), "inputs", true))
+      files.emplace_back(f, f);
+    return files;
+  };
   registry.Register(info, [](const Options& o) -> std::unique_ptr<Method> {
     if (o.String("cmd").empty())
       throw UsageError("method 'exec' needs --set cmd=\"program args...\"");
+    // A listed input that is not there would be recorded with sha256 null and never checked.
+    for (const std::string& f : SplitCommandLine(o.String("inputs"), "inputs", true))
+      if (!std::filesystem::is_regular_file(f))
+        throw UsageError("method 'exec', option 'inputs': no file " + f);
     return std::make_unique<ExecMethod>(o);
   });
 }

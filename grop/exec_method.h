@@ -34,9 +34,11 @@ namespace grop {
 
 void RegisterExecMethod(MethodRegistry& registry);
 
-// Splits a command line into arguments (see above). Throws UsageError for an empty command or an
-// unterminated quote.
-std::vector<std::string> SplitCommandLine(const std::string& command);
+// Splits a command line into arguments (see above). Throws UsageError naming `option` for an
+// unterminated quote or a trailing backslash, and for an empty command unless `allow_empty`.
+std::vector<std::string> SplitCommandLine(const std::string& command,
+                                          const std::string& option = "cmd",
+                                          bool allow_empty = false);
 
 // The exec protocol version, sent in every request as "protocol".
 inline constexpr int kExecProtocolVersion = 1;

@@ -34,7 +34,9 @@
 #include "grop/method.h"
 #include "grop/method_registry.h"
 
-#define GROP_PLUGIN_ABI_VERSION 1
+// 2 since December 21: MethodInfo gained input_files and OptionSpec affects_results, which
+// change both structs' layouts (a plugin built against version 1 would register garbage).
+#define GROP_PLUGIN_ABI_VERSION 2
 
 // The toolchain facts that must match between grop and a plugin.
 #if defined(__GLIBCXX__)

@@ -14,6 +14,7 @@
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/results.h"
+#include "grop/sha256.h"
 #include "run_fixture.h"
 #include "test_util.h"
 
@@ -96,6 +97,44 @@ TEST_F(Exec, ThePythonExampleRuns) {
   const Json prov = Json::parse(ReadFile(tmp / "r.json"));
   EXPECT_EQ(prov["method"]["options"]["cmd"],
             "python3 " GROP_SOURCE_DIR "/examples/exec_method.py");
+}
+
+// `inputs` lists files the process depends on: the provenance records each one's sha256 under
+// the name it was given, and --resume refuses to continue once one holds other contents.
+TEST_F(Exec, InputsAreRecordedBySha256AndResumeRefusesOtherContents) {
+  const std::string model = (tmp / "model.txt").string();
+  WriteFileAtomic(model, "first model");
+  const std::string cmd = "python3 " GROP_SOURCE_DIR "/examples/exec_method.py";
+  ASSERT_EQ(Run(cmd, {"--set", "inputs=" + model, "--limit", "2"}).exit_code, 0);
+  const Json prov = Json::parse(ReadFile(tmp / "r.json"));
+  EXPECT_EQ(prov["method"]["inputs"][model]["sha256"], Sha256Hex("first model"));
+  const std::vector<std::string> resume = {"run",
+                                           "--method",
+                                           "exec",
+                                           "--set",
+                                           "cmd=" + cmd,
+                                           "--set",
+                                           "inputs=" + model,
+                                           "--pairs",
+                                           (tmp / "pairs.json").string(),
+                                           "--out",
+                                           (tmp / "r.csv").string(),
+                                           "--resume"};
+  WriteFileAtomic(model, "retrained model");
+  const auto refused = RunGrop(resume);
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find(Sha256Hex("first model")), std::string::npos) << refused.err;
+  EXPECT_EQ(Rows().size(), 2u);
+  WriteFileAtomic(model, "first model");
+  const auto resumed = RunGrop(resume);
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(Rows().size(), 6u);
+  // A listed file that is not there stops the run with one line naming it.
+  const auto missing = Run(cmd, {"--set", "inputs=" + model + " " + (tmp / "nope.pt").string()});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("option 'inputs': no file " + (tmp / "nope.pt").string()),
+            std::string::npos)
+      << missing.err;
 }
 
 TEST_F(Exec, ACrashIsAnErrorRowAndThePluginIsRestarted) {
