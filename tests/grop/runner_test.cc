@@ -353,15 +353,19 @@ TEST(Runner, ResumeAcceptsAnotherValueOfASpeedOnlyOption) {
 // A method's input files (MethodInfo::input_files: a learned method's weights) are recorded by
 // content; a results file made with other contents at the same path is neither resumed nor
 // merged with, while a provenance from before they were recorded resumes.
+// A MethodInfo::input_files that lists these {name, path} files whatever the options.
+std::function<std::vector<std::pair<std::string, std::string>>(const Options&)> ListsInputs(
+    std::vector<std::pair<std::string, std::string>> files) {
+  return [files](const Options&) { return files; };
+}
+
 TEST(Runner, ResumeAndMergeRefuseResultsOfOtherInputFileContents) {
   TempDir tmp;
   const PairList list = WriteRunnablePairList(tmp.path(), 6);
   const std::filesystem::path weights = tmp / "weights.pt";
   WriteFileAtomic(weights, "first weights");
   RunMethod m = Builtin("random");
-  m.info.input_files = [weights](const Options&) {
-    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()}};
-  };
+  m.info.input_files = ListsInputs({{"weights", weights.string()}});
   RunOptions o;
   o.out = tmp / "r.csv";
   o.limit = 2;
@@ -413,17 +417,12 @@ TEST(Runner, ResumeChecksTheInputFilesThePreviousRunRecordedAndNoOthers) {
   WriteFileAtomic(weights, "weights");
   WriteFileAtomic(config, "config");
   RunMethod m = Builtin("random");
-  m.info.input_files = [weights](const Options&) {
-    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()}};
-  };
+  m.info.input_files = ListsInputs({{"weights", weights.string()}});
   RunOptions o;
   o.out = tmp / "r.csv";
   o.limit = 2;
   RunPairs(list, m, o);
-  m.info.input_files = [weights, config](const Options&) {
-    return std::vector<std::pair<std::string, std::string>>{{"weights", weights.string()},
-                                                            {"config", config.string()}};
-  };
+  m.info.input_files = ListsInputs({{"weights", weights.string()}, {"config", config.string()}});
   o.limit = 4;
   o.resume = true;
   const RunSummary s = RunPairs(list, m, o);
@@ -439,9 +438,7 @@ TEST(Runner, ResumeChecksTheInputFilesThePreviousRunRecordedAndNoOthers) {
   EXPECT_EQ(ReadResults(o.out).rows.size(), 4u);
   // A file the previous run recorded but this method no longer lists is a mismatch.
   WriteFileAtomic(config, "config");
-  m.info.input_files = [config](const Options&) {
-    return std::vector<std::pair<std::string, std::string>>{{"config", config.string()}};
-  };
+  m.info.input_files = ListsInputs({{"config", config.string()}});
   EXPECT_NE(ErrorOf([&] { RunPairs(list, m, o); }).find("input files"), std::string::npos);
   EXPECT_EQ(ReadResults(o.out).rows.size(), 4u);
 }
