@@ -7,9 +7,16 @@
 # or interrupted run, or a new session, continues where it stopped by running this command again,
 # and a finished method is skipped (its results file is complete).
 #
+# The per-pair results are published beside the leaderboard, in
+# reports/leaderboard/grop-synth-test/M.{csv,json} (RESULTS overrides the folder): a researcher
+# compares a new method with every published one, paired tests included, without rerunning them
+# (`grop report --results mine.csv reports/leaderboard/grop-synth-test/*.csv`), and a run that
+# spans sessions continues from what was committed, since a machine's out/ may not survive.
+# A file whose provenance (M.json) does not say "complete" is a partial run, to be resumed.
+#
 #   scripts/full_leaderboard.sh                 # every method, cheapest first
 #   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
-#                                               # needs every method's results in out/full/
+#                                               # needs every method's results in the folder
 #   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all
 #   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
 #                                               # (each method's progress in out/full/M.log)
@@ -21,13 +28,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=build/bin/grop
-out=out/full
+out=${RESULTS:-reports/leaderboard/grop-synth-test}
+logs=out/full
 list=pairs/lists/grop-synth-test.json
 all=(identity inplane sparse dense xfeat-lg regress relpose xfeat-dense ours)
 read -r -a methods <<<"${METHODS:-${all[*]}}"
 jobs=${JOBS:-1}
 threads=${THREADS:-$(( $(nproc) / jobs > 0 ? $(nproc) / jobs : 1 ))}
-mkdir -p "$out"
+mkdir -p "$out" "$logs"
 run_one() {
   echo "== $1 ($(date -u +%H:%M))"
   "$grop" run --method "$1" --pairs "$list" --out "$out/$1.csv" --threads "$threads" --resume
@@ -40,11 +48,11 @@ else
   failed=0
   for m in "${methods[@]}"; do
     while (($(jobs -rp | wc -l) >= jobs)); do wait -n || failed=1; done
-    run_one "$m" >"$out/$m.log" 2>&1 &
+    run_one "$m" >"$logs/$m.log" 2>&1 &
     pids+=("$!")
   done
   for p in "${pids[@]}"; do wait "$p" || failed=1; done
-  ((failed == 0)) || { echo "full_leaderboard: a method failed (see $out/*.log)" >&2; exit 1; }
+  ((failed == 0)) || { echo "full_leaderboard: a method failed (see $logs/*.log)" >&2; exit 1; }
 fi
 results=()
 for m in "${all[@]}"; do
@@ -54,9 +62,9 @@ for m in "${all[@]}"; do
   fi
   results+=("$out/$m.csv")
 done
-"$grop" report --results "${results[@]}" --out "$out/report" --no-plots
+"$grop" report --results "${results[@]}" --out "$logs/report" --no-plots
 mkdir -p reports/leaderboard
 for f in leaderboard.csv leaderboard.md significance.csv; do
-  cp "$out/report/$f" "reports/leaderboard/grop-synth-test.$f"
+  cp "$logs/report/$f" "reports/leaderboard/grop-synth-test.$f"
 done
 echo "leaderboard: reports/leaderboard/grop-synth-test.*"

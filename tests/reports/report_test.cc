@@ -604,6 +604,35 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryTableAndPlot) {
   }
 }
 
+// The published full-list leaderboard (reports/leaderboard/grop-synth-test.*) is what its
+// published per-pair results (reports/leaderboard/grop-synth-test/) give through `grop report`,
+// byte for byte, as scripts/full_leaderboard.sh makes it. Skipped while a method's run is not
+// complete (the list takes sessions; the script resumes it).
+TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
+  const fs::path root = GROP_SOURCE_DIR;
+  const fs::path dir = root / "reports/leaderboard/grop-synth-test";
+  const std::vector<std::string> methods = {"identity", "inplane",     "sparse",
+                                            "dense",    "xfeat-lg",    "regress",
+                                            "relpose",  "xfeat-dense", "ours"};
+  std::vector<std::string> args = {"report", "--pairs",
+                                   (root / "pairs/lists/grop-synth-test.json").string(),
+                                   "--no-plots", "--results"};
+  for (const std::string& m : methods) {
+    const fs::path prov = dir / (m + ".json");
+    if (!fs::exists(prov) || Json::parse(ReadFile(prov)).value("status", "") != "complete")
+      GTEST_SKIP() << prov << " is not complete yet (scripts/full_leaderboard.sh resumes it)";
+    args.push_back((dir / (m + ".csv")).string());
+  }
+  TempDir tmp;
+  args.insert(args.end(), {"--out", tmp.path().string()});
+  const auto r = RunGrop(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"leaderboard.csv", "leaderboard.md", "significance.csv"})
+    EXPECT_EQ(ReadFile(tmp / f),
+              ReadFile(root / "reports/leaderboard" / (std::string("grop-synth-test.") + f)))
+        << f << " differs from what the published results give; rerun scripts/full_leaderboard.sh";
+}
+
 TEST(Text, Escaping) {
   EXPECT_EQ(LatexEscape("a_b & 50% #1 {x} ~^\\"),
             "a\\_b \\& 50\\% \\#1 \\{x\\} \\textasciitilde{}\\textasciicircum{}\\textbackslash{}");
