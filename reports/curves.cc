@@ -21,6 +21,55 @@ std::string CsvNum(double v) {
   return std::isfinite(v) ? Fixed(v, 4) : "";
 }
 
+// Acc@30 of each row's method per bin of a per-pair quantity (ListSection's angle_bins or
+// visib_bins), with the pairs per bin as grey bars on the right axis; `bin_columns` names the
+// CSV's two edge columns.
+Figure BinnedFigure(const Report& r, const ListSection& s, const std::string& name,
+                    const std::vector<CurveBin>& bins, const std::string& title,
+                    const std::string& xlabel, const std::string& bin_columns,
+                    const std::string& caption) {
+  Figure fig;
+  fig.list = s.list;
+  PlotSpec& a = fig.plot;
+  a.name = name;
+  a.title = title;
+  a.xlabel = xlabel;
+  a.ylabel = "Acc@30 (% of pairs in the bin)";
+  a.y2label = "pairs per bin (count)";
+  a.xmin = 0;
+  a.xmax = bins.empty() ? 1 : bins.back().hi;
+  a.ymin = 0;
+  a.ymax = 105;
+  a.bar_width = bins.empty() ? 1 : 0.8 * (bins[0].hi - bins[0].lo);
+  PlotSeries counts;
+  counts.title = "pairs per bin (right axis)";
+  counts.style = PlotSeries::kCountBars;
+  std::ostringstream csv;
+  csv << bin_columns << ",count";
+  for (const LeaderboardRow& row : s.rows)
+    csv << "," << CsvField("acc30_pct " + r.inputs.runs[row.run].label);
+  csv << "\n";
+  for (const CurveBin& b : bins) {
+    if (b.count) counts.points.push_back({0.5 * (b.lo + b.hi), double(b.count), 0, 0});
+    csv << CsvNum(b.lo) << "," << CsvNum(b.hi) << "," << b.count;
+    for (double v : b.acc30_pct) csv << "," << CsvNum(v);
+    csv << "\n";
+  }
+  a.series.push_back(counts);
+  for (size_t m = 0; m < s.rows.size(); ++m) {
+    const Run& run = r.inputs.runs[s.rows[m].run];
+    PlotSeries ser;
+    ser.title = run.label;
+    ser.colour = ColourOf(r, run.key);
+    for (const CurveBin& b : bins)
+      if (b.count) ser.points.push_back({0.5 * (b.lo + b.hi), b.acc30_pct[m], 0, 0});
+    a.series.push_back(ser);
+  }
+  fig.csv = csv.str();
+  fig.caption = caption;
+  return fig;
+}
+
 }  // namespace
 
 std::vector<PlotPoint> ErrorCdf(const EvalReport& e) {
@@ -50,50 +99,25 @@ std::vector<Figure> MakeFigures(const Report& r) {
     const PairList& l = r.inputs.lists[s.list];
     const std::string slug = Slug(l.name);
 
-    Figure angle;
-    angle.list = s.list;
-    PlotSpec& a = angle.plot;
-    a.name = unique("angle-" + slug);
-    a.title = "Acc@30 against the ground-truth angle: " + l.name;
-    a.xlabel = "ground-truth angle between reference and query (degrees)";
-    a.ylabel = "Acc@30 (% of pairs in the bin)";
-    a.y2label = "pairs per bin (count)";
-    a.xmin = 0;
-    a.xmax = 180;
-    a.ymin = 0;
-    a.ymax = 105;
-    const double width = r.options.angle_bin_deg;
-    a.bar_width = 0.8 * width;
-    PlotSeries counts;
-    counts.title = "pairs per bin (right axis)";
-    counts.style = PlotSeries::kCountBars;
-    std::ostringstream csv;
-    csv << "bin_lo_deg,bin_hi_deg,count";
-    for (const LeaderboardRow& row : s.rows)
-      csv << "," << CsvField("acc30_pct " + r.inputs.runs[row.run].label);
-    csv << "\n";
-    for (const AngleBin& b : s.angle_bins) {
-      if (b.count) counts.points.push_back({0.5 * (b.lo_deg + b.hi_deg), double(b.count), 0, 0});
-      csv << CsvNum(b.lo_deg) << "," << CsvNum(b.hi_deg) << "," << b.count;
-      for (double v : b.acc30_pct) csv << "," << CsvNum(v);
-      csv << "\n";
-    }
-    a.series.push_back(counts);
-    for (size_t m = 0; m < s.rows.size(); ++m) {
-      const Run& run = r.inputs.runs[s.rows[m].run];
-      PlotSeries ser;
-      ser.title = run.label;
-      ser.colour = ColourOf(r, run.key);
-      for (const AngleBin& b : s.angle_bins)
-        if (b.count) ser.points.push_back({0.5 * (b.lo_deg + b.hi_deg), b.acc30_pct[m], 0, 0});
-      a.series.push_back(ser);
-    }
-    angle.csv = csv.str();
-    angle.caption =
+    figs.push_back(BinnedFigure(
+        r, s, unique("angle-" + slug), s.angle_bins,
+        "Acc@30 against the ground-truth angle: " + l.name,
+        "ground-truth angle between reference and query (degrees)", "bin_lo_deg,bin_hi_deg",
         "Acc@30 against the ground-truth angle between reference and query on " + l.name +
-        ", in bins of " + Fixed(width, width == std::floor(width) ? 0 : 1) +
-        " degrees (grey bars: pairs per bin, right axis; pooled over the list's pairs).";
-    figs.push_back(std::move(angle));
+            ", in bins of " +
+            Fixed(r.options.angle_bin_deg,
+                  r.options.angle_bin_deg == std::floor(r.options.angle_bin_deg) ? 0 : 1) +
+            " degrees (grey bars: pairs per bin, right axis; pooled over the list's pairs)."));
+    if (!s.visib_bins.empty())
+      figs.push_back(BinnedFigure(
+          r, s, unique("visibility-" + slug), s.visib_bins,
+          "Acc@30 against the visible fraction: " + l.name,
+          "visible fraction of the object, the smaller of the two views' (BOP visib_fract)",
+          "bin_lo,bin_hi",
+          "Acc@30 against the pair's visible fraction on " + l.name +
+              " (the smaller of its two views' visib_fract: how much of the object occluders and "
+              "the frame's edge leave), in bins of 0.1 (grey bars: pairs per bin, right axis; "
+              "pooled over the list's pairs)."));
 
     Figure cdf;
     cdf.list = s.list;

@@ -18,8 +18,9 @@ struct Figure {
   std::string csv;  // the plotted numbers (curves/NAME.csv)
 };
 
-// Acc@30 against the ground-truth angle (one per list with results), the CDF of errors (one per
-// list), and Acc@30 against the box-jitter level (one per jitter family). Names are unique.
+// Acc@30 against the ground-truth angle (one per list with results), against the visible fraction
+// (one per list whose views record it: ListSection::visib_bins), the CDF of errors (one per list),
+// and Acc@30 against the box-jitter level (one per jitter family). Names are unique.
 std::vector<Figure> MakeFigures(const Report& r);
 
 // CDF sample points: the percentage of pairs with error <= x, for x = 0, 0.5, ..., 180 degrees.

@@ -61,7 +61,53 @@ const Json* NumberOrNull(const Json& j) {
   return j.is_number() ? &j : nullptr;
 }
 
+// Acc@30 of each row's run per bin of `value` (one per pair of the list), in bins of `width` from
+// 0 to `top` (the last bin includes `top`). A pair is in bin k when edge(k) <= value <
+// edge(k + 1), the bins' own edges: the quotient alone puts 0.7 in [0.6, 0.7) (0.7 / 0.1 is
+// 6.999...), and k * width puts 0.3 there too (3 * 0.1 is above the double 0.3), so where
+// 1 / width is a whole number the edges are k / (1 / width), the doubles nearest the decimals.
+std::vector<CurveBin> BinAcc30(const std::vector<double>& value, double top, double width,
+                               const std::vector<LeaderboardRow>& rows, const Inputs& in) {
+  const int nbins = static_cast<int>(std::ceil(top / width - 1e-9));
+  const double per_unit = std::round(1.0 / width);
+  const bool whole = per_unit >= 1 && std::abs(1.0 / width - per_unit) < 1e-9;
+  auto edge = [&](int k) { return whole ? k / per_unit : k * width; };
+  std::vector<CurveBin> bins(nbins);
+  for (int k = 0; k < nbins; ++k) {
+    bins[k].lo = edge(k);
+    bins[k].hi = std::min(top, edge(k + 1));
+  }
+  std::vector<int> bin_of(value.size());
+  for (size_t i = 0; i < value.size(); ++i) {
+    int k = static_cast<int>(value[i] / width);
+    if (edge(k + 1) <= value[i]) ++k;
+    if (edge(k) > value[i]) --k;
+    bin_of[i] = std::clamp(k, 0, nbins - 1);
+    ++bins[bin_of[i]].count;
+  }
+  for (const LeaderboardRow& row : rows) {
+    std::vector<int> hits(nbins, 0);
+    const auto& outs = in.runs[row.run].eval.outcomes;
+    for (size_t i = 0; i < outs.size(); ++i) hits[bin_of[i]] += outs[i].err_deg < 30.0;
+    for (int k = 0; k < nbins; ++k) {
+      const int n = bins[k].count;
+      bins[k].acc30_pct.push_back(n ? 100.0 * hits[k] / n : kNaN);
+    }
+  }
+  return bins;
+}
+
 }  // namespace
+
+double PairVisibleFraction(const Pair& p) {
+  double v = 1.0;
+  for (const PairView* view : {&p.reference, &p.query}) {
+    const auto it = view->extra.find("visib_fract");
+    if (it == view->extra.end() || !it->is_number()) return kNaN;
+    v = std::min(v, it->get<double>());
+  }
+  return v;
+}
 
 void ReportOptions::Check() const {
   if (bootstrap < 1)
@@ -167,29 +213,17 @@ Report BuildReport(Inputs inputs, const ReportOptions& options) {
       sec.rows[x].acc30_vs_best = (c.acc30.p < options.alpha ? "" : "n.s. ") + FormatP(c.acc30.p);
     }
 
-    // Acc@30 against the ground-truth angle.
-    const int nbins = static_cast<int>(std::ceil(180.0 / options.angle_bin_deg - 1e-9));
-    sec.angle_bins.resize(nbins);
-    std::vector<int> bin_of(list.pairs.size());
-    for (int k = 0; k < nbins; ++k) {
-      sec.angle_bins[k].lo_deg = k * options.angle_bin_deg;
-      sec.angle_bins[k].hi_deg = std::min(180.0, (k + 1) * options.angle_bin_deg);
-    }
+    // Acc@30 against the ground-truth angle, and against the visible fraction where every
+    // view records it.
+    std::vector<double> angle(list.pairs.size()), visib(list.pairs.size());
+    bool all_visib = !list.pairs.empty();
     for (size_t i = 0; i < list.pairs.size(); ++i) {
-      const int k = std::clamp(static_cast<int>(list.pairs[i].angle_deg / options.angle_bin_deg), 0,
-                               nbins - 1);
-      bin_of[i] = k;
-      ++sec.angle_bins[k].count;
+      angle[i] = list.pairs[i].angle_deg;
+      visib[i] = PairVisibleFraction(list.pairs[i]);
+      all_visib &= std::isfinite(visib[i]);
     }
-    for (const LeaderboardRow& row : sec.rows) {
-      std::vector<int> hits(nbins, 0);
-      const auto& outs = in.runs[row.run].eval.outcomes;
-      for (size_t i = 0; i < outs.size(); ++i) hits[bin_of[i]] += outs[i].err_deg < 30.0;
-      for (int k = 0; k < nbins; ++k) {
-        const int n = sec.angle_bins[k].count;
-        sec.angle_bins[k].acc30_pct.push_back(n ? 100.0 * hits[k] / n : kNaN);
-      }
-    }
+    sec.angle_bins = BinAcc30(angle, 180.0, options.angle_bin_deg, sec.rows, in);
+    if (all_visib) sec.visib_bins = BinAcc30(visib, 1.0, 0.1, sec.rows, in);
     r.sections.push_back(std::move(sec));
   }
 

@@ -54,8 +54,10 @@ struct Comparison {
   double p_mean_err = 1;  // paired-bootstrap p-value of the mean-error difference
 };
 
-struct AngleBin {
-  double lo_deg = 0, hi_deg = 0;  // [lo, hi); the last bin includes 180
+// Acc@30 of the pairs whose value of a per-pair quantity (the ground-truth angle, the visible
+// fraction) lies in [lo, hi); the last bin of a curve includes its upper end.
+struct CurveBin {
+  double lo = 0, hi = 0;
   int count = 0;                  // pairs of the list in the bin (same for every method)
   std::vector<double> acc30_pct;  // per row of the section; NaN for an empty bin
 };
@@ -64,8 +66,16 @@ struct ListSection {
   int list = -1;                        // index into Inputs::lists
   std::vector<LeaderboardRow> rows;     // ranked by Acc@30 (desc), then mean error, then label
   std::vector<Comparison> comparisons;  // every two rows, in row order
-  std::vector<AngleBin> angle_bins;     // Acc@30 against the ground-truth angle, pooled per bin
+  std::vector<CurveBin> angle_bins;     // against the ground-truth angle (degrees), pooled per bin
+  // Against the pair's visible fraction, the smaller of its two views' (BOP's visib_fract, which
+  // the lmo lists record per view), in bins of 0.1 from 0 to 1: how occlusion costs each method.
+  // Empty for lists whose views do not all record it (renders: always fully visible).
+  std::vector<CurveBin> visib_bins;
 };
+
+// A pair's visible fraction for visib_bins: min(reference, query) of the views' "visib_fract"
+// extra, or NaN when a view lacks it.
+double PairVisibleFraction(const Pair& p);
 
 // Lists that are box-jitter variants of each other: the same pair ids (and objects and ground
 // truths), different protocol jitter levels (JitterLevel).

@@ -341,6 +341,57 @@ TEST(Report, PerObjectTables) {
   EXPECT_NE(LeaderboardLatex(r).find("per-object"), std::string::npos);
 }
 
+// Lists whose views record BOP's visib_fract (lmo) get Acc@30 against the pair's visible
+// fraction (the smaller of its two views'), in bins of 0.1 whose edges hold exactly (0.7 is in
+// [0.7, 0.8), not below it; 1.0 in the last bin), and a figure of it; other lists get neither.
+TEST(Report, VisibleFractionBinsTakeEachPairsLessVisibleViewAndHoldTheirEdges) {
+  TempDir dir;
+  PairList list = Named(MakeSyntheticPairList(6, {"a"}, 25), "occluded");
+  const std::vector<std::pair<double, double>> visib = {{0.7, 0.9},  {1.0, 0.75}, {1.0, 1.0},
+                                                        {0.05, 0.3}, {0.3, 0.31}, {0.0, 1.0}};
+  for (size_t i = 0; i < list.pairs.size(); ++i) {
+    list.pairs[i].reference.extra["visib_fract"] = visib[i].first;
+    list.pairs[i].query.extra["visib_fract"] = visib[i].second;
+  }
+  const fs::path lp = WriteList(dir.path(), list);
+  list = ReadPairList(lp);  // with its sha256, which the extras changed
+  // Errors: pairs 0, 2, 4 within 30 degrees.
+  const auto a = WriteRun(dir.path(), "a", list, lp, "m", {5, 50, 5, 50, 5, 50});
+  const Report r = BuildReport(LoadInputs({a}, {}), Fast());
+  EXPECT_DOUBLE_EQ(PairVisibleFraction(r.inputs.lists[0].pairs[1]), 0.75);
+  const auto& bins = r.sections[0].visib_bins;
+  ASSERT_EQ(bins.size(), 10u);
+  // Bins: 0.0 -> 0 (pairs 3 via 0.05, 5); 0.3 -> 3 (pair 4); 0.7 -> 7 (pairs 0, 1); 1.0 -> 9.
+  const std::vector<int> count = {2, 0, 0, 1, 0, 0, 0, 2, 0, 1};
+  const std::vector<double> acc = {0, kNaN, kNaN, 100, kNaN, kNaN, kNaN, 50, kNaN, 100};
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_NEAR(bins[k].lo, 0.1 * k, 1e-12) << k;
+    EXPECT_EQ(bins[k].count, count[k]) << k;
+    if (count[k])
+      EXPECT_DOUBLE_EQ(bins[k].acc30_pct[0], acc[k]) << k;
+    else
+      EXPECT_TRUE(std::isnan(bins[k].acc30_pct[0])) << k;
+  }
+  EXPECT_DOUBLE_EQ(bins[9].hi, 1.0);
+  const auto figs = MakeFigures(r);
+  ASSERT_EQ(figs.size(), 3u);  // angle, visibility, CDF
+  EXPECT_EQ(figs[1].plot.name, "visibility-occluded");
+  const auto csv = CsvRows(figs[1].csv);
+  ASSERT_EQ(csv.size(), 10u);
+  EXPECT_EQ(csv[7].at("count"), "2");
+  EXPECT_EQ(csv[7].at("acc30_pct m"), "50.0000");
+
+  // One view without visib_fract: no curve.
+  list.pairs[2].query.extra.erase("visib_fract");
+  list.name = "partly";
+  const fs::path lp2 = WriteList(dir.path(), list);
+  list = ReadPairList(lp2);
+  const auto b = WriteRun(dir.path(), "b", list, lp2, "m", {5, 50, 5, 50, 5, 50});
+  const Report r2 = BuildReport(LoadInputs({b}, {}), Fast());
+  EXPECT_TRUE(r2.sections[0].visib_bins.empty());
+  EXPECT_EQ(MakeFigures(r2).size(), 2u);
+}
+
 TEST(Report, AngleBinCountsSumToNAndMatchByHand) {
   TempDir dir;
   PairList list = Named(MakeSyntheticPairList(30, {"a"}, 25), "angles");
@@ -358,7 +409,7 @@ TEST(Report, AngleBinCountsSumToNAndMatchByHand) {
   int total = 0;
   for (int k = 0; k < 18; ++k) {
     EXPECT_EQ(bins[k].count, hand[k]) << k;
-    EXPECT_DOUBLE_EQ(bins[k].lo_deg, 10 * k);
+    EXPECT_DOUBLE_EQ(bins[k].lo, 10 * k);
     total += bins[k].count;
     if (hand[k])
       EXPECT_NEAR(bins[k].acc30_pct[0], 100.0 * hits[k] / hand[k], 1e-9);
