@@ -99,6 +99,7 @@ struct TrainArgs {
   double inplane_prob = 0.5;       // training queries turned in-plane (PROTOCOL.md: half of them)
   double inplane_max_deg = 180.0;  // by U(-max, max) degrees
   double shared_turn_prob = 0.0;   // both views turned by one shared angle
+  double occlude_prob = 0.0;       // per view: another view's object pasted over it
   std::string init;                // weights the run starts from (a curriculum's earlier stage)
 };
 
@@ -268,6 +269,7 @@ int RunTrain(TrainArgs a) {
   d.inplane_prob = a.inplane_prob;
   d.inplane_max_deg = a.inplane_max_deg;
   d.shared_turn_prob = a.shared_turn_prob;
+  d.occlude_prob = a.occlude_prob;
   learn::PairData train(train_list, d);
   d.augment = false;
   d.inplane_all = ValidationTurnsQueries(a.val_inplane, list);
@@ -286,6 +288,7 @@ int RunTrain(TrainArgs a) {
                   {"loader_threads", a.loader_threads}};
   // Recorded only when used, so that runs made before it existed still resume (their key).
   if (d.shared_turn_prob > 0) a.train.data["shared_turn_prob"] = d.shared_turn_prob;
+  if (a.occlude_prob > 0) a.train.data["occlude_prob"] = a.occlude_prob;
   if (!a.init.empty()) a.train.data["init"] = {{"weights", a.init}, {"sha256", init_sha}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
@@ -362,6 +365,12 @@ Command AddTrainCommand(CLI::App& app) {
   sub->add_option("--shared-turn-prob", a->shared_turn_prob,
                   "Share of training pairs whose two views are both turned by one shared angle "
                   "U(-180, 180), the ground truth conjugated (absolute orientation uninformative)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--occlude-prob", a->occlude_prob,
+                  "Share of training views with another training view's object pasted over "
+                  "them (its longer side 0.3-0.7 of the box, its centre in the box): occlusion, "
+                  "as on real LM-O")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")

@@ -1,8 +1,10 @@
 #include "grop/learn/data.h"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -109,6 +111,32 @@ bool TurnKeepsTheObject(const Box& b, const Mat3& K, double theta_deg, int cols,
   return w > 0 && h > 0 && w * h >= 0.5 * r.w * r.h;
 }
 
+// Pastes `occluder`'s object (its RGB where its alpha is, cut to the alpha's box) over `img` with
+// its longer side `side` px and its centre at (cx, cy), clipped to the image; edges blended by the
+// alpha blurred as Composite blurs it.
+void PasteOccluder(cv::Mat& img, const RawView& occluder, double side, double cx, double cy) {
+  const std::optional<Box> ob = MaskBoundingBox(occluder.alpha > 0);
+  if (!ob || side < 2) return;
+  const cv::Rect src(static_cast<int>(ob->x), static_cast<int>(ob->y),
+                     std::max(1, static_cast<int>(ob->w)), std::max(1, static_cast<int>(ob->h)));
+  const cv::Rect in_src = src & cv::Rect(0, 0, occluder.rgb.cols, occluder.rgb.rows);
+  if (in_src.empty()) return;
+  const double scale = side / std::max(in_src.width, in_src.height);
+  const cv::Size size(std::max(1, static_cast<int>(std::lround(in_src.width * scale))),
+                      std::max(1, static_cast<int>(std::lround(in_src.height * scale))));
+  cv::Mat rgb, alpha;
+  cv::resize(occluder.rgb(in_src), rgb, size, 0, 0, cv::INTER_AREA);
+  cv::resize(occluder.alpha(in_src), alpha, size, 0, 0, cv::INTER_AREA);
+  const cv::Rect dst(static_cast<int>(std::lround(cx - 0.5 * size.width)),
+                     static_cast<int>(std::lround(cy - 0.5 * size.height)), size.width,
+                     size.height);
+  const cv::Rect in_img = dst & cv::Rect(0, 0, img.cols, img.rows);
+  if (in_img.empty()) return;
+  const cv::Rect part(in_img.x - dst.x, in_img.y - dst.y, in_img.width, in_img.height);
+  cv::Mat region = img(in_img);
+  Composite(rgb(part), alpha(part), region).copyTo(region);
+}
+
 }  // namespace
 
 PairData::PairData(const PairList& list, DataOptions options)
@@ -193,6 +221,18 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
         const Box object = mb ? *mb : RotatedBox(box, v.K, theta);
         box = SquareBox(object, img.cols, img.rows);
         gt = RotZ(RadFromDeg(theta)) * gt;
+      }
+    }
+    if (o_.augment && o_.occlude_prob > 0) {
+      // Its own stream, so that the other draws stay as they were.
+      Rng orng(o_.seed,
+               "aug-occlude/" + std::to_string(epoch) + "/" + p.id + "/" + std::to_string(role));
+      if (orng.Uniform() < o_.occlude_prob) {
+        const Pair& other = list_.pairs[orng.Below(list_.pairs.size())];
+        const RawView occ = LoadRaw(root_, orng.Uniform() < 0.5 ? other.reference : other.query);
+        const double side = orng.Uniform(0.3, 0.7) * std::max(box.w, box.h);
+        const double cx = box.x + orng.Uniform() * box.w, cy = box.y + orng.Uniform() * box.h;
+        if (!occ.alpha.empty()) PasteOccluder(img, occ, side, cx, cy);
       }
     }
     const cv::Mat crop = CropImage(img, CropTransform::FromBox(box, o_.crop_size));

@@ -9,7 +9,12 @@
 //   image (a real object near the frame's edge: LM-O) is not made, and the query stays unturned;
 // - background, with probability `background_prob`, for views with an alpha channel: a random
 //   image from `backgrounds` (or, with no folder, seeded procedural noise) blended behind the
-//   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA).
+//   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA);
+// - occluder, with probability `occlude_prob` per view (default 0: PROTOCOL.md has none): another
+//   training view's object (a seeded draw from the list, cut out by its alpha) pasted over the
+//   view, its longer side U(0.3, 0.7) of the box's, its centre uniform in the box (the box stays:
+//   real lists crop the visible box, and LM-O's occluders lie in it). Views without alpha get
+//   none. Real LM-O pairs are mostly occluded views, which renders of one object never show.
 #pragma once
 
 #include <torch/torch.h>
@@ -35,7 +40,8 @@ struct DataOptions {
   // information; only the relative turn does. 0 (default): as PROTOCOL.md.
   double shared_turn_prob = 0.0;
   double background_prob = 0.5;
-  std::string backgrounds;  // folder of images, or "" for procedural noise
+  std::string backgrounds;    // folder of images, or "" for procedural noise
+  double occlude_prob = 0.0;  // per view: another view's object pasted over it (above)
   uint64_t seed = 0;
   bool augment = true;  // false for validation
   // Without augmentation: turn every query by its own seeded angle U(-180, 180) as above, so

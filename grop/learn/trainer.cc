@@ -158,14 +158,15 @@ Json ResumeKey(const Json& model, const Json& train, const Json& data) {
 // line (nlohmann's JSON Patch diff gives the paths); empty when --resume may continue.
 // Options added after a run was made compare at the value that run had (its stored key or
 // config.json predates them): the model's through model.ReadBack (each configuration's defaults
-// are what older runs ran with), the data's here: inplane_max_deg (180) and shared_turn_prob (0).
+// are what older runs ran with), the data's here: inplane_max_deg (180), shared_turn_prob and
+// occlude_prob (0).
 std::string ResumeMismatch(Json before, Json now, const LearnedModel& model) {
   for (Json* key : {&before, &now}) {
     if (key->contains("data") && (*key)["data"].is_object()) {
       Json& d = (*key)["data"];
       if (!d.contains("inplane_max_deg")) d["inplane_max_deg"] = 180.0;
-      if (d.contains("shared_turn_prob") && d["shared_turn_prob"] == 0.0)
-        d.erase("shared_turn_prob");
+      for (const char* added : {"shared_turn_prob", "occlude_prob"})
+        if (d.contains(added) && d[added] == 0.0) d.erase(added);
     }
     if (key->contains("model")) {
       try {

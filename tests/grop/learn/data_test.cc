@@ -134,5 +134,35 @@ TEST(LearnData, ASharedTurnConjugatesTheGroundTruth) {
   EXPECT_GT(conjugated, static_cast<int>(all.size()) * 9 / 10);
 }
 
+// occlude_prob pastes another view's object over the views: the crops change, the ground truths
+// and every other draw (the query's turn) stay as they were, and the batch is the same whatever
+// the loader threads.
+TEST(LearnData, OccludersChangeTheCropsAndNothingElse) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  learn::DataOptions d = SmallTraining(0.5);
+  const std::vector<size_t> all = AllPairs(list);
+  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
+  d.occlude_prob = 1.0;
+  const learn::Batch occluded = learn::PairData(list, d).Make(all, 0);
+  d.threads = 2;
+  const learn::Batch occluded2 = learn::PairData(list, d).Make(all, 0);
+  EXPECT_TRUE(torch::equal(occluded.R_gt, plain.R_gt));
+  EXPECT_TRUE(torch::equal(occluded.ref, occluded2.ref));
+  EXPECT_TRUE(torch::equal(occluded.qry, occluded2.qry));
+  int changed = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    changed += !torch::equal(occluded.ref[i], plain.ref[i]);
+    changed += !torch::equal(occluded.qry[i], plain.qry[i]);
+  }
+  // Every view gets one; a few may land where the crop shows nothing of it (clipped).
+  EXPECT_GT(changed, static_cast<int>(all.size()) * 2 * 9 / 10);
+  // Validation never occludes.
+  d.augment = false;
+  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
+  d.occlude_prob = 0.0;
+  EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+}
+
 }  // namespace
 }  // namespace grop
