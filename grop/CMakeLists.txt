@@ -11,6 +11,7 @@ add_library(grop_core
   method.cc
   method_registry.cc
   pair_list.cc
+  pair_stats.cc
   plugin_loader.cc
   progress.cc
   random.cc

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "grop/error.h"
+#include "grop/pair_stats.h"
 #include "grop/random.h"
 #include "reports/text.h"
 
@@ -98,16 +99,6 @@ std::vector<CurveBin> BinAcc30(const std::vector<double>& value, double top, dou
 }
 
 }  // namespace
-
-double PairVisibleFraction(const Pair& p) {
-  double v = 1.0;
-  for (const PairView* view : {&p.reference, &p.query}) {
-    const auto it = view->extra.find("visib_fract");
-    if (it == view->extra.end() || !it->is_number()) return kNaN;
-    v = std::min(v, it->get<double>());
-  }
-  return v;
-}
 
 void ReportOptions::Check() const {
   if (bootstrap < 1)

@@ -67,15 +67,12 @@ struct ListSection {
   std::vector<LeaderboardRow> rows;     // ranked by Acc@30 (desc), then mean error, then label
   std::vector<Comparison> comparisons;  // every two rows, in row order
   std::vector<CurveBin> angle_bins;     // against the ground-truth angle (degrees), pooled per bin
-  // Against the pair's visible fraction, the smaller of its two views' (BOP's visib_fract, which
-  // the lmo lists record per view), in bins of 0.1 from 0 to 1: how occlusion costs each method.
+  // Against the pair's visible fraction (PairVisibleFraction, grop/pair_stats.h: the smaller of
+  // its two views' BOP visib_fract, which the lmo lists record per view), in bins of 0.1 from 0
+  // to 1: how occlusion costs each method.
   // Empty for lists whose views do not all record it (renders: always fully visible).
   std::vector<CurveBin> visib_bins;
 };
-
-// A pair's visible fraction for visib_bins: min(reference, query) of the views' "visib_fract"
-// extra, or NaN when a view lacks it.
-double PairVisibleFraction(const Pair& p);
 
 // Lists that are box-jitter variants of each other: the same pair ids (and objects and ground
 // truths), different protocol jitter levels (JitterLevel).

@@ -23,6 +23,7 @@ grop_add_test(grop_core_test
   grop/eval_test.cc
   grop/method_test.cc
   grop/pair_list_test.cc
+  grop/pair_stats_test.cc
   grop/random_test.cc
   grop/results_test.cc
   grop/rotation_test.cc

@@ -1,14 +1,17 @@
 // grop pairs info FILE [--json]
 // grop pairs seal IN OUT
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <sstream>
 
 #include "grop/cli/commands.h"
 #include "grop/files.h"
 #include "grop/json_fields.h"
 #include "grop/pair_list.h"
+#include "grop/pair_stats.h"
 
 namespace grop::cli {
 
@@ -22,7 +25,19 @@ struct PairsArgs {
   std::string in, out;
 };
 
-Json PairsInfo(const PairList& list) {
+// A median for JSON: null where there is none (a list without visible fractions).
+Json Num(double v) {
+  return std::isfinite(v) ? Json(v) : Json(nullptr);
+}
+
+Json StatsJson(const PairStats& s) {
+  return {{"pairs", s.pairs},
+          {"median_angle_deg", Num(s.median_angle_deg)},
+          {"median_box_px", Num(s.median_box_px)},
+          {"median_visible_fraction", Num(s.median_visible_fraction)}};
+}
+
+Json PairsInfo(const PairList& list, const ListStats& stats) {
   std::map<std::string, int> per_object;
   std::vector<int> hist(180 / kBinDeg, 0);
   for (const auto& p : list.pairs) {
@@ -35,6 +50,8 @@ Json PairsInfo(const PairList& list) {
     bins.push_back({{"from_deg", static_cast<int>(i) * kBinDeg},
                     {"to_deg", static_cast<int>(i + 1) * kBinDeg},
                     {"count", hist[i]}});
+  Json objects = Json::object();
+  for (const auto& [name, s] : stats.per_object) objects[name] = StatsJson(s);
   return {{"file", list.source.string()},
           {"name", list.name},
           {"count", list.pairs.size()},
@@ -44,12 +61,30 @@ Json PairsInfo(const PairList& list) {
           {"protocol", list.protocol},
           {"objects", list.Objects()},
           {"pairs_per_object", per_object},
+          {"per_object", objects},
+          {"all", StatsJson(stats.all)},
           {"angle_histogram", bins}};
+}
+
+// "-" where there is no median (a list of renders has no visible fractions).
+std::string Cell(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(decimals) << v;
+  return o.str();
+}
+
+void PrintStatsRow(const std::string& name, const PairStats& s) {
+  std::cout << "  " << std::left << std::setw(24) << name << std::right << std::setw(7) << s.pairs
+            << std::setw(12) << Cell(s.median_angle_deg, 1) << std::setw(10)
+            << Cell(s.median_box_px, 1) << std::setw(10) << Cell(s.median_visible_fraction, 2)
+            << "\n";
 }
 
 int RunInfo(const PairsArgs& a) {
   const PairList list = ReadPairList(a.file);
-  const Json info = PairsInfo(list);
+  const ListStats stats = StatsOf(list);
+  const Json info = PairsInfo(list, stats);
   if (a.json) {
     std::cout << info.dump(2) << "\n";
     return 0;
@@ -61,9 +96,14 @@ int RunInfo(const PairsArgs& a) {
             << "dataset:   " << list.dataset.dump() << "\n"
             << "protocol:  " << list.protocol.dump() << "\n"
             << "objects:   " << list.Objects().size() << "\n";
-  for (const auto& [name, n] : info["pairs_per_object"].items())
-    std::cout << "  " << std::left << std::setw(24) << name << std::right << std::setw(7)
-              << n.get<int>() << "\n";
+  // Medians: the ground-truth angle (degrees), the cropped box's longer side (source pixels,
+  // both views) and the pair's visible fraction (the less visible view's; lists that record it).
+  std::cout << "  " << std::left << std::setw(24) << "object" << std::right << std::setw(7)
+            << "pairs" << std::setw(12) << "angle" << std::setw(10) << "box px" << std::setw(10)
+            << "visible"
+            << "\n";
+  for (const auto& [name, s] : stats.per_object) PrintStatsRow(name, s);
+  PrintStatsRow("(all)", stats.all);
   std::cout << "ground-truth angle (deg):\n";
   const int total = std::max<int>(1, static_cast<int>(list.pairs.size()));
   for (const auto& b : info["angle_histogram"]) {
@@ -91,7 +131,9 @@ Command AddPairsCommand(CLI::App& app) {
   pairs->require_subcommand(1);
 
   CLI::App* info = pairs->add_subcommand(
-      "info", "Count, objects, pairs per object, ground-truth angle histogram, protocol and hash");
+      "info",
+      "Count, objects, per object the pairs and the medians of angle, box side and visible "
+      "fraction, ground-truth angle histogram, protocol and hash");
   info->add_option("file", args->file, "Pair list (grop-pairs JSON)")
       ->required()
       ->check(CLI::ExistingFile);

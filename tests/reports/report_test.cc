@@ -10,6 +10,7 @@
 
 #include "grop/error.h"
 #include "grop/files.h"
+#include "grop/pair_stats.h"
 #include "grop/results.h"
 #include "reports/curves.h"
 #include "reports/inputs.h"

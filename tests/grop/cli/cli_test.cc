@@ -176,8 +176,13 @@ TEST_F(CliWithFiles, PairsInfoReportsCountsHistogramAndHash) {
   for (const auto& b : j["angle_histogram"]) total += b["count"].get<int>();
   EXPECT_EQ(total, 6);
   EXPECT_EQ(j["angle_histogram"].size(), 18u);
+  // The per-object medians (grop/pair_stats.h): this list records no visible fraction.
+  EXPECT_EQ(j["per_object"]["cat"]["pairs"], 3);
+  EXPECT_TRUE(j["per_object"]["cat"]["median_visible_fraction"].is_null());
+  EXPECT_GT(j["all"]["median_box_px"].get<double>(), 0);
   const auto text = RunGrop({"pairs", "info", (tmp / "pairs.json").string()});
   EXPECT_NE(text.out.find(list.sha256), std::string::npos);
+  EXPECT_NE(text.out.find("(all)"), std::string::npos) << text.out;
 }
 
 TEST_F(CliWithFiles, PairsSealFillsCountAndHashOfAForeignList) {
