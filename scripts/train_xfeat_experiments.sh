@@ -5,7 +5,7 @@
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
-#        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render |
+#        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -151,6 +151,18 @@ case "$run" in
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
       --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+  ours-occlude-finetune)
+    # The shipped weights' stage 2 recipe continued on the same GROP-Synth training family with
+    # occluders: each view, with probability 0.5, gets another training view's object pasted over
+    # it (--occlude-prob; grop/learn/data.h). On real LM-O, ours is level with the identity on the
+    # views seen whole and far below it on the occluded ones (README, "Real LM-O"), and renders of
+    # one whole object never show occlusion. lr 1e-4 (a third of stage 2's), 6 epochs of 250 steps;
+    # validation on the usual held-out synthetic objects, not occluded.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 6 \
+      --steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+      --occlude-prob 0.5 --init methods/weights/ours-grop-synth/weights.pt "$@" ;;
   ours-lmo-finetune)
     # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
     # can, eggbox, glue, holepuncher; cat, driller and duck are the unseen test objects), started
