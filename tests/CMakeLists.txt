@@ -97,8 +97,11 @@ add_dependencies(grop_plugin_test grop grop_core)
 # about 30 s; skipped (77) without Slurm and MUNGE (scripts/setup.sh) or when not root.
 add_test(NAME grop_slurm_cluster_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_cluster_test.sh $<TARGET_FILE:grop>)
+# It mostly waits on its daemons: COST starts it first, so that on a clean clone (no measured
+# costs in Testing/ for CTest to order by) it overlaps the rest instead of running alone at the
+# end (20 s of one idle core, measured December 21).
 set_tests_properties(grop_slurm_cluster_test PROPERTIES
-  LABELS slurm TIMEOUT 300 SKIP_RETURN_CODE 77)
+  LABELS slurm TIMEOUT 300 SKIP_RETURN_CODE 77 COST 1000)
 
 # The renderer library's tests need no `grop` binary (it links LibTorch and takes long to build);
 # `grop render` has its own target.
