@@ -5,7 +5,7 @@
 #   RUN: ours-xfeat-uniform-neg | ours-xfeat | ours-xfeat-selfpairs | ours-xfeat-selfpairs-shared |
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
-#        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune |
+#        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -159,6 +159,15 @@ case "$run" in
     # one whole object never show occlusion. lr 1e-4 (a third of stage 2's), 6 epochs of 250 steps;
     # validation on the usual held-out synthetic objects, not occluded.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 6 \
+      --steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+      --occlude-prob 0.5 --init methods/weights/ours-grop-synth/weights.pt "$@" ;;
+  ours-occlude)
+    # ours-occlude-finetune at the length its first epoch showed (docs/experiments.md, end of
+    # "Real LM-O": epoch 1 of that run was the best on the LM-O training objects' real crops): 2
+    # epochs, so that the learning rate decays within the run (at 80% of its steps).
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       --steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
