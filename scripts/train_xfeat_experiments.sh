@@ -166,7 +166,9 @@ case "$run" in
   ours-occlude)
     # ours-occlude-finetune at the length its first epoch showed (docs/experiments.md, end of
     # "Real LM-O": epoch 1 of that run was the best on the LM-O training objects' real crops): 2
-    # epochs, so that the learning rate decays within the run (at 80% of its steps).
+    # epochs. The learning rate drops tenfold after ceil(0.8 x epochs) epochs, so not within these
+    # two: both equal that run's first two, draw for draw, and weights.pt (the best synthetic
+    # validation) is its epoch 1, with this run's own command, log and configuration.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       --steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
