@@ -5,13 +5,13 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <sstream>
 
 #include "grop/cli/commands.h"
 #include "grop/files.h"
 #include "grop/json_fields.h"
 #include "grop/pair_list.h"
 #include "grop/pair_stats.h"
+#include "reports/text.h"
 
 namespace grop::cli {
 
@@ -38,10 +38,8 @@ Json StatsJson(const PairStats& s) {
 }
 
 Json PairsInfo(const PairList& list, const ListStats& stats) {
-  std::map<std::string, int> per_object;
   std::vector<int> hist(180 / kBinDeg, 0);
   for (const auto& p : list.pairs) {
-    ++per_object[p.object];
     const int bin = std::min(static_cast<int>(p.angle_deg / kBinDeg), 180 / kBinDeg - 1);
     ++hist[std::max(bin, 0)];
   }
@@ -50,8 +48,11 @@ Json PairsInfo(const PairList& list, const ListStats& stats) {
     bins.push_back({{"from_deg", static_cast<int>(i) * kBinDeg},
                     {"to_deg", static_cast<int>(i + 1) * kBinDeg},
                     {"count", hist[i]}});
-  Json objects = Json::object();
-  for (const auto& [name, s] : stats.per_object) objects[name] = StatsJson(s);
+  Json objects = Json::object(), per_object = Json::object();
+  for (const auto& [name, s] : stats.per_object) {
+    objects[name] = StatsJson(s);
+    per_object[name] = s.pairs;
+  }
   return {{"file", list.source.string()},
           {"name", list.name},
           {"count", list.pairs.size()},
@@ -66,19 +67,11 @@ Json PairsInfo(const PairList& list, const ListStats& stats) {
           {"angle_histogram", bins}};
 }
 
-// "-" where there is no median (a list of renders has no visible fractions).
-std::string Cell(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream o;
-  o << std::fixed << std::setprecision(decimals) << v;
-  return o.str();
-}
-
 void PrintStatsRow(const std::string& name, const PairStats& s) {
   std::cout << "  " << std::left << std::setw(24) << name << std::right << std::setw(7) << s.pairs
-            << std::setw(12) << Cell(s.median_angle_deg, 1) << std::setw(10)
-            << Cell(s.median_box_px, 1) << std::setw(10) << Cell(s.median_visible_fraction, 2)
-            << "\n";
+            << std::setw(12) << reports::Fixed(s.median_angle_deg, 1, "-") << std::setw(10)
+            << reports::Fixed(s.median_box_px, 1, "-") << std::setw(10)
+            << reports::Fixed(s.median_visible_fraction, 2, "-") << "\n";
 }
 
 int RunInfo(const PairsArgs& a) {
