@@ -345,6 +345,9 @@ Command AddTrainCommand(CLI::App& app) {
   sub->add_option("--backgrounds", a->backgrounds, "Folder of background images (default: noise)");
   sub->add_option("--max-hours", a->train.max_hours, "Stop after this many hours (0: no limit)")
       ->capture_default_str();
+  sub->add_flag("--keep-epochs", a->train.keep_epochs,
+                "Also write each epoch's weights as OUT/epoch-N.pt, to compare epochs on other "
+                "lists (grop run --set weights=OUT/epoch-N.pt)");
   sub->add_option("--seed", a->seed, "Seed of initialisation, order, augmentation, hypotheses")
       ->capture_default_str();
   sub->add_option("--val-inplane", a->val_inplane,

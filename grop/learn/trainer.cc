@@ -356,6 +356,8 @@ TrainSummary Train(LearnedModel& model, PairData& train, PairData& val, const Tr
       s.best_epoch = epoch + 1;
       SaveWeights(net, o.out / "weights.pt", true);
     }
+    if (o.keep_epochs)
+      SaveWeights(net, o.out / ("epoch-" + std::to_string(epoch + 1) + ".pt"), true);
     s.epochs_done = epoch + 1;
     log << "epoch " << epoch + 1 << " val_acc30 " << acc << (best ? " (best)" : "") << "\n";
     const std::map<std::string, double> stats = model.TakeValidationStats();

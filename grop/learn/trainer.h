@@ -59,6 +59,10 @@ struct TrainOptions {
   int threads = 0;        // LibTorch threads (0: all cores)
   double max_hours = 0;   // stop after this wall time (0: no limit); the best weights stay
   bool resume = false;
+  // Also write each epoch's weights as OUT/epoch-N.pt (weights.pt's format; config.json beside
+  // serves them all), so that epochs can be compared on other lists than the validation one.
+  // Output only: not part of what --resume compares.
+  bool keep_epochs = false;
   std::filesystem::path out;
   // Where the data came from (the caller's: list path and sha256, held-out objects, seed,
   // augmentation), written into config.json as "data".

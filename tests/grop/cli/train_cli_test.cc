@@ -132,11 +132,20 @@ TEST_F(TrainCli, ResumeContinuesOnlyTheSameRun) {
     if (longer[i] == "--epochs") longer[i + 1] = "2";
     if (longer[i] == "--threads") longer[i + 1] = "2";  // threads may differ
   }
-  longer.push_back("--resume");
+  // --keep-epochs is output only: a run made without it resumes with it.
+  longer.insert(longer.end(), {"--resume", "--keep-epochs"});
   const auto l = RunGrop(longer);
   ASSERT_EQ(l.exit_code, 0) << l.err;
+  // Each epoch run with --keep-epochs leaves its weights; the best one is weights.pt's bytes.
+  EXPECT_FALSE(fs::exists(tmp / "r" / "epoch-1.pt"));
+  ASSERT_TRUE(fs::exists(tmp / "r" / "epoch-2.pt"));
   const std::string log = ReadFile(tmp / "r" / "train.log");
-  EXPECT_NE(log.find("epoch 2 val_acc30"), std::string::npos) << log;
+  const size_t e2 = log.find("epoch 2 val_acc30");
+  ASSERT_NE(e2, std::string::npos) << log;
+  if (log.substr(e2, log.find('\n', e2) - e2).find("(best)") != std::string::npos)
+    EXPECT_EQ(ReadFile(tmp / "r" / "epoch-2.pt"), ReadFile(tmp / "r" / "weights.pt"));
+  else
+    EXPECT_EQ(ReadFile(tmp / "r" / "weights.pt"), weights);
   EXPECT_EQ(log.find("epoch 1 val_acc30"), log.rfind("epoch 1 val_acc30")) << log;
   EXPECT_NE(l.err.find("2 epochs instead of 1"), std::string::npos) << l.err;
 
