@@ -6,6 +6,7 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
+#        ours-occlude25 |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -45,12 +46,12 @@ common=(--epochs 8 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --i
 xfeat=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64)
 ours=(--set blocks=2 --set train_hypotheses=256 --set val_hypotheses=4096 --set turns=4
       --set max_gt_deg=180 --inplane-max-deg 45)
-# The occluder fine-tunes (ours-occlude-finetune, ours-occlude): stage 2's options from the
-# shipped weights at lr 1e-4, each view occluded with probability 0.5 (--epochs is the runs' own).
+# The occluder fine-tunes (ours-occlude-finetune, ours-occlude, ours-occlude25): stage 2's options
+# from the shipped weights at lr 1e-4 (--epochs and --occlude-prob are the runs' own).
 occlude=(--steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}"
          "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30
          --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000
-         --occlude-prob 0.5 --init methods/weights/ours-grop-synth/weights.pt)
+         --init methods/weights/ours-grop-synth/weights.pt)
 # The learned baselines on pair features that compare the views' cells (pair_encoder.h):
 # FEATURE is correlation (the cosines of every reference cell with every cell of the query turned
 # by 0, 90, 180, 270 degrees) or matches (per turn and reference cell, the expected position of
@@ -165,7 +166,7 @@ case "$run" in
     # one whole object never show occlusion. lr 1e-4 (a third of stage 2's), 6 epochs of 250 steps;
     # validation on the usual held-out synthetic objects, not occluded.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 6 \
-      "${occlude[@]}" "$@" ;;
+      "${occlude[@]}" --occlude-prob 0.5 "$@" ;;
   ours-occlude)
     # ours-occlude-finetune at the length its first epoch showed (docs/experiments.md, end of
     # "Real LM-O": epoch 1 of that run was the best on the LM-O training objects' real crops): 2
@@ -173,7 +174,14 @@ case "$run" in
     # two: both equal that run's first two, draw for draw, and weights.pt (the best synthetic
     # validation) is its epoch 1, with this run's own command, log and configuration.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
-      "${occlude[@]}" "$@" ;;
+      "${occlude[@]}" --occlude-prob 0.5 "$@" ;;
+  ours-occlude25)
+    # ours-occlude with each view occluded with probability 0.25, not 0.5: at 0.5 the first
+    # epoch lifted real LM-O (Acc@30 19.0 against 14.3, turns=1) but cost 3.5 points on held-out
+    # synthetic pairs (docs/experiments.md, end of "Real LM-O"); this measures whether fewer
+    # occluded views keep the first and lose less of the second.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --occlude-prob 0.25 "$@" ;;
   ours-lmo-finetune)
     # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
     # can, eggbox, glue, holepuncher; cat, driller and duck are the unseen test objects), started
