@@ -62,18 +62,28 @@ Metrics MetricsOfOutcomes(const std::vector<const PairOutcome*>& outs) {
 }
 
 Json MetricsToJson(const Metrics& m) {
-  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
   return {{"n", m.n},
           {"failures", m.failures},
           {"fallbacks", m.fallbacks},
-          {"mean_err_deg", num(m.mean_err_deg)},
-          {"median_err_deg", num(m.median_err_deg)},
-          {"acc15_pct", num(m.acc15_pct)},
-          {"acc30_pct", num(m.acc30_pct)},
-          {"mean_time_s", num(m.mean_time_s)}};
+          {"mean_err_deg", NumberOrNull(m.mean_err_deg)},
+          {"median_err_deg", NumberOrNull(m.median_err_deg)},
+          {"acc15_pct", NumberOrNull(m.acc15_pct)},
+          {"acc30_pct", NumberOrNull(m.acc30_pct)},
+          {"mean_time_s", NumberOrNull(m.mean_time_s)}};
 }
 
 }  // namespace
+
+double Median(std::vector<double> v) {
+  const size_t n = v.size();
+  if (n == 0) return std::nan("");
+  for (double x : v)
+    if (!std::isfinite(x)) return std::nan("");
+  const auto mid = v.begin() + n / 2;
+  std::nth_element(v.begin(), mid, v.end());
+  if (n % 2) return *mid;
+  return 0.5 * (*std::max_element(v.begin(), mid) + *mid);  // the two middle values' mean
+}
 
 Metrics MetricsOf(const std::vector<double>& errors_deg) {
   Metrics m;
@@ -87,7 +97,7 @@ Metrics MetricsOf(const std::vector<double>& errors_deg) {
   std::sort(e.begin(), e.end());
   const size_t n = e.size();
   m.mean_err_deg = std::accumulate(e.begin(), e.end(), 0.0) / n;
-  m.median_err_deg = n % 2 ? e[n / 2] : 0.5 * (e[n / 2 - 1] + e[n / 2]);
+  m.median_err_deg = Median(e);
   const auto below = [&](double t) {
     return 100.0 * (std::lower_bound(e.begin(), e.end(), t) - e.begin()) / n;
   };

@@ -29,6 +29,10 @@ struct Metrics {
   double mean_time_s = 0;  // over rows that report a time; NaN when none do
 };
 
+// The median: the middle value, or the mean of the middle two for an even count; NaN for no
+// values or when any is NaN or infinite (a figure that is missing for some pair). O(n).
+double Median(std::vector<double> v);
+
 // Metrics of a set of errors (degrees). Failures and fallbacks are passed through.
 Metrics MetricsOf(const std::vector<double>& errors_deg);
 

@@ -110,6 +110,10 @@ Json JsonFromMat3(const Mat3& m) {
   return Json(RowMajor(m));
 }
 
+Json NumberOrNull(double v) {
+  return std::isfinite(v) ? Json(v) : Json(nullptr);
+}
+
 std::string ReprDouble(double v) {
   if (!std::isfinite(v)) throw std::invalid_argument("JSON cannot hold NaN or infinite numbers");
   if (v == 0) return std::signbit(v) ? "-0.0" : "0.0";

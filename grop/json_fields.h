@@ -62,4 +62,8 @@ std::string ReprDouble(double v);
 // JSON array of a matrix's entries, row-major.
 Json JsonFromMat3(const Mat3& m);
 
+// v as a JSON number, or null where it is NaN or infinite (JSON holds neither): a figure that
+// has nothing to be taken over (a median of no pairs) reads as null, not as a parse error.
+Json NumberOrNull(double v);
+
 }  // namespace grop

@@ -5,21 +5,13 @@
 #include <limits>
 #include <vector>
 
+#include "grop/eval.h"  // Median
+
 namespace grop {
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// The median, the mean of the middle two for an even count; NaN for none or when any value is.
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  for (double x : v)
-    if (!std::isfinite(x)) return kNaN;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 struct Values {
   std::vector<double> angle, box, visib;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "grop/eval.h"  // Median
 #include "grop/random.h"
 
 namespace grop::reports {
@@ -26,15 +27,7 @@ Figures StratumFigures(std::vector<double>& e) {
   f.mean_err_deg = sum / n;
   f.acc15_pct = 100.0 * below15 / n;
   f.acc30_pct = 100.0 * below30 / n;
-  auto mid = e.begin() + n / 2;
-  std::nth_element(e.begin(), mid, e.end());
-  if (n % 2) {
-    f.median_err_deg = *mid;
-  } else {
-    const double upper = *mid;
-    const double lower = *std::max_element(e.begin(), mid);
-    f.median_err_deg = 0.5 * (lower + upper);
-  }
+  f.median_err_deg = Median(e);
   return f;
 }
 

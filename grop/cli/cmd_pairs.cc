@@ -25,16 +25,11 @@ struct PairsArgs {
   std::string in, out;
 };
 
-// A median for JSON: null where there is none (a list without visible fractions).
-Json Num(double v) {
-  return std::isfinite(v) ? Json(v) : Json(nullptr);
-}
-
 Json StatsJson(const PairStats& s) {
   return {{"pairs", s.pairs},
-          {"median_angle_deg", Num(s.median_angle_deg)},
-          {"median_box_px", Num(s.median_box_px)},
-          {"median_visible_fraction", Num(s.median_visible_fraction)}};
+          {"median_angle_deg", NumberOrNull(s.median_angle_deg)},
+          {"median_box_px", NumberOrNull(s.median_box_px)},
+          {"median_visible_fraction", NumberOrNull(s.median_visible_fraction)}};
 }
 
 Json PairsInfo(const PairList& list, const ListStats& stats) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "grop/error.h"
 #include "test_util.h"
 
@@ -38,6 +40,20 @@ TEST(Eval, PooledHandComputedCase) {
   EXPECT_DOUBLE_EQ(r.overall.acc15_pct, 40.0);  // strictly below 15: 5 and 14.999
   EXPECT_DOUBLE_EQ(r.overall.acc30_pct, 80.0);
   EXPECT_NEAR(r.overall.mean_time_s, 0.1, 1e-12);
+}
+
+// The one median behind every report (evaluation, strata, `grop pairs info`): order does not
+// matter, an even count averages the middle two, and a missing value (NaN) or no values give
+// NaN, which the JSON files write as null.
+TEST(Eval, MedianIsTheMiddleValueOrTheMeanOfTheMiddleTwo) {
+  EXPECT_EQ(Median({3, 1, 2}), 2);
+  EXPECT_EQ(Median({4, 1, 3, 2}), 2.5);
+  EXPECT_EQ(Median({7}), 7);
+  EXPECT_TRUE(std::isnan(Median({})));
+  EXPECT_TRUE(std::isnan(Median({1, std::nan(""), 3})));
+  EXPECT_TRUE(std::isnan(Median({1, INFINITY})));
+  EXPECT_TRUE(NumberOrNull(std::nan("")).is_null());
+  EXPECT_EQ(NumberOrNull(2.5), Json(2.5));
 }
 
 TEST(Eval, MissingErrorAndNonRotationsCountAsIdentityFailures) {
