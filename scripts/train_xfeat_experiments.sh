@@ -6,7 +6,7 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
-#        ours-occlude25 |
+#        ours-occlude25 | ours-occlude-stage2 |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -158,6 +158,17 @@ case "$run" in
       "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
       --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
       --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+  ours-occlude-stage2)
+    # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1 weights)
+    # with occluders throughout, each view with probability 0.25, instead of a fine-tune of
+    # weights trained without them (ours-occlude*, which traded synthetic for real accuracy;
+    # docs/experiments.md, end of "Real LM-O"). Every epoch's weights are kept (--keep-epochs),
+    # to be chosen on both held-out lists.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+      --occlude-prob 0.25 --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-occlude-finetune)
     # The shipped weights' stage 2 recipe continued on the same GROP-Synth training family with
     # occluders: each view, with probability 0.5, gets another training view's object pasted over
