@@ -12,8 +12,9 @@ namespace grop::reports {
 
 namespace {
 
-// Figures of one stratum's values (reorders `e`).
-Figures StratumFigures(std::vector<double>& e) {
+// Figures of one stratum's values. Median copies them, which costs about a tenth of a bootstrap
+// resample's loop (measured standalone; an in-place median would win that back).
+Figures StratumFigures(const std::vector<double>& e) {
   Figures f;
   const size_t n = e.size();
   if (n == 0) return {kNaN, kNaN, kNaN, kNaN};
