@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <sstream>
 #include <thread>
 
 #include "grop/files.h"
@@ -136,14 +137,29 @@ TEST_F(TrainCli, ResumeContinuesOnlyTheSameRun) {
   longer.insert(longer.end(), {"--resume", "--keep-epochs"});
   const auto l = RunGrop(longer);
   ASSERT_EQ(l.exit_code, 0) << l.err;
-  // Each epoch run with --keep-epochs leaves its weights; the best one is weights.pt's bytes.
+  // Each epoch run with --keep-epochs leaves its weights, which `grop run` takes; when that
+  // epoch is the best, they answer as weights.pt does (the files differ in the archive's folder
+  // name, which LibTorch takes from the file's).
   EXPECT_FALSE(fs::exists(tmp / "r" / "epoch-1.pt"));
   ASSERT_TRUE(fs::exists(tmp / "r" / "epoch-2.pt"));
+  const auto answers = [&](const std::string& w) {
+    const fs::path csv = tmp / (w + ".csv");
+    const auto run = RunGrop({"run", "--method", "regress", "--pairs",
+                              (tmp / "data" / "list.json").string(), "--out", csv.string(),
+                              "--limit", "2", "--set", "weights=" + (tmp / "r" / w).string()});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    std::istringstream in(ReadFile(csv));
+    std::string rows, line;
+    while (std::getline(in, line))  // pair_id and R, not the time
+      rows += line.substr(0, line.find(',', line.find(',') + 1)) + "\n";
+    return rows;
+  };
   const std::string log = ReadFile(tmp / "r" / "train.log");
   const size_t e2 = log.find("epoch 2 val_acc30");
   ASSERT_NE(e2, std::string::npos) << log;
+  const std::string epoch2 = answers("epoch-2.pt");
   if (log.substr(e2, log.find('\n', e2) - e2).find("(best)") != std::string::npos)
-    EXPECT_EQ(ReadFile(tmp / "r" / "epoch-2.pt"), ReadFile(tmp / "r" / "weights.pt"));
+    EXPECT_EQ(epoch2, answers("weights.pt"));
   else
     EXPECT_EQ(ReadFile(tmp / "r" / "weights.pt"), weights);
   EXPECT_EQ(log.find("epoch 1 val_acc30"), log.rfind("epoch 1 val_acc30")) << log;
