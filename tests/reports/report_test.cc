@@ -659,10 +659,18 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryTableAndPlot) {
 // The published full-list leaderboard (reports/leaderboard/grop-synth-test.*) is what its
 // published per-pair results (reports/leaderboard/grop-synth-test/) give through `grop report`,
 // byte for byte, as scripts/full_leaderboard.sh makes it. Skipped while a method's run is not
-// complete (the list takes sessions; the script resumes it).
+// complete (the list takes sessions; the script resumes it). The script runs from the
+// repository root with relative results paths, which leaderboard.csv's `results` column records
+// as given, so the report here is made the same way, from the root; `--pairs` because the
+// provenance's list path is the absolute one of the machine that ran it.
 TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
   const fs::path root = GROP_SOURCE_DIR;
-  const fs::path dir = root / "reports/leaderboard/grop-synth-test";
+  const fs::path dir = "reports/leaderboard/grop-synth-test";  // relative to root, as the script
+  struct InFolder {  // the working directory for this test only (SpawnGrop's child inherits it)
+    fs::path before = fs::current_path();
+    explicit InFolder(const fs::path& p) { fs::current_path(p); }
+    ~InFolder() { fs::current_path(before); }
+  } in_root(root);
   const std::vector<std::string> methods = {"identity", "inplane",     "sparse",
                                             "dense",    "xfeat-lg",    "regress",
                                             "relpose",  "xfeat-dense", "ours"};
