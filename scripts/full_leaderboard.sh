@@ -3,7 +3,7 @@
 # published test list pairs/lists/grop-synth-test.json (8,118 pairs of the 128 unseen objects)
 # with its defaults and shipped weights, then `grop report`, and the three published files copied
 # into reports/leaderboard/. Hours on 2 cores (ours about 1.5 pairs/s on 2 threads of an idle
-# AMD EPYC, so 1.5 h, and 1.2 s a pair on an Intel one beside other work, so 2.7 h; the rest
+# AMD EPYC, so 1.5 h, and 1.2 s a pair on 2 threads of an AVX2 machine, so 2.7 h; the rest
 # about 2.5 h together), so each method runs with --resume: a killed
 # or interrupted run, or a new session, continues where it stopped by running this command again,
 # and a finished method is skipped (its results file is complete).
@@ -18,7 +18,9 @@
 #   scripts/full_leaderboard.sh                 # every method, cheapest first
 #   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
 #                                               # needs every method's results in the folder
-#   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all
+#   THREADS=1 scripts/full_leaderboard.sh       # one worker (beside a training), default: all;
+#                                               # the LibTorch methods (ours, relpose, regress)
+#                                               # still take every core: their threads=0 option
 #   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
 #                                               # (each method's progress in out/full/M.log)
 #
