@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -182,9 +183,23 @@ bool Finite(const Mat3& m) {
   return m.allFinite();
 }
 
+// Serialises creating, setting up and destroying OSMesa contexts and uploading or freeing meshes
+// (buffers, textures) across the process. Mesa 22.3's OSMesa shares one llvmpipe screen among all
+// contexts, and two threads creating contexts or compiling and linking GLSL at once race on its
+// state: helgrind (valgrind 3.19) reports about a hundred conflicting accesses inside
+// OSMesaCreateContextAttribs and glCompileShader/glLinkProgram when RenderViewFolders starts its
+// workers, and CI once died there with SIGSEGV (stop 33: `grop make-pairs --protocol synth`,
+// before the first object was rendered). Held only for those calls (milliseconds per context or
+// mesh); drawing, where the time goes, stays parallel.
+std::mutex& ContextLifetimeMutex() {
+  static std::mutex mu;
+  return mu;
+}
+
 class OsMesaRenderer final : public Renderer {
  public:
   explicit OsMesaRenderer(const RendererOptions& options) : options_(options) {
+    std::lock_guard<std::mutex> lock(ContextLifetimeMutex());
     // Core profile 4.5 (what Mesa 22.3 gives); 3.3 is all the shaders need.
     for (int minor_major : {45, 33}) {
       const int attribs[] = {OSMESA_FORMAT,
@@ -239,6 +254,7 @@ class OsMesaRenderer final : public Renderer {
 
   ~OsMesaRenderer() override {
     if (!ctx_) return;
+    std::lock_guard<std::mutex> lock(ContextLifetimeMutex());
     MakeCurrent();
     for (auto& [id, m] : meshes_) Free(&m);
     meshes_.clear();
@@ -254,6 +270,7 @@ class OsMesaRenderer final : public Renderer {
 
   MeshId Add(const Mesh& mesh) override {
     mesh.Check();
+    std::lock_guard<std::mutex> lock(ContextLifetimeMutex());  // buffers and textures: see there
     MakeCurrent();
     GpuMesh g;
     Vec3f lo, hi;
@@ -340,6 +357,7 @@ class OsMesaRenderer final : public Renderer {
     auto it = meshes_.find(id);
     if (it == meshes_.end())
       throw std::invalid_argument("renderer: unknown mesh id " + std::to_string(id));
+    std::lock_guard<std::mutex> lock(ContextLifetimeMutex());
     MakeCurrent();
     Free(&it->second);
     meshes_.erase(it);
