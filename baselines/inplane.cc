@@ -7,6 +7,7 @@
 
 #include "baselines/image_mask.h"
 #include "grop/error.h"
+#include "grop/virtual_camera.h"
 
 namespace grop::baselines {
 
@@ -195,7 +196,8 @@ InplaneOptions InplaneOptionsFrom(const Options& options) {
   return o;
 }
 
-InplaneMethod::InplaneMethod(const Options& options) : search_(InplaneOptionsFrom(options)) {}
+InplaneMethod::InplaneMethod(const Options& options)
+    : search_(InplaneOptionsFrom(options)), virtual_camera_(options.Bool("virtual_camera")) {}
 
 Prediction InplaneMethod::Predict(const PairInput& pair) {
   const InplaneSearch::View ref = search_.Prepare(pair.reference.crop, pair.reference.K_crop);
@@ -209,6 +211,7 @@ Prediction InplaneMethod::Predict(const PairInput& pair) {
   }
   const InplaneSearch::Result r = search_.Search(ref, query);
   p.R = RotZ(RadFromDeg(r.deg));
+  if (virtual_camera_) p.R = CameraFromCrops(p.R, pair);
   p.score = r.score;
   return p;
 }
@@ -239,6 +242,7 @@ MethodInfo InplaneMethodInfo() {
                          kScales),
       OptionSpec::Int("mask_margin", d.mask_margin,
                       "content mask shrunk away from the zero padding, crop pixels", 0, 64),
+      VirtualCameraOptionSpec(),
       OptionSpec::Int("crop_size", 256, "crop side, pixels", 64, 2048),
   };
   info.crop_size_option = "crop_size";

@@ -101,10 +101,11 @@ class InplaneMethod : public Method {
 
  private:
   InplaneSearch search_;
+  bool virtual_camera_;  // grop/virtual_camera.h
 };
 
 // Name "inplane"; options: step_deg, refine_deg, refine_top, size, w_grey, w_grad, w_iou, pivot,
-// scale, mask_margin, crop_size.
+// scale, mask_margin, virtual_camera, crop_size.
 MethodInfo InplaneMethodInfo();
 InplaneOptions InplaneOptionsFrom(const Options& options);
 

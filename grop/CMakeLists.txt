@@ -21,6 +21,7 @@ add_library(grop_core
   sha256.cc
   version.cc
   view_loader.cc
+  virtual_camera.cc
 )
 target_include_directories(grop_core
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "grop/random.h"
+#include "grop/virtual_camera.h"
 
 namespace grop {
 
@@ -11,11 +12,17 @@ namespace {
 
 class IdentityMethod : public Method {
  public:
-  Prediction Predict(const PairInput&) override {
+  explicit IdentityMethod(bool virtual_camera) : virtual_camera_(virtual_camera) {}
+  Prediction Predict(const PairInput& pair) override {
     Prediction p;
     p.score = 0.0;
+    // The object looks the same in both crops: no rotation between the virtual cameras.
+    if (virtual_camera_) p.R = CameraFromCrops(Mat3::Identity(), pair);
     return p;
   }
+
+ private:
+  bool virtual_camera_;
 };
 
 class RandomMethod : public Method {
@@ -41,8 +48,13 @@ class RandomMethod : public Method {
 void RegisterTrivialMethods(MethodRegistry& registry) {
   MethodInfo identity;
   identity.name = "identity";
-  identity.description = "Predicts no rotation (R = I) for every pair: the floor of the table";
-  registry.Register(identity, [](const Options&) { return std::make_unique<IdentityMethod>(); });
+  identity.description =
+      "Predicts no rotation (R = I) for every pair: the floor of the table (virtual_camera=true: "
+      "no rotation between the crops' virtual cameras)";
+  identity.options = {VirtualCameraOptionSpec()};
+  registry.Register(identity, [](const Options& o) {
+    return std::make_unique<IdentityMethod>(o.Bool("virtual_camera"));
+  });
 
   MethodInfo random;
   random.name = "random";

@@ -27,6 +27,7 @@ grop_add_test(grop_core_test
   grop/random_test.cc
   grop/results_test.cc
   grop/rotation_test.cc
+  grop/virtual_camera_test.cc
 )
 grop_add_test(grop_pairs_test pairs/protocols_test.cc)
 target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
@@ -77,7 +78,7 @@ target_link_libraries(grop_baselines_test PRIVATE grop_baselines grop_renderers)
 add_library(grop_run_fixture STATIC grop/run_fixture.cc)
 target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
 target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
-grop_add_test(grop_runner_test grop/runner_test.cc)
+grop_add_test(grop_runner_test grop/runner_test.cc grop/trivial_methods_test.cc)
 target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
 grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)

@@ -6,6 +6,7 @@
 #include "grop/error.h"
 #include "grop/learn/tensor.h"
 #include "grop/learn/weights_file.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours/model.h"
 
 #ifndef GROP_SOURCE_DIR
@@ -80,7 +81,8 @@ namespace {
 
 class RegressMethod : public Method {
  public:
-  explicit RegressMethod(const Options& o) : turn_back_(TurnBackOptions::Read(o)) {
+  explicit RegressMethod(const Options& o)
+      : turn_back_(TurnBackOptions::Read(o)), virtual_camera_(o.Bool("virtual_camera")) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
         "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
   }
@@ -96,11 +98,13 @@ class RegressMethod : public Method {
     };
     Prediction p;
     p.R = RefineByTurningBack(pair.query.crop, answer(pair.query.crop), turn_back_, answer);
+    if (virtual_camera_) p.R = CameraFromCrops(p.R, pair);
     return p;
   }
 
  private:
   TurnBackOptions turn_back_;
+  bool virtual_camera_;  // grop/virtual_camera.h
   RegressConfig config_;
   RegressNet net_{nullptr};
 };
@@ -119,6 +123,7 @@ MethodInfo RegressMethodInfo() {
   // Acc@30 30.9 -> 31.2 (8 gained, 5 lost), Acc@15 20.5 -> 22.0. 4 forward passes a pair, not 2.
   info.options = {learn::WeightsOptionSpec(), learn::CheckpointOptionSpec()};
   for (const OptionSpec& spec : TurnBackOptions{1, 20.0, 3}.Specs()) info.options.push_back(spec);
+  info.options.push_back(VirtualCameraOptionSpec());
   info.options.push_back(learn::ThreadsOptionSpec());
   info.input_files = [](const Options& o) {
     return learn::WeightsInputFiles(learn::WeightsPath("regress", o), RegressDefaultWeightsPath());

@@ -11,6 +11,7 @@
 #include "grop/learn/weights_file.h"
 #include "grop/random.h"
 #include "grop/rotation.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours/method.h"
 
 #ifndef GROP_SOURCE_DIR
@@ -154,7 +155,8 @@ class RelPoseMethod : public Method {
         seed_(static_cast<uint64_t>(o.Int("seed"))),
         turn_back_(TurnBackOptions::Read(o)),
         mode_deg_(o.Double("mode_deg")),
-        fuse_energy_(o.String("turn_back_fuse") == "energy") {
+        fuse_energy_(o.String("turn_back_fuse") == "energy"),
+        virtual_camera_(o.Bool("virtual_camera")) {
     if (fuse_energy_ && refine_ > 0)
       throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
@@ -189,10 +191,11 @@ class RelPoseMethod : public Method {
     if (fuse_energy_ && turn_back_.passes > 0) {
       p.R = first;
       for (int i = 0; i < turn_back_.passes; ++i) p = FusedPass(ref, pair.query.crop, p.R);
-      return p;
+    } else {
+      // The score is the last search's (of the turned-back query when turn_back > 0).
+      p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer);
     }
-    // The score is the last search's (of the turned-back query when turn_back > 0).
-    p.R = RefineByTurningBack(pair.query.crop, first, turn_back_, answer);
+    if (virtual_camera_) p.R = CameraFromCrops(p.R, pair);
     return p;
   }
 
@@ -267,6 +270,7 @@ class RelPoseMethod : public Method {
   TurnBackOptions turn_back_;
   double mode_deg_;
   bool fuse_energy_;
+  bool virtual_camera_;  // grop/virtual_camera.h
   RelPoseConfig config_;
   RelPoseNet net_{nullptr};
   torch::Tensor grid_, grid_e_;
@@ -309,6 +313,7 @@ MethodInfo RelPoseMethodInfo() {
                          "mean of their answers) or energy (the argmax of their summed "
                          "log-probabilities on one grid)",
                          {"mean", "energy"}));
+  info.options.push_back(VirtualCameraOptionSpec());
   info.options.push_back(learn::ThreadsOptionSpec());
   info.input_files = [](const Options& o) {
     return learn::WeightsInputFiles(learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath());

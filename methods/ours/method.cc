@@ -10,6 +10,7 @@
 #include "grop/files.h"
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours/fast_verify.h"
 
 #ifndef GROP_SOURCE_DIR
@@ -57,6 +58,7 @@ class OursMethod : public Method {
         chunk_(o.Int("chunk")),
         search_(o.String("search")),
         max_deg_(o.Double("max_deg")),
+        virtual_camera_(o.Bool("virtual_camera")),
         c2f_{static_cast<int>(o.Int("candidates")), static_cast<int>(o.Int("levels")),
              static_cast<int>(o.Int("refine_samples")), o.Double("refine_deg")} {
     if (max_deg_ < 180 && search_ != "random")
@@ -138,6 +140,7 @@ class OursMethod : public Method {
       p.R = TurnRotation(t, turns).transpose() * p.R;
       if (t == 0 || p.score > best.score) best = p;
     }
+    if (virtual_camera_) best.R = CameraFromCrops(best.R, pair);
     return best;
   }
 
@@ -148,6 +151,7 @@ class OursMethod : public Method {
   int64_t chunk_;
   std::string search_;
   double max_deg_;  // hypotheses within this angle of the identity, degrees (180: all of SO(3))
+  bool virtual_camera_;  // grop/virtual_camera.h
   CoarseToFine c2f_;
   OursConfig config_;
   OursNet net_{nullptr};
@@ -227,6 +231,7 @@ MethodInfo OursMethodInfo() {
                       "test-time in-plane turns of the query, 360 / turns degrees apart, best "
                       "score kept (0: the weights' own setting, config.json net.turns)",
                       0, 36),
+      VirtualCameraOptionSpec(),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
       learn::ThreadsOptionSpec(),
       // Ablation variants (paper Table 4). Each is a model trained with that setting; the

@@ -11,6 +11,7 @@
 #include "grop/crop.h"
 #include "grop/error.h"
 #include "grop/view_loader.h"
+#include "grop/virtual_camera.h"
 #include "rendered_views.h"
 
 namespace grop::baselines {
@@ -197,6 +198,34 @@ TEST(InplaneTest, OptionsOutOfRangeAreRefused) {
   Options weightless = options;
   for (const char* w : {"w_grey", "w_grad", "w_iou"}) weightless.Set(w, 0.0);
   EXPECT_THROW(InplaneMethod{weightless}, UsageError);
+}
+
+// An object rendered in two corners of the image, posed so that it looks the same from its own
+// ray in both (the same pose relative to each view's virtual camera, grop/virtual_camera.h): the
+// crops show no turn, so the plain search answers about the identity, some 25 degrees from the
+// cameras' rotation; with virtual_camera=true it answers the cameras' rotation.
+TEST(InplaneTest, TheVirtualCameraTurnsTheCropsAnswerIntoTheCamerasRotation) {
+  const RenderedObject object(4);
+  const Mat3 K = FullK();
+  const Mat3 look = RotX(-0.5) * RotY(0.4);
+  const Vec3 tr(-0.35, -0.25, 2.0), tq(0.35, 0.25, 2.0);
+  auto pixel = [&](const Vec3& t) {
+    return Vec2(K(0, 0) * t.x() / t.z() + K(0, 2), K(1, 1) * t.y() / t.z() + K(1, 2));
+  };
+  const Mat3 vr = RayRotation(K, pixel(tr)), vq = RayRotation(K, pixel(tq));
+  PairInput pair;
+  pair.pair_id = "corners";
+  pair.reference = CropOf(object.View(K, vr * look, tr, 256), K);
+  pair.query = CropOf(object.View(K, vq * look, tq, 256), K);
+  const Mat3 truth = (vq * look) * (vr * look).transpose();
+  ASSERT_GT(GeodesicAngleDeg(truth, Mat3::Identity()), 20.0);
+  const Prediction plain = Make()->Predict(pair);
+  const Prediction vc = Make({"virtual_camera=true"})->Predict(pair);
+  ASSERT_EQ(plain.status, Status::kOk) << plain.message;
+  ASSERT_EQ(vc.status, Status::kOk) << vc.message;
+  EXPECT_LT(GeodesicAngleDeg(plain.R, Mat3::Identity()), 3.0);
+  EXPECT_LT(GeodesicAngleDeg(vc.R, truth), 3.0);
+  EXPECT_LT(GeodesicAngleDeg(vc.R, CameraFromCrops(plain.R, pair)), 1e-5);
 }
 
 TEST(InplaneTest, IsRegisteredWithEveryOptionDeclared) {

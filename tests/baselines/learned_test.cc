@@ -17,6 +17,7 @@
 #include "grop/torch_methods.h"
 #include "grop/torch_module.h"
 #include "grop/view_loader.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours_test_util.h"
 #include "test_util.h"
 
@@ -567,6 +568,12 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   const Prediction r1 = rm->Predict(in), r2 = rm->Predict(in);
   EXPECT_TRUE(IsRotation(r1.R, 1e-5));
   EXPECT_EQ(r1.R, r2.R);
+  // virtual_camera=true: the same answer turned into the cameras' rotation (virtual_camera.h).
+  ro.Set("virtual_camera", true);
+  EXPECT_LT(
+      (CreateRelPoseMethod(ro)->Predict(in).R - CameraFromCrops(r1.R, in)).cwiseAbs().maxCoeff(),
+      1e-12);
+  ro.Set("virtual_camera", false);
 
   o.out = tmp / "regress";
   RegressLearned regress(TinyRegress());
@@ -576,6 +583,11 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
   go.Set("turn_back", 0);
   const Prediction g = CreateRegressMethod(go)->Predict(in);
   EXPECT_TRUE(IsRotation(g.R, 1e-9));
+  go.Set("virtual_camera", true);
+  EXPECT_LT(
+      (CreateRegressMethod(go)->Predict(in).R - CameraFromCrops(g.R, in)).cwiseAbs().maxCoeff(),
+      1e-12);
+  go.Set("virtual_camera", false);
 
   // turn_back = 1 (no spread): the answer for the query turned back by g's in-plane angle,
   // turned forward.

@@ -9,6 +9,7 @@
 
 #include "baselines/rendered_views.h"
 #include "grop/error.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours/method.h"
 
 namespace grop::ours {
@@ -58,6 +59,24 @@ TEST(OursShippedWeights, MaxDegKeepsEveryAnswerWithinThatAngleOfTheIdentity) {
   fib.Set("search", "fibonacci");
   fib.Set("max_deg", 90.0);
   EXPECT_THROW(CreateOursMethod(fib), UsageError);
+}
+
+// virtual_camera=true turns the same answer into the cameras' rotation (grop/virtual_camera.h),
+// here for crops whose principal points lie far off their centres (objects off the optical axis:
+// the crops' intrinsics say so; the answer's turn is what changes, the crops are the same).
+TEST(OursShippedWeights, TheVirtualCameraTurnsTheAnswerIntoTheCamerasRotation) {
+  const testing::RenderedObject obj(3, /*fine_detail=*/false);
+  PairInput pair =
+      testing::MakeRenderedScene(obj, "virtual-camera", 0.0, Vec3(0.3, 1.0, 0.2), 40.0).pair;
+  pair.reference.K_crop = testing::CropK(380, -60.0, 300.0);
+  pair.query.K_crop = testing::CropK(380, 300.0, -40.0);
+  Options opts("ours", OursMethodInfo().options);
+  opts.Set("hypotheses", 2000);
+  const Mat3 plain = CreateOursMethod(opts)->Predict(pair).R;
+  opts.Set("virtual_camera", true);
+  const Mat3 vc = CreateOursMethod(opts)->Predict(pair).R;
+  EXPECT_LT((vc - CameraFromCrops(plain, pair)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(GeodesicAngleDeg(vc, plain), 10.0);
 }
 
 }  // namespace
