@@ -18,9 +18,9 @@
 #   scripts/full_leaderboard.sh                 # every method, cheapest first
 #   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
 #                                               # needs every method's results in the folder
-#   THREADS=1 scripts/full_leaderboard.sh       # one worker (beside a training), default: all;
+#   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all;
 #                                               # the LibTorch methods (ours, relpose, regress)
-#                                               # still take every core: their threads=0 option
+#                                               # get it as their own threads (grop run --threads)
 #   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
 #                                               # (each method's progress in out/full/M.log)
 #

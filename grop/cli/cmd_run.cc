@@ -39,7 +39,8 @@ int RunRun(const RunArgs& a) {
     if (!file_options.is_object())
       throw UsageError(a.options_file + ": an options file must hold one JSON object");
   }
-  const Options options = registry.MakeOptions(a.method, a.sets, &file_options);
+  const Options options = WithRunThreads(
+      registry, a.method, registry.MakeOptions(a.method, a.sets, &file_options), a.threads);
   RunOptions ro;
   ro.out = a.out;
   ro.threads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());

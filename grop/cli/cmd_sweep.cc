@@ -32,7 +32,9 @@ reports::RunOneFn RunOne() {
                                       "; run the sweep again to continue");
     const PairList list = ReadPairList(job.pairs);
     const Json options = job.method.options;
-    const Options o = registry->MakeOptions(job.method.name, {}, &options);
+    const Options o = WithRunThreads(*registry, job.method.name,
+                                     registry->MakeOptions(job.method.name, {}, &options),
+                                     run.value("threads", 0));
     RunOptions ro;
     ro.out = job.results;
     ro.resume = true;

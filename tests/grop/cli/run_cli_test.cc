@@ -174,6 +174,25 @@ TEST_F(RunCli, RunWritesResultsProvenanceAndEvalAcceptsThem) {
   EXPECT_EQ(Json::parse(e.out)["failures"], 0);
 }
 
+// `grop run --threads N` bounds an internally parallel method's own threads too: a LibTorch
+// method whose `threads` is left at 0 ("every core") runs, and records, N; a value set stays.
+TEST_F(RunCli, TheRunsThreadBudgetBoundsALearnedMethodsOwnThreads) {
+  GROP_SKIP_WITHOUT_TORCH();
+  auto threads_of = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> a = {"run",      "--pairs", Pairs(),   "--out", (tmp / out).string(),
+                                  "--method", "regress", "--limit", "1"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    const auto r = RunGrop(a);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return Json::parse(ReadFile(
+        tmp / (out.substr(0, out.size() - 4) + ".json")))["method"]["options"]["threads"]
+        .get<int>();
+  };
+  EXPECT_EQ(threads_of("a.csv", {"--threads", "1"}), 1);
+  EXPECT_EQ(threads_of("b.csv", {"--threads", "1", "--set", "threads=2"}), 2);
+  EXPECT_EQ(threads_of("c.csv", {}), 0);  // no budget given: every core, as before
+}
+
 TEST_F(RunCli, ResumeAfterSigkillEqualsAnUninterruptedRun) {
   const std::vector<std::string> m = {"--method", "random", "--set", "delay_ms=20"};
   ASSERT_EQ(RunGrop(Run("full.csv", m)).exit_code, 0);
