@@ -6,7 +6,7 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
-#        ours-occlude25 | ours-occlude-stage2 |
+#        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -193,6 +193,15 @@ case "$run" in
     # occluded views keep the first and lose less of the second.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --occlude-prob 0.25 "$@" ;;
+  ours-vc-finetune)
+    # The shipped weights' stage 2 recipe continued on the same training family (the occluder
+    # fine-tunes' options, no occluders) with the ground truths between the crops' virtual cameras
+    # (--virtual-camera; grop/virtual_camera.h): the shipped weights learned the renders' small
+    # offsets from the real cameras' rotations, so `--set virtual_camera=true` costs them 0.6
+    # points of the full list (README, "Off-centre crops"). 2 epochs, every epoch kept; run the
+    # weights with --set virtual_camera=true.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --virtual-camera --keep-epochs "$@" ;;
   ours-lmo-finetune)
     # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
     # can, eggbox, glue, holepuncher; cat, driller and duck are the unseen test objects), started

@@ -100,6 +100,7 @@ struct TrainArgs {
   double inplane_max_deg = 180.0;  // by U(-max, max) degrees
   double shared_turn_prob = 0.0;   // both views turned by one shared angle
   double occlude_prob = 0.0;       // per view: another view's object pasted over it
+  bool virtual_camera = false;     // ground truths between the crops' virtual cameras
   std::string init;                // weights the run starts from (a curriculum's earlier stage)
 };
 
@@ -270,6 +271,7 @@ int RunTrain(TrainArgs a) {
   d.inplane_max_deg = a.inplane_max_deg;
   d.shared_turn_prob = a.shared_turn_prob;
   d.occlude_prob = a.occlude_prob;
+  d.virtual_camera = a.virtual_camera;
   learn::PairData train(train_list, d);
   d.augment = false;
   d.inplane_all = ValidationTurnsQueries(a.val_inplane, list);
@@ -289,6 +291,7 @@ int RunTrain(TrainArgs a) {
   // Recorded only when used, so that runs made before it existed still resume (their key).
   if (d.shared_turn_prob > 0) a.train.data["shared_turn_prob"] = d.shared_turn_prob;
   if (a.occlude_prob > 0) a.train.data["occlude_prob"] = a.occlude_prob;
+  if (a.virtual_camera) a.train.data["virtual_camera"] = true;
   if (!a.init.empty()) a.train.data["init"] = {{"weights", a.init}, {"sha256", init_sha}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
             << objects - val_objects << " objects), validating on " << val.size() << " pairs of "
@@ -376,6 +379,10 @@ Command AddTrainCommand(CLI::App& app) {
                   "as on real LM-O")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  sub->add_flag("--virtual-camera", a->virtual_camera,
+                "Train on the rotations between the crops' virtual cameras (the cameras looking "
+                "through each crop's centre; grop/virtual_camera.h) instead of the cameras': "
+                "run the weights with --set virtual_camera=true");
   sub->add_option("--device", a->device, "Where to train (cuda: refused, see the README)")
       ->capture_default_str()
       ->check(CLI::IsMember({"cpu", "cuda"}));

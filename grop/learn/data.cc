@@ -13,6 +13,7 @@
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
 #include "grop/view_loader.h"
+#include "grop/virtual_camera.h"
 
 namespace grop::learn {
 
@@ -174,6 +175,7 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     if (srng.Uniform() < o_.shared_turn_prob) phi = srng.Uniform(-180.0, 180.0);
   }
   if (phi != 0) gt = RotZ(RadFromDeg(phi)) * gt * RotZ(RadFromDeg(-phi));
+  Mat3 virtual_camera[2];  // each crop's (grop/virtual_camera.h), for DataOptions::virtual_camera
   for (int role = 0; role < 2; ++role) {
     const PairView& v = role == 0 ? p.reference : p.query;
     RawView raw = LoadRaw(root_, v);
@@ -235,9 +237,12 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
         if (!occ.alpha.empty()) PasteOccluder(img, occ, side, cx, cy);
       }
     }
-    const cv::Mat crop = CropImage(img, CropTransform::FromBox(box, o_.crop_size));
-    (role == 0 ? ref : qry) = CropToTensor(crop, o_.input_size);
+    const CropTransform transform = CropTransform::FromBox(box, o_.crop_size);
+    (role == 0 ? ref : qry) = CropToTensor(CropImage(img, transform), o_.input_size);
+    // Turns are about the principal point, so the view's K is the turned image's too.
+    virtual_camera[role] = CropCentreRotation(transform.CropK(v.K), o_.crop_size, o_.crop_size);
   }
+  if (o_.virtual_camera) gt = ApparentFromCamera(gt, virtual_camera[0], virtual_camera[1]);
   rgt = RotationsToTensor({gt})[0];
 }
 

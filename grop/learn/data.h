@@ -15,6 +15,10 @@
 //   view, its longer side U(0.3, 0.7) of the box's, its centre uniform in the box (the box stays:
 //   real lists crop the visible box, and LM-O's occluders lie in it). Views without alpha get
 //   none. Real LM-O pairs are mostly occluded views, which renders of one object never show.
+// Ground truth frame: the cameras' rotation R_query R_reference^T (PROTOCOL.md), or, with
+// `virtual_camera`, the rotation between the crops' virtual cameras V_q^T R V_r (the cameras
+// looking through each crop's centre, after every augmentation: grop/virtual_camera.h), which is
+// what a crop shows; a model trained so runs with the methods' `virtual_camera=true`.
 #pragma once
 
 #include <torch/torch.h>
@@ -40,8 +44,9 @@ struct DataOptions {
   // information; only the relative turn does. 0 (default): as PROTOCOL.md.
   double shared_turn_prob = 0.0;
   double background_prob = 0.5;
-  std::string backgrounds;    // folder of images, or "" for procedural noise
-  double occlude_prob = 0.0;  // per view: another view's object pasted over it (above)
+  std::string backgrounds;      // folder of images, or "" for procedural noise
+  double occlude_prob = 0.0;    // per view: another view's object pasted over it (above)
+  bool virtual_camera = false;  // ground truths between the crops' virtual cameras (above)
   uint64_t seed = 0;
   bool augment = true;  // false for validation
   // Without augmentation: turn every query by its own seeded angle U(-180, 180) as above, so

@@ -159,7 +159,7 @@ Json ResumeKey(const Json& model, const Json& train, const Json& data) {
 // Options added after a run was made compare at the value that run had (its stored key or
 // config.json predates them): the model's through model.ReadBack (each configuration's defaults
 // are what older runs ran with), the data's here: inplane_max_deg (180), shared_turn_prob and
-// occlude_prob (0).
+// occlude_prob (0), virtual_camera (false).
 std::string ResumeMismatch(Json before, Json now, const LearnedModel& model) {
   for (Json* key : {&before, &now}) {
     if (key->contains("data") && (*key)["data"].is_object()) {
@@ -167,6 +167,7 @@ std::string ResumeMismatch(Json before, Json now, const LearnedModel& model) {
       if (!d.contains("inplane_max_deg")) d["inplane_max_deg"] = 180.0;
       for (const char* added : {"shared_turn_prob", "occlude_prob"})
         if (d.contains(added) && d[added] == 0.0) d.erase(added);
+      if (d.contains("virtual_camera") && d["virtual_camera"] == false) d.erase("virtual_camera");
     }
     if (key->contains("model")) {
       try {

@@ -4,6 +4,7 @@
 #include "grop/learn/data.h"
 #include "grop/learn/tensor.h"
 #include "grop/rotation.h"
+#include "grop/virtual_camera.h"
 #include "methods/ours_test_util.h"
 #include "test_util.h"
 
@@ -162,6 +163,34 @@ TEST(LearnData, OccludersChangeTheCropsAndNothingElse) {
   const learn::Batch val = learn::PairData(list, d).Make(all, 0);
   d.occlude_prob = 0.0;
   EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+}
+
+// virtual_camera: each pair's ground truth becomes the rotation between its crops' virtual cameras
+// (V_q^T R V_r, V from each crop's box and K; grop/virtual_camera.h), and nothing else changes.
+TEST(LearnData, TheVirtualCameraFrameTurnsOnlyTheGroundTruths) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  const std::vector<size_t> all = AllPairs(list);
+  learn::DataOptions d = SmallTraining(0.0);
+  d.augment = false;
+  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
+  d.virtual_camera = true;
+  const learn::Batch vc = learn::PairData(list, d).Make(all, 0);
+  EXPECT_TRUE(torch::equal(vc.ref, plain.ref));
+  EXPECT_TRUE(torch::equal(vc.qry, plain.qry));
+  int turned = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const Pair& p = list.pairs[i];
+    auto v = [&](const PairView& view) {
+      return CropCentreRotation(CropTransform::FromBox(view.bbox, d.crop_size).CropK(view.K),
+                                d.crop_size, d.crop_size);
+    };
+    const Mat3 want =
+        ApparentFromCamera(learn::TensorToRotation(plain.R_gt[i]), v(p.reference), v(p.query));
+    EXPECT_LT((learn::TensorToRotation(vc.R_gt[i]) - want).cwiseAbs().maxCoeff(), 1e-5) << i;
+    turned += GeodesicAngleDeg(want, learn::TensorToRotation(plain.R_gt[i])) > 0.01;
+  }
+  EXPECT_GT(turned, 0);  // the boxes are off the principal point
 }
 
 }  // namespace
