@@ -3,10 +3,10 @@
 // A method that reads a crop as a centred camera's image (every crop-reading method of the
 // paper's protocol does: ours, RelPose, the regression, the in-plane search) estimates the
 // rotation between the two *virtual* cameras that look through the crops' centres, not between
-// the real cameras. For an object off the optical axis the two differ: LM-O's objects lie up to
-// 29 degrees off it (the two views' virtual cameras differ by 12.9 degrees for the median pair of
-// pairs/lists/lmo-mini.json), GROP-Synth's renders look at the object (2.4 degrees, from the box
-// centre's offset alone).
+// the real cameras. For an object off the optical axis the two differ: the two views' virtual
+// cameras differ by 12.9 degrees for the median pair of pairs/lists/lmo-mini.json (up to 29;
+// LM-O's objects lie anywhere in the frame), by 2.4 on GROP-Synth's test list, whose renders look
+// at the object (the box centre's offset alone).
 //
 // With V_x the rotation from camera x to its virtual camera (the least rotation taking the
 // optical axis (0, 0, 1) onto the ray through the crop's centre: V_x^T takes camera coordinates
