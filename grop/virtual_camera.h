@@ -13,8 +13,8 @@
 // to the virtual camera's), the object-to-virtual-camera rotation is V_x^T R_x, so for the
 // relative rotation R = R_q R_r^T (method.h):
 //   R_apparent = V_q^T R V_r,   R = V_q R_apparent V_r^T.
-// PROTOCOL.md's methods do not correct for it (the authors' code reads crops as centred
-// cameras); the crop-reading methods' option `virtual_camera=true` does.
+// PROTOCOL.md's crops carry no such correction (its methods read them as centred cameras); the
+// crop-reading methods' option `virtual_camera=true` makes it.
 #pragma once
 
 #include "grop/method.h"
