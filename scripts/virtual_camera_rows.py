@@ -2,6 +2,10 @@
 """Applies `virtual_camera=true` to a finished results file, without running the method again.
 
     python3 scripts/virtual_camera_rows.py LIST.json RESULTS.csv OUT.csv
+    python3 scripts/virtual_camera_rows.py --angles LIST.json
+
+(--angles prints the median, 90th percentile and largest angle of V_q V_r^T over the list's
+pairs: how far apart the two views' virtual cameras are, in degrees.)
 
 Each row's R (the rotation the method read between the crops, as centred cameras) becomes
 V_q R V_r^T, V_x the least rotation from the optical axis onto the ray through view x's crop
@@ -47,7 +51,19 @@ def ray_rotation(view):
             for i in range(3)]
 
 
+def angle_deg(r):
+    tr = r[0][0] + r[1][1] + r[2][2]
+    return math.degrees(math.acos(max(-1.0, min(1.0, (tr - 1) / 2))))
+
+
 def main():
+    if len(sys.argv) == 3 and sys.argv[1] == "--angles":
+        lst = json.load(open(sys.argv[2]))
+        a = sorted(angle_deg(mm(ray_rotation(p["query"]), transpose(ray_rotation(p["reference"]))))
+                   for p in lst["pairs"])
+        print(f"{len(a)} pairs: median {a[len(a) // 2]:.1f}, 90th percentile "
+              f"{a[int(len(a) * 0.9)]:.1f}, largest {a[-1]:.1f} degrees")
+        return
     if len(sys.argv) != 4:
         sys.exit(__doc__.split("\n\n")[1])
     lst = json.load(open(sys.argv[1]))

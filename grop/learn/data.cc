@@ -240,7 +240,8 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     const CropTransform transform = CropTransform::FromBox(box, o_.crop_size);
     (role == 0 ? ref : qry) = CropToTensor(CropImage(img, transform), o_.input_size);
     // Turns are about the principal point, so the view's K is the turned image's too.
-    virtual_camera[role] = CropCentreRotation(transform.CropK(v.K), o_.crop_size, o_.crop_size);
+    if (o_.virtual_camera)
+      virtual_camera[role] = CropCentreRotation(transform.CropK(v.K), o_.crop_size, o_.crop_size);
   }
   if (o_.virtual_camera) gt = ApparentFromCamera(gt, virtual_camera[0], virtual_camera[1]);
   rgt = RotationsToTensor({gt})[0];
