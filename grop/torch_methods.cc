@@ -54,6 +54,7 @@ std::vector<std::pair<MethodInfo, MethodFactory>> TorchMethods() {
     Options r("relpose", baselines::RelPoseMethodInfo().options);
     r.Set("weights", weights);
     r.Set("threads", o.Int("threads"));
+    r.Set("virtual_camera", o.Bool("virtual_camera"));
     return baselines::CreateRelPoseMethod(r);
   });
   out.emplace_back(baselines::RelPoseMethodInfo(), baselines::CreateRelPoseMethod);

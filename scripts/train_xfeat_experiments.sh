@@ -6,7 +6,7 @@
 #        ours-xfeat-selfpairs-hard | ours-xfeat-selfpairs-sampled | ours-xfeat-selfpairs-mined |
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
-#        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune |
+#        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -202,6 +202,26 @@ case "$run" in
     # weights with --set virtual_camera=true.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --virtual-camera --keep-epochs "$@" ;;
+  ours-vc-stage1)
+    # ours-xfeat-selfpairs-each (the shipped weights' stage 1) with the ground truths between the
+    # crops' virtual cameras (--virtual-camera), the start of ours-vc-stage2.
+    "$grop" train --method ours --pairs data/grop-synth/train-self.json --out "out/train/$run" \
+      --epochs 2 --steps-per-epoch 100 --batch 8 --lr 3e-4 --val-pairs 64 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
+      --set val_hypotheses=50000 --virtual-camera --max-hours 0.5 "$@" ;;
+  ours-vc-stage2)
+    # The shipped weights' whole curriculum in the virtual cameras' frame: stage 2's recipe
+    # (ours-xfeat-each-curriculum) with --virtual-camera, from ours-vc-stage1, every epoch kept.
+    # ours-vc-finetune showed the frame worth a few points on real LM-O but, as a fine-tune, cost
+    # 3 points on held-out synthetic pairs (docs/experiments.md, "Real LM-O: resolution and
+    # off-centre crops"); this measures the frame without the fine-tune. Run the weights with
+    # --set virtual_camera=true.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
+      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
+      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
+      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+      --virtual-camera --keep-epochs --init out/train/ours-vc-stage1/weights.pt "$@" ;;
   ours-lmo-finetune)
     # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
     # can, eggbox, glue, holepuncher; cat, driller and duck are the unseen test objects), started

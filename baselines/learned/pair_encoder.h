@@ -91,11 +91,14 @@ class PairLearned : public learn::LearnedModel {
 
 // A trained baseline for inference: the configuration from config.json beside the weights
 // (learn::LocateWeights; `weights` empty = `default_path`), the network in eval mode, and the
-// method's LibTorch threads set. Errors name the file and the field.
+// method's LibTorch threads set, after the method's `virtual_camera` option is checked against the
+// weights' frame (learn::CheckWeightsFrame). Errors name the file and the field.
 template <typename Net, typename Config>
 std::pair<Config, Net> LoadTrained(const std::string& method, const std::string& weights,
-                                   const std::string& default_path, int64_t threads) {
+                                   const std::string& default_path, int64_t threads,
+                                   bool virtual_camera) {
   const learn::TrainedWeights w = learn::LocateWeights(method, weights, default_path);
+  learn::CheckWeightsFrame(method, w, virtual_camera);
   Config c;
   try {
     c = Config::FromJson(w.model);

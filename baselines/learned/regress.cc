@@ -84,7 +84,8 @@ class RegressMethod : public Method {
   explicit RegressMethod(const Options& o)
       : turn_back_(TurnBackOptions::Read(o)), virtual_camera_(o.Bool("virtual_camera")) {
     std::tie(config_, net_) = LoadTrained<RegressNet, RegressConfig>(
-        "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"));
+        "regress", learn::WeightsPath("regress", o), RegressDefaultWeightsPath(), o.Int("threads"),
+        virtual_camera_);
   }
 
   Prediction Predict(const PairInput& pair) override {

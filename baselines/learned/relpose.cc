@@ -160,7 +160,8 @@ class RelPoseMethod : public Method {
     if (fuse_energy_ && refine_ > 0)
       throw UsageError("relpose: turn_back_fuse=energy does not combine with refine > 0");
     std::tie(config_, net_) = LoadTrained<RelPoseNet, RelPoseConfig>(
-        "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"));
+        "relpose", learn::WeightsPath("relpose", o), RelPoseDefaultWeightsPath(), o.Int("threads"),
+        virtual_camera_);
     // The grid and its embedding are the same for every pair: made once.
     torch::NoGradGuard ng;
     grid_ = learn::RotationsToTensor(SuperFibonacciRotations(static_cast<int>(o.Int("rotations"))));

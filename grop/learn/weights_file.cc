@@ -24,7 +24,19 @@ TrainedWeights LocateWeights(const std::string& method, const std::string& weigh
   const std::string trained = in.String(in.Get(t.model, "method", "model"), "model.method");
   if (trained != method)
     in.Fail("model.method", "weights of \"" + trained + "\", not of \"" + method + "\"");
+  if (const Json* data = in.Find(cfg, "data", ""))
+    if (const Json* vc = in.Find(in.Object(*data, "data"), "virtual_camera", "data")) {
+      if (!vc->is_boolean()) in.Fail("data.virtual_camera", "expected true or false");
+      t.virtual_camera = vc->get<bool>();
+    }
   return t;
+}
+
+void CheckWeightsFrame(const std::string& method, const TrainedWeights& w, bool virtual_camera) {
+  if (!w.virtual_camera || virtual_camera) return;
+  throw UsageError(method + ": the weights at " + w.weights.string() +
+                   " were trained between the crops' virtual cameras (grop train "
+                   "--virtual-camera): run them with --set virtual_camera=true");
 }
 
 }  // namespace grop::learn

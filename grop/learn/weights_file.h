@@ -18,9 +18,20 @@ namespace grop::learn {
 struct TrainedWeights {
   std::filesystem::path weights;
   Json model;
+  // The frame of the ground truths they learned: config.json's data.virtual_camera (`grop train
+  // --virtual-camera`: between the crops' virtual cameras; grop/virtual_camera.h), false when
+  // absent (every run before that option).
+  bool virtual_camera = false;
 };
 TrainedWeights LocateWeights(const std::string& method, const std::string& weights,
                              const std::string& default_path);
+
+// Weights trained between the crops' virtual cameras answer in that frame, so their method must
+// run with `virtual_camera=true`; without it every answer would be off by the crops' virtual
+// cameras, silently. That is a UsageError naming the weights and the option to set. The other
+// way is allowed: weights trained on the cameras' rotations read through the virtual cameras are
+// the README's measurement of the correction alone ("Off-centre crops").
+void CheckWeightsFrame(const std::string& method, const TrainedWeights& w, bool virtual_camera);
 
 // The weights file a run reads: `weights` (the method's weights option) or, when that is empty,
 // `default_path`. LocateWeights and every MethodInfo::input_files go through it, so that the file

@@ -69,6 +69,7 @@ class OursMethod : public Method {
                        " is RelPose* (grop's builtin registry runs it through relpose)");
     const learn::TrainedWeights w =
         learn::LocateWeights("ours", learn::WeightsPath("ours", o), VariantWeightsPath(o));
+    learn::CheckWeightsFrame("ours", w, virtual_camera_);
     const std::string config = (w.weights.parent_path() / "config.json").string();
     const Json& net = JsonIn(config).Get(w.model, "net", "model");
     try {

@@ -634,7 +634,7 @@ TEST(LearnedBaselines, TrainedWeightsRunAsMethods) {
     // grid turned back by -d; the answer is RotZ(phi) times the grid rotation whose summed
     // log-softmax is highest.
     auto [cfg, net] = LoadTrained<RelPoseNet, RelPoseConfig>(
-        "relpose", (tmp / "relpose" / "weights.pt").string(), "", 0);
+        "relpose", (tmp / "relpose" / "weights.pt").string(), "", 0, false);
     torch::NoGradGuard ng;
     const int s = cfg.pair.backbone.input_size;
     const torch::Tensor grid = learn::RotationsToTensor(SuperFibonacciRotations(2000));

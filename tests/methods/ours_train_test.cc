@@ -101,7 +101,7 @@ TEST(OursSearch, CoarseToFineFindsTheBestOfASmoothScoreWithFewEvaluations) {
   }
 }
 
-TEST(OursMethod, AblationOptionsMustMatchTheWeights) {
+TEST(OursMethod, AblationOptionsAndTheTrainingFrameMustMatchTheWeights) {
   testing::TempDir tmp;
   const PairList list = BoxPairs(tmp / "data", 3);
   auto [train_list, val_list] = learn::SplitByObject(list, 1);
@@ -126,6 +126,23 @@ TEST(OursMethod, AblationOptionsMustMatchTheWeights) {
     EXPECT_NE(std::string(e.what()).find("mask=none, not mask=3d"), std::string::npos) << e.what();
   }
   opts.Set("mask", "none");
+  EXPECT_NO_THROW(CreateOursMethod(opts));
+  // Weights trained between the crops' virtual cameras (grop train --virtual-camera records it in
+  // config.json's data) answer in that frame: running them without virtual_camera=true is refused.
+  o.data["virtual_camera"] = true;
+  o.out = tmp / "run-vc";
+  {
+    OursLearned vc_model(c, tc);
+    learn::Train(vc_model, train, val, o);
+  }
+  opts.Set("weights", (o.out / "weights.pt").string());
+  try {
+    CreateOursMethod(opts);
+    FAIL() << "no error";
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("virtual_camera=true"), std::string::npos) << e.what();
+  }
+  opts.Set("virtual_camera", true);
   EXPECT_NO_THROW(CreateOursMethod(opts));
   // Without weights, the variant names its own folder.
   Options v("ours", OursMethodInfo().options);
