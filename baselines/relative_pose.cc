@@ -8,6 +8,7 @@
 
 #include "grop/error.h"
 #include "grop/random.h"
+#include "grop/virtual_camera.h"
 
 namespace grop::baselines {
 
@@ -402,6 +403,10 @@ std::vector<OptionSpec> RelativePoseOptionSpecs(double default_threshold_px) {
                        "other estimator family (ransac / magsac), keep the better pose"),
       OptionSpec::Int("seed", 0, "seed of the robust estimator (mixed with the pair id)", 0,
                       2147483647),
+      OptionSpec::Bool("virtual_camera", d.virtual_camera,
+                       "the fallback is the identity read through the crops' virtual cameras "
+                       "(grop/virtual_camera.h) instead of the identity; a matched answer is the "
+                       "cameras' rotation either way"),
   };
 }
 
@@ -415,18 +420,20 @@ RelativePoseOptions RelativePoseOptionsFrom(const Options& options) {
   o.seed = static_cast<uint64_t>(options.Int("seed"));
   o.refine = options.Bool("refine");
   o.second_opinion = options.Bool("second_opinion");
+  o.virtual_camera = options.Bool("virtual_camera");
   o.Check();
   return o;
 }
 
-Prediction PredictionFrom(const RelativePoseResult& result) {
+Prediction PredictionFrom(const RelativePoseResult& result, const RelativePoseOptions& options,
+                          const PairInput& pair) {
   Prediction p;
   if (result.ok) {
     p.R = result.R;
     p.score = result.num_inliers;
     p.status = Status::kOk;
   } else {
-    p.R = Mat3::Identity();
+    p.R = options.virtual_camera ? CameraFromCrops(Mat3::Identity(), pair) : Mat3::Identity();
     p.score = 0;
     p.status = Status::kFallback;
     p.message = result.reason;

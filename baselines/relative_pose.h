@@ -48,6 +48,11 @@ struct RelativePoseOptions {
   uint64_t seed = 0;                 // random state of the estimator (mixed with the pair id)
   bool refine = true;                // polish (R, t) on the inliers (RefineRelativePose)
   bool second_opinion = true;        // see EstimateRelativePose
+  // The fallback's answer: false, the identity (as PROTOCOL.md); true, the identity read through
+  // the crops' virtual cameras (grop/virtual_camera.h: "the object looks the same in both crops",
+  // in the cameras' frame). A matched answer is the cameras' rotation either way (the crops'
+  // intrinsics carry their offsets), so only the fallback changes.
+  bool virtual_camera = false;
 
   // Throws UsageError naming the field.
   void Check() const;
@@ -102,18 +107,20 @@ double SampsonError(const Mat3& E, const cv::Point2d& y_ref, const cv::Point2d& 
 std::vector<cv::Point2d> NormalisePoints(const std::vector<cv::Point2d>& pts, const Mat3& K);
 
 // The options above as declared method options (names: estimator, threshold, confidence,
-// max_iterations, min_inliers, refine, second_opinion, seed), shared by `sparse` and `dense`, and
-// reading them back. `default_threshold_px` is the method's default inlier threshold: `sparse` uses
-// 2 px (keypoint localisation on 256-pixel crops is about a pixel), `dense` 1 px (its matches are
-// refined to sub-pixel precision); measured on a homography-warped textured box at 10-30 degrees
-// (the tests' data before the renderer): 1 px gave sparse a mean error of 7.9 degrees against 1.6
-// with 2 px, and dense 1.8 against 2.1.
+// max_iterations, min_inliers, refine, second_opinion, seed, virtual_camera), shared by `sparse`
+// and `dense`, and reading them back. `default_threshold_px` is the method's default inlier
+// threshold: `sparse` uses 2 px (keypoint localisation on 256-pixel crops is about a pixel),
+// `dense` 1 px (its matches are refined to sub-pixel precision); measured on a homography-warped
+// textured box at 10-30 degrees (the tests' data before the renderer): 1 px gave sparse a mean
+// error of 7.9 degrees against 1.6 with 2 px, and dense 1.8 against 2.1.
 std::vector<OptionSpec> RelativePoseOptionSpecs(double default_threshold_px = 1.0);
 RelativePoseOptions RelativePoseOptionsFrom(const Options& options);
 
 // A method's prediction from a relative-pose result: the rotation with status ok and the inlier
-// count as score, or the identity with status fallback and the reason.
-Prediction PredictionFrom(const RelativePoseResult& result);
+// count as score, or the fallback (RelativePoseOptions::virtual_camera) with status fallback and
+// the reason.
+Prediction PredictionFrom(const RelativePoseResult& result, const RelativePoseOptions& options,
+                          const PairInput& pair);
 
 // The whole prediction of a correspondence method (`sparse`, `dense`): the matcher's
 // correspondences, the relative pose from them, the fallback reason completed with the feature
@@ -125,7 +132,7 @@ Prediction PredictFromCorrespondences(Matcher& matcher, const RelativePoseOption
     const auto c = matcher.Correspond(pair.reference.crop, pair.query.crop);
     const RelativePoseResult r = EstimateRelativePose(c.ref, c.query, pair.reference.K_crop,
                                                       pair.query.K_crop, pose, pair.pair_id);
-    Prediction p = PredictionFrom(r);
+    Prediction p = PredictionFrom(r, pose, pair);
     if (!r.ok)
       p.message += std::string("; ") + what + " " + std::to_string(c.features_ref) +
                    " (reference), " + std::to_string(c.features_query) + " (query)";

@@ -7,6 +7,7 @@
 
 #include "grop/error.h"
 #include "grop/random.h"
+#include "grop/virtual_camera.h"
 #include "rendered_views.h"
 
 namespace grop::baselines {
@@ -173,10 +174,40 @@ TEST(RelativePoseTest, TooFewMatchesFallBackWithTheReason) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("too few matches (10 matches"), std::string::npos) << r.reason;
   EXPECT_EQ(r.R, Mat3::Identity());
-  const Prediction p = PredictionFrom(r);
+  // An off-centre pair of crops: the box centres sit left of and below the principal point.
+  PairInput pair;
+  pair.pair_id = "off-centre";
+  for (ViewInput* view : {&pair.reference, &pair.query}) view->crop = cv::Mat(256, 256, CV_8UC3);
+  pair.reference.K_crop << 300, 0, 200, 0, 300, 127.5, 0, 0, 1;
+  pair.query.K_crop << 300, 0, 127.5, 0, 300, 40, 0, 0, 1;
+  RelativePoseOptions o;
+  const Prediction p = PredictionFrom(r, o, pair);
   EXPECT_EQ(p.status, Status::kFallback);
   EXPECT_EQ(p.R, Mat3::Identity());
   EXPECT_EQ(p.message, r.reason);
+  // virtual_camera: the fallback is the identity read through the crops' virtual cameras.
+  o.virtual_camera = true;
+  const Prediction vc = PredictionFrom(r, o, pair);
+  EXPECT_EQ(vc.status, Status::kFallback);
+  EXPECT_EQ(vc.message, r.reason);
+  EXPECT_LT((vc.R - CameraFromCrops(Mat3::Identity(), pair)).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_GT(GeodesicAngleDeg(vc.R, Mat3::Identity()), 10.0);
+}
+
+TEST(RelativePoseTest, VirtualCameraChangesOnlyTheFallback) {
+  const TwoViews v = MakeTwoViews(1, 200, 20.0);
+  const RelativePoseResult r =
+      EstimateRelativePose(v.ref, v.query, v.K_ref, v.K_query, RelativePoseOptions());
+  ASSERT_TRUE(r.ok) << r.reason;
+  PairInput pair;
+  for (ViewInput* view : {&pair.reference, &pair.query}) view->crop = cv::Mat(256, 256, CV_8UC3);
+  pair.reference.K_crop << 300, 0, 200, 0, 300, 127.5, 0, 0, 1;
+  pair.query.K_crop = pair.reference.K_crop;
+  RelativePoseOptions o;
+  o.virtual_camera = true;
+  const Prediction p = PredictionFrom(r, o, pair);
+  EXPECT_EQ(p.status, Status::kOk);
+  EXPECT_EQ(p.R, r.R);
 }
 
 TEST(RelativePoseTest, DegenerateInputFallsBackWithoutThrowing) {
@@ -210,6 +241,7 @@ TEST(RelativePoseTest, OptionsAreDeclaredAndChecked) {
   const RelativePoseOptions o = RelativePoseOptionsFrom(options);
   EXPECT_EQ(o.estimator, "magsac");
   EXPECT_EQ(o.threshold_px, 1.0);
+  EXPECT_FALSE(o.virtual_camera);  // the identity fallback, as PROTOCOL.md
   EXPECT_THROW(options.Set("estimator", "prosac"), UsageError);
   EXPECT_THROW(options.Set("threshold", -1.0), UsageError);
   RelativePoseOptions bad;
