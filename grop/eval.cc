@@ -6,6 +6,7 @@
 #include <numeric>
 #include <sstream>
 #include <unordered_set>
+#include <utility>
 
 #include "grop/error.h"
 
@@ -97,12 +98,12 @@ Metrics MetricsOf(const std::vector<double>& errors_deg) {
   std::sort(e.begin(), e.end());
   const size_t n = e.size();
   m.mean_err_deg = std::accumulate(e.begin(), e.end(), 0.0) / n;
-  m.median_err_deg = Median(e);
   const auto below = [&](double t) {
     return 100.0 * (std::lower_bound(e.begin(), e.end(), t) - e.begin()) / n;
   };
   m.acc15_pct = below(15.0);
   m.acc30_pct = below(30.0);
+  m.median_err_deg = Median(std::move(e));  // last: e is not needed after it, so not copied
   m.mean_time_s = std::nan("");
   return m;
 }
