@@ -700,6 +700,18 @@ TEST(LearnedBaselines, OursWithTheEnergyHeadRunsRelPoseStarWeights) {
   EXPECT_TRUE(IsRotation(a.R, 1e-5));
   EXPECT_EQ(a.R, b.R);
   EXPECT_EQ(a.score, b.score);
+  // ours' virtual_camera reaches the relpose it runs: the same answer, turned into the cameras'
+  // rotation, for crops whose principal points lie off their centres.
+  PairInput off = in;
+  off.reference.K_crop(0, 2) -= 150;
+  off.query.K_crop(1, 2) += 150;
+  const Options ours_vc = registry.MakeOptions(
+      "ours", {"head=energy", "weights=" + star_weights, "threads=1", "virtual_camera=true"},
+      nullptr);
+  const Mat3 plain_off = registry.Create("ours", ours)->Predict(off).R;
+  const Mat3 vc = registry.Create("ours", ours_vc)->Predict(off).R;
+  EXPECT_LT((vc - CameraFromCrops(plain_off, off)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT(GeodesicAngleDeg(vc, plain_off), 5.0);
 
   const Options wrong = registry.MakeOptions(
       "ours", {"head=energy", "weights=" + (tmp / "relpose" / "weights.pt").string()}, nullptr);
