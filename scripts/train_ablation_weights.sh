@@ -5,17 +5,22 @@
 # scripts/train_xfeat_experiments.sh ours-xfeat-selfpairs-each), then stage 2 on the training
 # family from stage 1's weights (3,000 steps of 8, ours-xfeat-each-curriculum). Each variant needs
 # its own stage 1, since `attention=false` and `aggregation=false` change the network and the
-# masking options change what stage 1 learns.
+# masking options change what stage 1 learns. relpose-star is RelPose* (`ours --set head=energy`):
+# `relpose`'s energy head on the shipped ours backbone (frozen XFeat at 256 px, 2 blocks;
+# `--set encoder=ours`), trained by the same two stages with relpose's objective (the shipped
+# relpose's: 8 positives within 15 degrees, a quarter of the negatives near the ground truth and a
+# quarter near the batch's others) and the queries turned by U(-180, 180), since the energy head,
+# unlike ours' cosine, has no test-time quarter turns to cover the rest of the circle.
 #
-#   scripts/train_ablation_weights.sh [VARIANT ...]   (default: all four, in this order)
-#   VARIANT: attention-false | aggregation-false | mask-none | mask-2d
+#   scripts/train_ablation_weights.sh [VARIANT ...]   (default: all five, in this order)
+#   VARIANT: attention-false | aggregation-false | mask-none | mask-2d | relpose-star
 #   THREADS=1 scripts/train_ablation_weights.sh ...   LibTorch threads (default 0: all cores),
 #                                                     e.g. one core beside a leaderboard run
 #
 # The runs go to out/train/ablation-VARIANT-stage{1,2}/ (not in git); a finished stage 2's best
 # weights, config.json, train.log and validation curve are copied to
-# methods/weights/ours-grop-synth-VARIANT/, where `grop run --method ours --set OPTION=VALUE`
-# looks for them. A finished stage is skipped and an interrupted one resumed (--resume), so the
+# methods/weights/ours-grop-synth-VARIANT/ (relpose-star: methods/weights/relpose-star-grop-synth/),
+# where `grop run --method ours --set OPTION=VALUE` looks for them. A finished stage is skipped and an interrupted one resumed (--resume), so the
 # script can be run again in a later session to continue. About 0.15 h + 1.5 h per variant on 2
 # idle cores (README, "Speed").
 set -euo pipefail
@@ -27,13 +32,18 @@ self=data/grop-synth/train-self.json
 [[ -f $train ]] || "$grop" make-pairs --protocol synth --split train
 [[ -f $self ]] || "$grop" make-pairs --protocol synth --split train --self-pairs-only --out "$self"
 variants=("$@")
-[[ ${#variants[@]} -gt 0 ]] || variants=(attention-false aggregation-false mask-none mask-2d)
+[[ ${#variants[@]} -gt 0 ]] || variants=(attention-false aggregation-false mask-none mask-2d relpose-star)
 # The shipped ours' options (train_xfeat_experiments.sh: xfeat, ours and the objective).
-model=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64
+ours_model=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64
        --set blocks=2 --set train_hypotheses=256 --set val_hypotheses=50000 --set turns=4
        --set max_gt_deg=180 --inplane-max-deg 45 --set peer_fraction=0.25
        --set near_fraction=0.25 --set near_deg=30 --set positive_samples=8
        --set positive_loss=each)
+# RelPose*: the same backbone under relpose's head and objective (train_xfeat_experiments.sh,
+# relpose_objective), every query turned by U(-180, 180).
+star_model=(--set encoder=ours --set backbone.encoder=xfeat --set freeze_encoder=true
+            --set input_size=256 --set enc_channels=64 --set blocks=2 --set positive_samples=8
+            --set near_fraction=0.25 --set peer_fraction=0.25 --set near_deg=30)
 # finished RUN EPOCHS: whether RUN's train.log reports its last epoch.
 finished() { [[ -f $1/train.log ]] && grep -q "^epoch $2 val_acc30" "$1/train.log"; }
 resume_of() { [[ -f $1/checkpoint.pt ]] && echo --resume || true; }
@@ -47,22 +57,26 @@ stage() {
   fi
   echo "== $v: $run $(resume_of "$run")"
   # shellcheck disable=SC2046  # resume_of prints nothing or one word
-  "$grop" train --method ours --out "$run" --epochs "$epochs" --batch 8 --lr 3e-4 \
+  "$grop" train --method "$method" --out "$run" --epochs "$epochs" --batch 8 --lr 3e-4 \
     --threads "${THREADS:-0}" \
-    --inplane-prob 1 "${model[@]}" "${set_opt[@]}" "$@" $(resume_of "$run")
+    --inplane-prob 1 "${model[@]}" "$@" $(resume_of "$run")
 }
 for v in "${variants[@]}"; do
+  method=ours
+  dest=methods/weights/ours-grop-synth-$v
   case $v in
-    attention-false) set_opt=(--set attention=false) ;;
-    aggregation-false) set_opt=(--set aggregation=false) ;;
-    mask-none) set_opt=(--set mask=none) ;;
-    mask-2d) set_opt=(--set mask=2d) ;;
-    *) echo "unknown variant '$v' (attention-false, aggregation-false, mask-none, mask-2d)" >&2
+    attention-false) model=("${ours_model[@]}" --set attention=false) ;;
+    aggregation-false) model=("${ours_model[@]}" --set aggregation=false) ;;
+    mask-none) model=("${ours_model[@]}" --set mask=none) ;;
+    mask-2d) model=("${ours_model[@]}" --set mask=2d) ;;
+    relpose-star) method=relpose model=("${star_model[@]}")
+                  dest=methods/weights/relpose-star-grop-synth ;;
+    *) echo "unknown variant '$v' (attention-false, aggregation-false, mask-none, mask-2d," \
+            "relpose-star)" >&2
        exit 2 ;;
   esac
   s1=out/train/ablation-$v-stage1
   s2=out/train/ablation-$v-stage2
-  dest=methods/weights/ours-grop-synth-$v
   stage "$s1" 2 --pairs "$self" --steps-per-epoch 100 --val-pairs 64
   stage "$s2" 12 --pairs "$train" --steps-per-epoch 250 --val-pairs 128 --init "$s1/weights.pt"
   mkdir -p "$dest"

@@ -7,6 +7,7 @@
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
+#        ours-appearance-finetune | ours-photo-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -202,6 +203,22 @@ case "$run" in
     # weights with --set virtual_camera=true.
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --virtual-camera --keep-epochs "$@" ;;
+  ours-appearance-finetune)
+    # The shipped weights' stage 2 recipe continued on the same training family (the occluder
+    # fine-tunes' options, no occluders) with the look of real crops: natural images behind half
+    # the views instead of procedural noise (--backgrounds; data/backgrounds/ from
+    # scripts/natural_backgrounds.sh, the stand-in for the paper's COCO) and, on half the views,
+    # colour jitter, blur and pixel noise (--photometric-prob 0.5; grop/learn/data.h). GROP-Synth's
+    # renders are clean over black or smooth noise; LM-O's crops are dim, blurred, noisy and
+    # cluttered. 2 epochs, every epoch kept.
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-photo-finetune)
+    # ours-appearance-finetune without the natural backgrounds (procedural noise behind half the
+    # views, as the shipped weights): what the photometric part alone does.
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --photometric-prob 0.5 --keep-epochs "$@" ;;
   ours-vc-stage1)
     # ours-xfeat-selfpairs-each (the shipped weights' stage 1) with the ground truths between the
     # crops' virtual cameras (--virtual-camera), the start of ours-vc-stage2.

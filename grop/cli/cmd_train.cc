@@ -100,6 +100,7 @@ struct TrainArgs {
   double inplane_max_deg = 180.0;  // by U(-max, max) degrees
   double shared_turn_prob = 0.0;   // both views turned by one shared angle
   double occlude_prob = 0.0;       // per view: another view's object pasted over it
+  double photometric_prob = 0.0;   // per view: colour, blur and noise (learn/data.h)
   bool virtual_camera = false;     // ground truths between the crops' virtual cameras
   std::string init;                // weights the run starts from (a curriculum's earlier stage)
 };
@@ -271,6 +272,7 @@ int RunTrain(TrainArgs a) {
   d.inplane_max_deg = a.inplane_max_deg;
   d.shared_turn_prob = a.shared_turn_prob;
   d.occlude_prob = a.occlude_prob;
+  d.photometric_prob = a.photometric_prob;
   d.virtual_camera = a.virtual_camera;
   learn::PairData train(train_list, d);
   d.augment = false;
@@ -291,6 +293,7 @@ int RunTrain(TrainArgs a) {
   // Recorded only when used, so that runs made before it existed still resume (their key).
   if (d.shared_turn_prob > 0) a.train.data["shared_turn_prob"] = d.shared_turn_prob;
   if (a.occlude_prob > 0) a.train.data["occlude_prob"] = a.occlude_prob;
+  if (a.photometric_prob > 0) a.train.data["photometric_prob"] = a.photometric_prob;
   if (a.virtual_camera) a.train.data["virtual_camera"] = true;
   if (!a.init.empty()) a.train.data["init"] = {{"weights", a.init}, {"sha256", init_sha}};
   std::cerr << "training " << a.method << " on " << train.size() << " pairs ("
@@ -377,6 +380,12 @@ Command AddTrainCommand(CLI::App& app) {
                   "Share of training views with another training view's object pasted over "
                   "them (its longer side 0.3-0.7 of the box, its centre in the box): occlusion, "
                   "as on real LM-O")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--photometric-prob", a->photometric_prob,
+                  "Share of training views whose colours are jittered (brightness, contrast, "
+                  "saturation, channel gains), then blurred and noised half the time each: the "
+                  "look of real crops, which renders lack")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   sub->add_flag("--virtual-camera", a->virtual_camera,

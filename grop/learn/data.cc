@@ -77,13 +77,79 @@ cv::Mat NoiseBackground(cv::Size size, Rng& rng) {
   return out;
 }
 
-cv::Mat ImageBackground(const std::string& file, cv::Size size) {
+// A background image as PairData keeps it: RGB, shrunk (INTER_AREA) so that its shorter side is
+// at most kBackgroundSide px. Photos of several megapixels would otherwise be decoded for every
+// training view; a window of the shrunk one is still sharper than the 256 px views it goes behind.
+constexpr int kBackgroundSide = 384;
+
+cv::Mat LoadBackground(const std::string& file) {
   cv::Mat img = cv::imread(file, cv::IMREAD_COLOR);
   if (img.empty()) throw IoError(file + ": cannot read background image");
   cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+  const int side = std::min(img.cols, img.rows);
+  if (side > kBackgroundSide) {
+    const double f = static_cast<double>(kBackgroundSide) / side;
+    cv::Mat small;
+    cv::resize(img, small,
+               cv::Size(std::max(1, static_cast<int>(std::lround(img.cols * f))),
+                        std::max(1, static_cast<int>(std::lround(img.rows * f)))),
+               0, 0, cv::INTER_AREA);
+    img = small;
+  }
+  return img;
+}
+
+// A random window of `img` with the aspect ratio of `size`, its side U(0.25, 1) of the largest
+// such window, placed uniformly, flipped left-right with probability 0.5, resized to `size`: a few
+// dozen photos then give backgrounds at many scales and places, as COCO's 118k images do for the
+// paper (PROTOCOL.md, "Objaverse pairs").
+cv::Mat ImageBackground(const cv::Mat& img, cv::Size size, Rng& rng) {
+  const double aspect = static_cast<double>(size.width) / size.height;
+  const double full_w = std::min<double>(img.cols, img.rows * aspect);
+  const double f = rng.Uniform(0.25, 1.0);
+  const int w = std::clamp(static_cast<int>(std::lround(full_w * f)), 1, img.cols);
+  const int h = std::clamp(static_cast<int>(std::lround(full_w * f / aspect)), 1, img.rows);
+  const int x = static_cast<int>(rng.Below(static_cast<uint64_t>(img.cols - w) + 1));
+  const int y = static_cast<int>(rng.Below(static_cast<uint64_t>(img.rows - h) + 1));
+  const bool flip = rng.Uniform() < 0.5;
   cv::Mat out;
-  cv::resize(img, out, size, 0, 0, cv::INTER_AREA);
+  cv::resize(img(cv::Rect(x, y, w, h)), out, size, 0, 0, cv::INTER_AREA);
+  if (flip) cv::flip(out, out, 1);
   return out;
+}
+
+// Photometric augmentation (DataOptions::photometric_prob), in place on an 8-bit RGB image, every
+// draw from `rng`: brightness x U(0.6, 1.4), contrast about the image's mean x U(0.7, 1.3),
+// saturation (blend with the grey image) x U(0.6, 1.4), each channel x U(0.9, 1.1); then, with
+// probability 0.5, a Gaussian blur of sigma U(0.3, 1.5) px; then, with probability 0.5, Gaussian
+// pixel noise of sigma U(1, 8) grey levels from cv::RNG seeded by `rng` (its own generator, so the
+// draws do not depend on the thread).
+void Photometric(cv::Mat& img, Rng& rng) {
+  const double brightness = rng.Uniform(0.6, 1.4), contrast = rng.Uniform(0.7, 1.3);
+  const double saturation = rng.Uniform(0.6, 1.4);
+  double gain[3];
+  for (double& g : gain) g = rng.Uniform(0.9, 1.1);
+  const bool blur = rng.Uniform() < 0.5;
+  const double blur_sigma = rng.Uniform(0.3, 1.5);
+  const bool noise = rng.Uniform() < 0.5;
+  const double noise_sigma = rng.Uniform(1.0, 8.0);
+  const uint64_t noise_seed = rng.NextU64();
+  cv::Mat f, grey, grey3;
+  img.convertTo(f, CV_32F);
+  cv::cvtColor(f, grey, cv::COLOR_RGB2GRAY);
+  cv::merge(std::vector<cv::Mat>{grey, grey, grey}, grey3);
+  f = grey3 + saturation * (f - grey3);
+  // (A plain double added to a 3-channel Mat would reach the first channel only: Scalar::all.)
+  const cv::Scalar mean = cv::Scalar::all(cv::mean(grey)[0]);
+  f = (f - mean) * contrast + mean;
+  cv::multiply(f, cv::Scalar(gain[0] * brightness, gain[1] * brightness, gain[2] * brightness), f);
+  if (blur) cv::GaussianBlur(f, f, cv::Size(0, 0), blur_sigma);
+  if (noise) {
+    cv::Mat n(f.size(), f.type());
+    cv::RNG(noise_seed).fill(n, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(noise_sigma));
+    f += n;
+  }
+  f.convertTo(img, CV_8U);  // saturates to [0, 255]
 }
 
 // The box of a view turned by theta about the principal point: the bounding box of the turned
@@ -143,13 +209,33 @@ void PasteOccluder(cv::Mat& img, const RawView& occluder, double side, double cx
 PairData::PairData(const PairList& list, DataOptions options)
     : list_(list), o_(std::move(options)), root_(DatasetRoot(list)) {
   if (!o_.backgrounds.empty()) {
-    for (const auto& e : fs::recursive_directory_iterator(o_.backgrounds)) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(
+             o_.backgrounds, fs::directory_options::follow_directory_symlink)) {
       const std::string ext = e.path().extension().string();
       if (ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".JPG")
-        backgrounds_.push_back(e.path().string());
+        files.push_back(e.path().string());
     }
-    std::sort(backgrounds_.begin(), backgrounds_.end());
-    if (backgrounds_.empty()) throw UsageError("no images in backgrounds folder " + o_.backgrounds);
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw UsageError("no images in backgrounds folder " + o_.backgrounds);
+    // Decoded once, here, and kept (shrunk: LoadBackground) for every draw of every epoch.
+    backgrounds_.resize(files.size());
+    std::vector<std::exception_ptr> errors(files.size());
+    const size_t threads = std::clamp<size_t>(std::thread::hardware_concurrency(), 1, 8);
+    std::vector<std::thread> pool;
+    for (size_t t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        for (size_t i = t; i < files.size(); i += threads) {
+          try {
+            backgrounds_[i] = LoadBackground(files[i]);
+          } catch (...) {
+            errors[i] = std::current_exception();
+          }
+        }
+      });
+    for (auto& t : pool) t.join();
+    for (auto& e : errors)
+      if (e) std::rethrow_exception(e);
   }
 }
 
@@ -185,9 +271,15 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
     if (!raw.alpha.empty()) {
       cv::Mat back = cv::Mat(img.size(), CV_8UC3, cv::Scalar::all(0));
       if (bg) {
-        back = backgrounds_.empty()
-                   ? NoiseBackground(img.size(), rng)
-                   : ImageBackground(backgrounds_[rng.Below(backgrounds_.size())], img.size());
+        if (backgrounds_.empty()) {
+          back = NoiseBackground(img.size(), rng);
+        } else {
+          const cv::Mat& photo = backgrounds_[rng.Below(backgrounds_.size())];
+          // The window's draws from their own stream, so that the draws after them stay.
+          Rng wrng(o_.seed, "aug-background/" + std::to_string(epoch) + "/" + p.id + "/" +
+                                std::to_string(role));
+          back = ImageBackground(photo, img.size(), wrng);
+        }
       }
       img = Composite(raw.rgb, raw.alpha, back);
     }
@@ -236,6 +328,11 @@ void PairData::MakeOne(size_t index, int epoch, torch::Tensor& ref, torch::Tenso
         const double cx = box.x + orng.Uniform() * box.w, cy = box.y + orng.Uniform() * box.h;
         if (!occ.alpha.empty()) PasteOccluder(img, occ, side, cx, cy);
       }
+    }
+    if (o_.augment && o_.photometric_prob > 0) {
+      Rng prng(o_.seed, "aug-photometric/" + std::to_string(epoch) + "/" + p.id + "/" +
+                            std::to_string(role));
+      if (prng.Uniform() < o_.photometric_prob) Photometric(img, prng);
     }
     const CropTransform transform = CropTransform::FromBox(box, o_.crop_size);
     (role == 0 ? ref : qry) = CropToTensor(CropImage(img, transform), o_.input_size);

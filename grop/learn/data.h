@@ -8,13 +8,19 @@
 //   the view has no mask). A turn that would leave less than half of the object's box inside the
 //   image (a real object near the frame's edge: LM-O) is not made, and the query stays unturned;
 // - background, with probability `background_prob`, for views with an alpha channel: a random
-//   image from `backgrounds` (or, with no folder, seeded procedural noise) blended behind the
-//   object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA);
+//   window of a random image from `backgrounds` (its side U(0.25, 1) of the largest window of the
+//   view's aspect, flipped left-right half the time; the images decoded once and kept, shrunk to a
+//   shorter side of at most 384 px), or, with no folder, seeded procedural noise, blended behind
+//   the object with the 3x3-blurred alpha; otherwise the view's own background (black for RGBA);
 // - occluder, with probability `occlude_prob` per view (default 0: PROTOCOL.md has none): another
 //   training view's object (a seeded draw from the list, cut out by its alpha) pasted over the
 //   view, its longer side U(0.3, 0.7) of the box's, its centre uniform in the box (the box stays:
 //   real lists crop the visible box, and LM-O's occluders lie in it). Views without alpha get
-//   none. Real LM-O pairs are mostly occluded views, which renders of one object never show.
+//   none. Real LM-O pairs are mostly occluded views, which renders of one object never show;
+// - photometric, with probability `photometric_prob` per view (default 0: PROTOCOL.md has none),
+//   after the others, on the whole image: brightness, contrast, saturation and per-channel gains,
+//   a Gaussian blur half the time, Gaussian pixel noise half the time (data.cc, Photometric for
+//   the ranges). Real crops differ from renders in all of these.
 // Ground truth frame: the cameras' rotation R_query R_reference^T (PROTOCOL.md), or, with
 // `virtual_camera`, the rotation between the crops' virtual cameras V_q^T R V_r (the cameras
 // looking through each crop's centre, after every augmentation: grop/virtual_camera.h), which is
@@ -24,6 +30,7 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -44,9 +51,10 @@ struct DataOptions {
   // information; only the relative turn does. 0 (default): as PROTOCOL.md.
   double shared_turn_prob = 0.0;
   double background_prob = 0.5;
-  std::string backgrounds;      // folder of images, or "" for procedural noise
-  double occlude_prob = 0.0;    // per view: another view's object pasted over it (above)
-  bool virtual_camera = false;  // ground truths between the crops' virtual cameras (above)
+  std::string backgrounds;        // folder of images, or "" for procedural noise
+  double occlude_prob = 0.0;      // per view: another view's object pasted over it (above)
+  double photometric_prob = 0.0;  // per view: colour, blur and noise (above)
+  bool virtual_camera = false;    // ground truths between the crops' virtual cameras (above)
   uint64_t seed = 0;
   bool augment = true;  // false for validation
   // Without augmentation: turn every query by its own seeded angle U(-180, 180) as above, so
@@ -82,7 +90,7 @@ class PairData {
   PairList list_;
   DataOptions o_;
   std::filesystem::path root_;
-  std::vector<std::string> backgrounds_;
+  std::vector<cv::Mat> backgrounds_;  // decoded once, RGB, shrunk (data.cc, LoadBackground)
 };
 
 // Splits a training list by object: the last `val_objects` objects (sorted by name) become the

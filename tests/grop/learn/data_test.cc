@@ -1,6 +1,10 @@
 // Training data (grop/learn/data.h): validation pairs can be turned in-plane like a test list.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "grop/error.h"
 #include "grop/learn/data.h"
 #include "grop/learn/tensor.h"
 #include "grop/rotation.h"
@@ -191,6 +195,92 @@ TEST(LearnData, TheVirtualCameraFrameTurnsOnlyTheGroundTruths) {
     turned += GeodesicAngleDeg(want, learn::TensorToRotation(plain.R_gt[i])) > 0.01;
   }
   EXPECT_GT(turned, 0);  // the boxes are off the principal point
+}
+
+// photometric_prob jitters the views' colours (and blurs and noises some): the crops change, the
+// ground truths and the other draws stay, the batch is the same whatever the loader threads, and
+// validation is never jittered.
+TEST(LearnData, PhotometricAugmentationChangesTheCropsAndNothingElse) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  learn::DataOptions d = SmallTraining(0.5);
+  const std::vector<size_t> all = AllPairs(list);
+  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
+  d.photometric_prob = 1.0;
+  const learn::Batch jittered = learn::PairData(list, d).Make(all, 0);
+  d.threads = 2;
+  const learn::Batch jittered2 = learn::PairData(list, d).Make(all, 0);
+  EXPECT_TRUE(torch::equal(jittered.R_gt, plain.R_gt));
+  EXPECT_TRUE(torch::equal(jittered.ref, jittered2.ref));
+  EXPECT_TRUE(torch::equal(jittered.qry, jittered2.qry));
+  int changed = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    changed += !torch::equal(jittered.ref[i], plain.ref[i]);
+    changed += !torch::equal(jittered.qry[i], plain.qry[i]);
+  }
+  EXPECT_EQ(changed, static_cast<int>(all.size()) * 2);
+  d.augment = false;
+  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
+  d.photometric_prob = 0.0;
+  EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+}
+
+// The share of a crop's pixels whose colour is `rgb` within 2 grey levels (the crop tensor is
+// normalised: (v / 255 - 0.5) / 0.5).
+double ShareOfColour(const torch::Tensor& crop, const cv::Vec3b& rgb) {
+  torch::Tensor near = torch::ones({crop.size(1), crop.size(2)}, torch::kBool);
+  for (int c = 0; c < 3; ++c) {
+    const double want = (rgb[c] / 255.0 - 0.5) / 0.5;
+    near = near & ((crop[c] - want).abs() < 2.0 / 255.0 / 0.5);
+  }
+  return near.to(torch::kDouble).mean().item<double>();
+}
+
+// With a backgrounds folder, every view (background_prob 1) shows a window of one of its images
+// behind the object: with one plain-coloured image, part of each crop is that colour, which the
+// views' own black backgrounds never are; deterministic whatever the loader threads; never in
+// validation.
+TEST(LearnData, ImageBackgroundsShowTheFoldersImagesBehindTheObject) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 2);
+  const cv::Vec3b rgb(200, 30, 90);
+  std::filesystem::create_directories(tmp / "bg");
+  cv::imwrite((tmp / "bg" / "plain.png").string(),
+              cv::Mat(300, 500, CV_8UC3, cv::Scalar(rgb[2], rgb[1], rgb[0])));  // BGR on disk
+  learn::DataOptions d = SmallTraining(0.5);
+  const std::vector<size_t> all = AllPairs(list);
+  const learn::Batch black = learn::PairData(list, d).Make(all, 0);
+  d.background_prob = 1.0;
+  d.backgrounds = (tmp / "bg").string();
+  const learn::Batch photo = learn::PairData(list, d).Make(all, 0);
+  d.threads = 2;
+  const learn::Batch photo2 = learn::PairData(list, d).Make(all, 0);
+  EXPECT_TRUE(torch::equal(photo.ref, photo2.ref));
+  EXPECT_TRUE(torch::equal(photo.qry, photo2.qry));
+  d.augment = false;
+  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
+  for (size_t i = 0; i < all.size(); ++i) {
+    EXPECT_GT(ShareOfColour(photo.ref[i], rgb), 0.01) << i;
+    EXPECT_GT(ShareOfColour(photo.qry[i], rgb), 0.01) << i;
+    EXPECT_EQ(ShareOfColour(black.ref[i], rgb), 0.0) << i;
+    EXPECT_EQ(ShareOfColour(val.ref[i], rgb), 0.0) << i;
+  }
+}
+
+// A background image that cannot be decoded stops the data's construction with its file's name.
+TEST(LearnData, AnUnreadableBackgroundImageIsNamed) {
+  testing::TempDir tmp;
+  const PairList list = testing::BoxPairs(tmp.path(), 1);
+  std::filesystem::create_directories(tmp / "bg");
+  std::ofstream(tmp / "bg" / "broken.jpg") << "not a jpeg";
+  learn::DataOptions d = SmallTraining(0.5);
+  d.backgrounds = (tmp / "bg").string();
+  try {
+    learn::PairData data(list, d);
+    FAIL() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.jpg"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
