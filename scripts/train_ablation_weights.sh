@@ -20,9 +20,9 @@
 # The runs go to out/train/ablation-VARIANT-stage{1,2}/ (not in git); a finished stage 2's best
 # weights, config.json, train.log and validation curve are copied to
 # methods/weights/ours-grop-synth-VARIANT/ (relpose-star: methods/weights/relpose-star-grop-synth/),
-# where `grop run --method ours --set OPTION=VALUE` looks for them. A finished stage is skipped and an interrupted one resumed (--resume), so the
-# script can be run again in a later session to continue. About 0.15 h + 1.5 h per variant on 2
-# idle cores (README, "Speed").
+# where `grop run --method ours --set OPTION=VALUE` looks for them. A finished stage is skipped
+# and an interrupted one resumed (--resume), so the script can be run again in a later session to
+# continue. About 0.1 h + 0.9 h per variant on 2 idle cores (README, "Ablation variants").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=${GROP:-build/bin/grop}

@@ -7,7 +7,7 @@
 #        ours-xfeat-selfpairs-each | ours-xfeat-selfpairs-each-mined | ours-xfeat-each |
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
-#        ours-appearance-finetune | ours-photo-finetune |
+#        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -214,6 +214,13 @@ case "$run" in
     [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-appearance-occlude-finetune)
+    # ours-appearance-finetune with occluders on half the views as well (--occlude-prob 0.5, as
+    # ours-occlude): the two fine-tunes that each lifted the LM-O crops on their own.
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --occlude-prob 0.5 \
+      --keep-epochs "$@" ;;
   ours-photo-finetune)
     # ours-appearance-finetune without the natural backgrounds (procedural noise behind half the
     # views, as the shipped weights): what the photometric part alone does.
