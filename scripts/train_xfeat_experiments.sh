@@ -8,6 +8,7 @@
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
+#        ours-sh3d-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -221,6 +222,16 @@ case "$run" in
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --occlude-prob 0.5 \
       --keep-epochs "$@" ;;
+  ours-sh3d-finetune)
+    # The shipped weights fine-tuned as ours-appearance-finetune (natural backgrounds, photometric
+    # jitter) on renders of real-world object meshes instead of GROP-Synth's procedural ones: the
+    # 798 readable models of Debian's sweethome3d-furniture, 12 views each by Zero123's camera
+    # (scripts/furniture_renders.sh makes data/sh3d/train.json), validated on its last tenth of
+    # objects. The closest to the paper's Objaverse that this machine has.
+    [[ -f data/sh3d/train.json ]] || bash scripts/furniture_renders.sh
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs data/sh3d/train.json --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
   ours-photo-finetune)
     # ours-appearance-finetune without the natural backgrounds (procedural noise behind half the
     # views, as the shipped weights): what the photometric part alone does.
