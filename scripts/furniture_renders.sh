@@ -23,13 +23,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=${GROP:-build/bin/grop}
 [[ -x $grop ]] || { echo "build first: bash scripts/build.sh" >&2; exit 1; }
-if ! dpkg-query -W -f='${Status}' sweethome3d-furniture 2>/dev/null | grep -q "install ok installed"; then
-  SUDO=""
-  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends sweethome3d-furniture
-fi
+# shellcheck source=lib/apt_install.sh
+source scripts/lib/apt_install.sh
+apt_install_missing sweethome3d-furniture
 out=data/sh3d
 mkdir -p "$out"
 if [[ ! -d $out/meshes ]]; then

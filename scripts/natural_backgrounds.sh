@@ -13,18 +13,9 @@
 # sizes; the packages' screenshots, dark variants and logo-like desktop art are left out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-packages=(plasma-workspace-wallpapers mate-backgrounds ukui-wallpapers)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if ((${#missing[@]})); then
-  SUDO=""
-  [[ $(id -u) -ne 0 ]] && SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+# shellcheck source=lib/apt_install.sh
+source scripts/lib/apt_install.sh
+apt_install_missing plasma-workspace-wallpapers mate-backgrounds ukui-wallpapers
 out=data/backgrounds
 rm -rf "$out"
 mkdir -p "$out"

@@ -139,34 +139,41 @@ TEST(LearnData, ASharedTurnConjugatesTheGroundTruth) {
   EXPECT_GT(conjugated, static_cast<int>(all.size()) * 9 / 10);
 }
 
-// occlude_prob pastes another view's object over the views: the crops change, the ground truths
-// and every other draw (the query's turn) stay as they were, and the batch is the same whatever
-// the loader threads.
+// Checks an augmentation that only changes pixels: with `field` set to 1 (from 0, the other
+// options as `d`), the training crops change, the ground truths and every other draw (the query's
+// turn) stay as they were, the batch is the same whatever the loader threads, and validation is
+// untouched. Returns how many of the 2 x pairs views changed.
+int ViewsChangedByAPixelAugmentation(const PairList& list, learn::DataOptions d,
+                                     double learn::DataOptions::*field) {
+  const std::vector<size_t> all = AllPairs(list);
+  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
+  d.*field = 1.0;
+  const learn::Batch changed_batch = learn::PairData(list, d).Make(all, 0);
+  d.threads = 2;
+  const learn::Batch changed2 = learn::PairData(list, d).Make(all, 0);
+  EXPECT_TRUE(torch::equal(changed_batch.R_gt, plain.R_gt));
+  EXPECT_TRUE(torch::equal(changed_batch.ref, changed2.ref));
+  EXPECT_TRUE(torch::equal(changed_batch.qry, changed2.qry));
+  int changed = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    changed += !torch::equal(changed_batch.ref[i], plain.ref[i]);
+    changed += !torch::equal(changed_batch.qry[i], plain.qry[i]);
+  }
+  d.augment = false;
+  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
+  d.*field = 0.0;
+  EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+  return changed;
+}
+
+// occlude_prob pastes another view's object over the views and changes nothing else.
 TEST(LearnData, OccludersChangeTheCropsAndNothingElse) {
   testing::TempDir tmp;
   const PairList list = testing::BoxPairs(tmp.path(), 2);
-  learn::DataOptions d = SmallTraining(0.5);
-  const std::vector<size_t> all = AllPairs(list);
-  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
-  d.occlude_prob = 1.0;
-  const learn::Batch occluded = learn::PairData(list, d).Make(all, 0);
-  d.threads = 2;
-  const learn::Batch occluded2 = learn::PairData(list, d).Make(all, 0);
-  EXPECT_TRUE(torch::equal(occluded.R_gt, plain.R_gt));
-  EXPECT_TRUE(torch::equal(occluded.ref, occluded2.ref));
-  EXPECT_TRUE(torch::equal(occluded.qry, occluded2.qry));
-  int changed = 0;
-  for (size_t i = 0; i < all.size(); ++i) {
-    changed += !torch::equal(occluded.ref[i], plain.ref[i]);
-    changed += !torch::equal(occluded.qry[i], plain.qry[i]);
-  }
+  const int changed =
+      ViewsChangedByAPixelAugmentation(list, SmallTraining(0.5), &learn::DataOptions::occlude_prob);
   // Every view gets one; a few may land where the crop shows nothing of it (clipped).
-  EXPECT_GT(changed, static_cast<int>(all.size()) * 2 * 9 / 10);
-  // Validation never occludes.
-  d.augment = false;
-  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
-  d.occlude_prob = 0.0;
-  EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+  EXPECT_GT(changed, static_cast<int>(list.pairs.size()) * 2 * 9 / 10);
 }
 
 // virtual_camera: each pair's ground truth becomes the rotation between its crops' virtual cameras
@@ -197,32 +204,14 @@ TEST(LearnData, TheVirtualCameraFrameTurnsOnlyTheGroundTruths) {
   EXPECT_GT(turned, 0);  // the boxes are off the principal point
 }
 
-// photometric_prob jitters the views' colours (and blurs and noises some): the crops change, the
-// ground truths and the other draws stay, the batch is the same whatever the loader threads, and
-// validation is never jittered.
+// photometric_prob jitters every view's colours (and blurs and noises some) and changes nothing
+// else.
 TEST(LearnData, PhotometricAugmentationChangesTheCropsAndNothingElse) {
   testing::TempDir tmp;
   const PairList list = testing::BoxPairs(tmp.path(), 2);
-  learn::DataOptions d = SmallTraining(0.5);
-  const std::vector<size_t> all = AllPairs(list);
-  const learn::Batch plain = learn::PairData(list, d).Make(all, 0);
-  d.photometric_prob = 1.0;
-  const learn::Batch jittered = learn::PairData(list, d).Make(all, 0);
-  d.threads = 2;
-  const learn::Batch jittered2 = learn::PairData(list, d).Make(all, 0);
-  EXPECT_TRUE(torch::equal(jittered.R_gt, plain.R_gt));
-  EXPECT_TRUE(torch::equal(jittered.ref, jittered2.ref));
-  EXPECT_TRUE(torch::equal(jittered.qry, jittered2.qry));
-  int changed = 0;
-  for (size_t i = 0; i < all.size(); ++i) {
-    changed += !torch::equal(jittered.ref[i], plain.ref[i]);
-    changed += !torch::equal(jittered.qry[i], plain.qry[i]);
-  }
-  EXPECT_EQ(changed, static_cast<int>(all.size()) * 2);
-  d.augment = false;
-  const learn::Batch val = learn::PairData(list, d).Make(all, 0);
-  d.photometric_prob = 0.0;
-  EXPECT_TRUE(torch::equal(val.ref, learn::PairData(list, d).Make(all, 0).ref));
+  EXPECT_EQ(ViewsChangedByAPixelAugmentation(list, SmallTraining(0.5),
+                                             &learn::DataOptions::photometric_prob),
+            static_cast<int>(list.pairs.size()) * 2);
 }
 
 // The share of a crop's pixels whose colour is `rgb` within 2 grey levels (the crop tensor is
