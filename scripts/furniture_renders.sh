@@ -30,7 +30,7 @@ out=data/sh3d
 mkdir -p "$out"
 if [[ ! -d $out/meshes ]]; then
   python3 - "$out/meshes.partial" <<'EOF'
-import glob, os, sys, zipfile
+import glob, sys, zipfile
 dest = sys.argv[1]
 count = 0
 for archive in sorted(glob.glob("/usr/share/sweethome3d/furniture/*.sh3f")):
