@@ -208,7 +208,8 @@ void PasteOccluder(cv::Mat& img, const RawView& occluder, double side, double cx
 
 PairData::PairData(const PairList& list, DataOptions options)
     : list_(list), o_(std::move(options)), root_(DatasetRoot(list)) {
-  if (!o_.backgrounds.empty()) {
+  // Only data that draws backgrounds decodes them (validation, augment false, never does).
+  if (!o_.backgrounds.empty() && o_.augment && o_.background_prob > 0) {
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(
              o_.backgrounds, fs::directory_options::follow_directory_symlink)) {

@@ -264,6 +264,7 @@ TEST(LearnData, AnUnreadableBackgroundImageIsNamed) {
   std::ofstream(tmp / "bg" / "broken.jpg") << "not a jpeg";
   learn::DataOptions d = SmallTraining(0.5);
   d.backgrounds = (tmp / "bg").string();
+  d.background_prob = 1.0;  // data that draws none (validation, probability 0) decodes none
   try {
     learn::PairData data(list, d);
     FAIL() << "no error";
