@@ -2,7 +2,9 @@
 // SIGINT with --resume (also while weights load, and under `grop sweep`), shards and merge.
 #include <gtest/gtest.h>
 
+#include <poll.h>
 #include <signal.h>
+#include <sys/inotify.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -29,16 +31,12 @@ using testing::WaitForAtMost;
 using testing::WriteRunnablePairList;
 using testing::WriteText;
 
-// Whether process `pid` has `file` open (Linux: /proc/PID/fd), to catch it while it reads it.
-bool HasOpen(int pid, const std::filesystem::path& file) {
-  std::error_code ec;
-  const auto want = std::filesystem::canonical(file, ec);
-  for (const auto& e :
-       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
-    std::error_code lec;
-    if (std::filesystem::read_symlink(e.path(), lec) == want) return true;
-  }
-  return false;
+// Waits up to `timeout_s` for the inotify watch `fd` to report an event: the kernel queues the
+// event when the file is opened, however late this process is scheduled, where polling
+// /proc/PID/fd for the open file missed the few milliseconds it is open on a loaded machine.
+bool WaitForEvent(int fd, double timeout_s) {
+  pollfd p{fd, POLLIN, 0};
+  return ::poll(&p, 1, static_cast<int>(timeout_s * 1000)) == 1 && (p.revents & POLLIN);
 }
 
 class RunCli : public ::testing::Test {
@@ -223,24 +221,29 @@ TEST_F(RunCli, CtrlCStopsCleanlyAndResumeFinishes) {
   EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), static_cast<size_t>(kPairs));
 }
 
-// SIGTERM while a learned method's weights load (eight instances, one after the other): no more
-// instances are made, no pair runs, the provenance says "interrupted" and exit is 130; --resume
-// then runs the pairs.
+// SIGTERM while a learned method reads its weights: no pair runs, the provenance says
+// "interrupted" and exit is 130; --resume then runs the pairs. The signal is sent when grop first
+// opens the weights (a private copy, so that no other test's reads count): the provenance's
+// sha256 of them, then the load of `ours`' 18 MB, and the network's construction all come
+// before the runner's last stop check, tens of milliseconds to land in.
 TEST_F(RunCli, SigtermWhileWeightsLoadStopsBeforeAnyPair) {
   GROP_SKIP_WITHOUT_TORCH();
-  const std::string weights = GROP_SOURCE_DIR "/methods/weights/regress-grop-synth/weights.pt";
-  const std::vector<std::string> m = {"--method", "regress", "--limit", "4"};
-  std::vector<std::string> args = Run("r.csv", m);
-  *(std::find(args.begin(), args.end(), "--threads") + 1) = "8";  // eight instances, eight loads
-  const int pid = SpawnGrop(args, tmp / "o.txt", tmp / "e.txt");
-  const auto deadline = std::chrono::steady_clock::now() + 30s;
-  bool caught = false;
-  while (!(caught = HasOpen(pid, weights)) && std::chrono::steady_clock::now() < deadline &&
-         !std::filesystem::exists(tmp / "r.json"))
-    std::this_thread::sleep_for(1ms);
+  const std::filesystem::path shipped = GROP_SOURCE_DIR "/methods/weights/ours-grop-synth";
+  std::filesystem::create_directories(tmp / "w");
+  for (const char* f : {"weights.pt", "config.json"})
+    std::filesystem::copy_file(shipped / f, tmp / "w" / f);
+  const std::filesystem::path weights = tmp / "w" / "weights.pt";
+  const int watch = ::inotify_init1(IN_CLOEXEC);
+  ASSERT_GE(watch, 0);
+  ASSERT_GE(::inotify_add_watch(watch, weights.c_str(), IN_OPEN), 0);
+  const std::vector<std::string> m = {"--method", "ours",  "--limit",
+                                      "4",        "--set", "weights=" + weights.string()};
+  const int pid = SpawnGrop(Run("r.csv", m), tmp / "o.txt", tmp / "e.txt");
+  const bool caught = WaitForEvent(watch, 60);
   ::kill(pid, SIGTERM);
-  const int code = WaitForAtMost(pid, 30);
-  ASSERT_TRUE(caught) << "the weights were never seen open: the test could not stop the loading";
+  ::close(watch);
+  const int code = WaitForAtMost(pid, 60);
+  ASSERT_TRUE(caught) << "grop never opened the weights: " << ReadFile(tmp / "e.txt");
   EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
   EXPECT_EQ(ReadResults(tmp / "r.csv").rows.size(), 0u);
   EXPECT_EQ(Json::parse(ReadFile(tmp / "r.json"))["status"], "interrupted");
