@@ -58,12 +58,15 @@ class OursMethod : public Method {
         chunk_(o.Int("chunk")),
         search_(o.String("search")),
         max_deg_(o.Double("max_deg")),
+        turn_sectors_(o.Bool("turn_sectors")),
         virtual_camera_(o.Bool("virtual_camera")),
         c2f_{static_cast<int>(o.Int("candidates")), static_cast<int>(o.Int("levels")),
              static_cast<int>(o.Int("refine_samples")), o.Double("refine_deg")} {
     if (max_deg_ < 180 && search_ != "random")
       throw UsageError("ours: max_deg=" + o.Values()["max_deg"].dump() +
                        " needs search=random (the fixed sets cover all of SO(3))");
+    if (turn_sectors_ && (search_ != "random" || max_deg_ < 180))
+      throw UsageError("ours: turn_sectors=true needs search=random and max_deg=180");
     if (o.String("head") != "cosine")
       throw UsageError("ours: head=" + o.String("head") +
                        " is RelPose* (grop's builtin registry runs it through relpose)");
@@ -128,9 +131,11 @@ class OursMethod : public Method {
           Rng rng(seed_, "ours/hypotheses/" + key);
           const int n = static_cast<int>(std::max<int64_t>(1, hypotheses_ / turns));
           // Within max_deg of the identity once the turn is undone (p.R below): about RotZ(turn).
-          rots = learn::RotationsToTensor(
+          std::vector<Mat3> h =
               max_deg_ < 180 ? UniformRotationsWithin(TurnRotation(t, turns), n, max_deg_, rng)
-                             : RandomRotations(n, rng));
+                             : RandomRotations(n, rng);
+          if (turn_sectors_) FoldIntoTurnSector(h, turns);
+          rots = learn::RotationsToTensor(h);
         }
         const torch::Tensor s = score(rots);
         const int64_t b = s.argmax().item<int64_t>();
@@ -151,7 +156,8 @@ class OursMethod : public Method {
   uint64_t seed_;
   int64_t chunk_;
   std::string search_;
-  double max_deg_;  // hypotheses within this angle of the identity, degrees (180: all of SO(3))
+  double max_deg_;     // hypotheses within this angle of the identity, degrees (180: all of SO(3))
+  bool turn_sectors_;  // each turn scores its own sector of in-plane angles (FoldIntoTurnSector)
   bool virtual_camera_;  // grop/virtual_camera.h
   CoarseToFine c2f_;
   OursConfig config_;
@@ -196,6 +202,15 @@ Prediction SearchCoarseToFine(const ScoreFn& score, const torch::Tensor& grid,
   return p;
 }
 
+void FoldIntoTurnSector(std::vector<Mat3>& hypotheses, int turns) {
+  if (turns <= 1) return;
+  const double step = RadFromDeg(360.0 / turns);
+  for (Mat3& h : hypotheses) {
+    const double k = std::round(NearestInplaneAngle(h) / step);
+    if (k != 0) h = RotZ(-k * step) * h;
+  }
+}
+
 MethodInfo OursMethodInfo() {
   MethodInfo info;
   info.name = "ours";
@@ -232,6 +247,10 @@ MethodInfo OursMethodInfo() {
                       "test-time in-plane turns of the query, 360 / turns degrees apart, best "
                       "score kept (0: the weights' own setting, config.json net.turns)",
                       0, 36),
+      OptionSpec::Bool("turn_sectors", false,
+                       "with turns > 1, each turned query scores only the hypotheses whose "
+                       "in-plane angle is within 180 / turns degrees of none, so that the turns "
+                       "share SO(3) out instead of each covering all of it (random search)"),
       VirtualCameraOptionSpec(),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
       learn::ThreadsOptionSpec(),

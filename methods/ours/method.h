@@ -48,6 +48,17 @@ using ScoreFn = std::function<torch::Tensor(const torch::Tensor&)>;  // rots [M,
 Prediction SearchCoarseToFine(const ScoreFn& score, const torch::Tensor& grid,
                               const CoarseToFine& options, Rng& rng);
 
+// Test-time turn sectors (`turn_sectors=true`): moves each rotation H, a hypothesis for a query
+// turned by TurnDeg(t, turns), into the sector of in-plane angles this turn is for, |phi(H)| <=
+// 180 / turns degrees, phi = grop::NearestInplaneAngle (the twist about the camera's z axis; a turn
+// RotZ(theta) adds theta to it), by H <- RotZ(-k * 360 / turns) H with k = round(phi * turns /
+// 360). A left turn keeps the uniform measure of SO(3), so uniform draws stay uniform over the
+// sector, and the turns together cover SO(3) once: every hypothesis is scored through the turn
+// that brings its in-plane angle nearest to none, as training's queries were turned (up to
+// --inplane-max-deg, 45 for the shipped weights), never through one that leaves it 90 or 180
+// degrees away, where the 2D descriptors no longer match.
+void FoldIntoTurnSector(std::vector<Mat3>& hypotheses, int turns);
+
 MethodInfo OursMethodInfo();
 std::unique_ptr<Method> CreateOursMethod(const Options& options);
 

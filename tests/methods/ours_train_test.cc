@@ -101,6 +101,41 @@ TEST(OursSearch, CoarseToFineFindsTheBestOfASmoothScoreWithFewEvaluations) {
   }
 }
 
+// turn_sectors: each fold is a left turn by a multiple of 360 / turns, lands the in-plane angle
+// within 180 / turns degrees of none, and keeps uniform draws uniform over the sector (the angle
+// evenly spread, the viewing direction untouched); one turn leaves the draws alone.
+TEST(OursSearch, TurnSectorsFoldUniformDrawsIntoTheTurnsOwnInplaneSector) {
+  Rng rng(11);
+  const std::vector<Mat3> drawn = RandomRotations(36000, rng);
+  std::vector<Mat3> one = drawn, four = drawn;
+  FoldIntoTurnSector(one, 1);
+  FoldIntoTurnSector(four, 4);
+  std::vector<int> bins(9, 0);
+  for (size_t i = 0; i < drawn.size(); ++i) {
+    EXPECT_EQ(one[i], drawn[i]);
+    const double phi = DegFromRad(NearestInplaneAngle(four[i]));
+    ASSERT_LE(std::abs(phi), 45.0 + 1e-9) << i;
+    const double turn = DegFromRad(NearestInplaneAngle(four[i] * drawn[i].transpose()));
+    EXPECT_NEAR(std::remainder(turn, 90.0), 0.0, 1e-9) << i;
+    // The turn is about the camera's z axis: the third row (where the camera's z axis points in
+    // the rotated frame) is unchanged.
+    EXPECT_LT((four[i].row(2) - drawn[i].row(2)).norm(), 1e-12) << i;
+    ++bins[std::min(8, static_cast<int>((phi + 45.0) / 10.0))];
+  }
+  // 4,000 expected per bin; the binomial's standard deviation is about 60.
+  for (int b = 0; b < 9; ++b) EXPECT_NEAR(bins[b], 4000, 300) << "bin " << b;
+}
+
+TEST(OursMethod, TurnSectorsNeedTheRandomSearchOverAllOfSo3) {
+  for (const auto& [key, value] : std::vector<std::pair<std::string, Json>>{
+           {"search", "fibonacci"}, {"search", "coarse-to-fine"}, {"max_deg", 90.0}}) {
+    Options opts("ours", OursMethodInfo().options);
+    opts.Set("turn_sectors", true);
+    opts.Set(key, value);
+    EXPECT_THROW(CreateOursMethod(opts), UsageError) << key << "=" << value.dump();
+  }
+}
+
 TEST(OursMethod, AblationOptionsAndTheTrainingFrameMustMatchTheWeights) {
   testing::TempDir tmp;
   const PairList list = BoxPairs(tmp / "data", 3);
