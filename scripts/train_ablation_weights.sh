@@ -10,9 +10,12 @@
 # `--set encoder=ours`), trained by the same two stages with relpose's objective (the shipped
 # relpose's: 8 positives within 15 degrees, a quarter of the negatives near the ground truth and a
 # quarter near the batch's others) and the queries turned by U(-180, 180), since the energy head,
-# unlike ours' cosine, has no test-time quarter turns to cover the rest of the circle.
+# unlike ours' cosine, has no test-time quarter turns to cover the rest of the circle. Its run of
+# December 23 did not learn (validation at the identity's level in both stages; README, "Ablation
+# variants"), so it is not among the defaults, and the shipped RelPose* weights are still the
+# first budget's: name it to run it again, which replaces them when stage 2 finishes.
 #
-#   scripts/train_ablation_weights.sh [VARIANT ...]   (default: all five, in this order)
+#   scripts/train_ablation_weights.sh [VARIANT ...]   (default: the four ours variants, in order)
 #   VARIANT: attention-false | aggregation-false | mask-none | mask-2d | relpose-star
 #   THREADS=1 scripts/train_ablation_weights.sh ...   LibTorch threads (default 0: all cores),
 #                                                     e.g. one core beside a leaderboard run
@@ -32,7 +35,7 @@ self=data/grop-synth/train-self.json
 [[ -f $train ]] || "$grop" make-pairs --protocol synth --split train
 [[ -f $self ]] || "$grop" make-pairs --protocol synth --split train --self-pairs-only --out "$self"
 variants=("$@")
-[[ ${#variants[@]} -gt 0 ]] || variants=(attention-false aggregation-false mask-none mask-2d relpose-star)
+[[ ${#variants[@]} -gt 0 ]] || variants=(attention-false aggregation-false mask-none mask-2d)
 # The shipped ours' options (train_xfeat_experiments.sh: xfeat, ours and the objective).
 ours_model=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64
        --set blocks=2 --set train_hypotheses=256 --set val_hypotheses=50000 --set turns=4
