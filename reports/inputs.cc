@@ -43,7 +43,8 @@ std::string MethodLabel(const std::string& name, const Json& options) {
   return s + ")";
 }
 
-Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::path>& pair_lists) {
+Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::path>& pair_lists,
+                  const OptionDefaultFn& option_default) {
   Inputs in;
   std::map<std::string, int> by_sha;  // sha256 -> index into in.lists
   std::vector<bool> given;            // lists given explicitly (candidates without provenance)
@@ -150,6 +151,24 @@ Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::pa
   std::map<std::string, std::vector<Run*>> by_method;
   for (Run& r : in.runs) by_method[r.method].push_back(&r);
   for (auto& [name, runs] : by_method) {
+    // Options that only some runs record: older provenance, from before the option was added,
+    // takes the method's default for it where that is known.
+    if (option_default) {
+      std::set<std::string> recorded;
+      for (const Run* r : runs)
+        for (const auto& [k, v] : r->options.items()) recorded.insert(k);
+      for (const std::string& k : recorded) {
+        std::optional<Json> d;
+        bool asked = false;
+        for (Run* r : runs) {
+          if (r->options.contains(k)) continue;
+          if (!asked) d = option_default(name, k), asked = true;
+          if (!d) break;
+          r->options[k] = *d;
+          r->key = r->method + " " + CanonicalJson(r->options);
+        }
+      }
+    }
     std::set<std::string> varying;
     for (const Run* a : runs)
       for (const auto& [k, v] : a->options.items())

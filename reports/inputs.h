@@ -11,6 +11,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,12 +41,21 @@ struct Inputs {
   std::vector<std::string> warnings;
 };
 
+// The default of a method's option (nullopt: unknown, e.g. a plugin that is not loaded), for
+// results made before the option existed: their provenance lacks it, and a run that records the
+// default is the same configuration, not another row "(unset)" against "false".
+using OptionDefaultFn =
+    std::function<std::optional<Json>(const std::string& method, const std::string& option)>;
+
 // Loads and scores every results file. Throws FormatError / IoError (naming the file and the
 // field) for: a list that cannot be found or whose hash differs from the provenance's, results
 // rows not in their list, two different lists with the same name (their tables would mix), and
-// two results files for the same method and options on the same list.
+// two results files for the same method and options on the same list. An option that some runs
+// of a method record and others lack is filled in from option_default where it knows it (asked
+// only then), before runs are keyed and labelled.
 Inputs LoadInputs(const std::vector<std::filesystem::path>& results,
-                  const std::vector<std::filesystem::path>& pair_lists);
+                  const std::vector<std::filesystem::path>& pair_lists,
+                  const OptionDefaultFn& option_default = {});
 
 // "name" when options are empty, else "name (k=v, k=v)" with keys sorted and values as JSON.
 std::string MethodLabel(const std::string& name, const Json& options);

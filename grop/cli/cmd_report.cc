@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "grop/cli/commands.h"
+#include "grop/cli/method_setup.h"
 #include "reports/inputs.h"
 #include "reports/report.h"
 
@@ -25,7 +26,11 @@ int RunReport(const ReportArgs& a) {
   options.bootstrap = a.bootstrap;
   options.plots = !a.no_plots;
   options.Check();
-  reports::Inputs inputs = reports::LoadInputs(results, pairs);
+  // Results made before a method gained an option take its default (asked only for such files;
+  // a LibTorch method's options load its module).
+  MethodRegistry registry;
+  FillRegistry(registry, {});
+  reports::Inputs inputs = reports::LoadInputs(results, pairs, OptionDefaults(registry));
   const reports::Report report = reports::BuildReport(std::move(inputs), options);
   for (const auto& w : report.inputs.warnings) std::cerr << "grop: warning: " << w << "\n";
   const auto written = reports::WriteReport(report, a.out);

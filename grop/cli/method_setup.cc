@@ -22,4 +22,18 @@ Options WithRunThreads(const MethodRegistry& registry, const std::string& method
   return options;
 }
 
+std::function<std::optional<Json>(const std::string&, const std::string&)> OptionDefaults(
+    const MethodRegistry& registry) {
+  return [&registry](const std::string& method, const std::string& option) -> std::optional<Json> {
+    if (!registry.Has(method)) return std::nullopt;
+    try {
+      for (const OptionSpec& spec : registry.Info(method).options)
+        if (spec.name == option) return spec.default_value;
+    } catch (const std::exception&) {
+      // The LibTorch module missing or from another build: the label shows "(unset)".
+    }
+    return std::nullopt;
+  };
+}
+
 }  // namespace grop::cli

@@ -2,6 +2,8 @@
 // and any --plugin libraries, and the run's thread budget handed to the method.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,5 +20,11 @@ void FillRegistry(MethodRegistry& registry, const std::vector<std::string>& plug
 // `threads` changes no result (OptionSpec::affects_results), so resuming with another is allowed.
 Options WithRunThreads(const MethodRegistry& registry, const std::string& method, Options options,
                        int run_threads);
+
+// An option's declared default by method and option name (reports::OptionDefaultFn, for results
+// whose provenance predates the option): nullopt for a method or option the registry does not
+// know, or a method whose module cannot be loaded. The registry must outlive the function.
+std::function<std::optional<Json>(const std::string& method, const std::string& option)>
+OptionDefaults(const MethodRegistry& registry);
 
 }  // namespace grop::cli

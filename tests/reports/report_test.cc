@@ -270,6 +270,36 @@ TEST(Report, LabelsNameTheOptionsThatTellRunsApart) {
   EXPECT_EQ(in.runs[2].label, "other");
 }
 
+// A run whose provenance predates an option (a lacks "s") takes the method's default for it when
+// the caller knows it, so that it is labelled and keyed as the run that records that default;
+// an unknown default leaves "(unset)", and a recorded value other than the default still shows.
+TEST(Report, AnOptionOlderResultsLackTakesTheMethodsDefault) {
+  TempDir dir;
+  const PairList list = Named(MakeSyntheticPairList(4, {"a"}, 41), "defaults");
+  const fs::path lp = WriteList(dir.path(), list);
+  const auto a = WriteRun(dir.path(), "a", list, lp, "m", Repeat({5}, 4), {{"h", 2}});
+  const auto b = WriteRun(dir.path(), "b", list, lp, "m", Repeat({5}, 4), {{"h", 3}, {"s", false}});
+  const auto c = WriteRun(dir.path(), "c", list, lp, "m", Repeat({5}, 4), {{"h", 4}, {"s", true}});
+  int asked = 0;
+  const OptionDefaultFn defaults = [&](const std::string& method,
+                                       const std::string& option) -> std::optional<Json> {
+    ++asked;
+    if (method == "m" && option == "s") return Json(false);
+    return std::nullopt;
+  };
+  const Inputs known = LoadInputs({a, b}, {}, defaults);
+  EXPECT_EQ(asked, 1);  // only for the option a lacks
+  ASSERT_EQ(known.runs.size(), 2u);
+  EXPECT_EQ(known.runs[0].label, "m (h=2)");
+  EXPECT_EQ(known.runs[1].label, "m (h=3)");
+  EXPECT_EQ(known.runs[0].options.value("s", true), false);
+  const Inputs shown = LoadInputs({a, c}, {}, defaults);
+  EXPECT_EQ(shown.runs[0].label, "m (h=2, s=false)");
+  EXPECT_EQ(shown.runs[1].label, "m (h=4, s=true)");
+  const Inputs unknown = LoadInputs({a, b}, {});
+  EXPECT_EQ(unknown.runs[0].label, "m (h=2, s=(unset))");
+}
+
 TEST(Report, IdenticalResultsShowNoDifference) {
   TempDir dir;
   const PairList list = Named(MakeSyntheticPairList(40, {"a"}, 22), "same");
