@@ -17,7 +17,11 @@
 #     that cannot be read listed in render-failures.txt and the renderer's warnings (textures
 #     not found: the material's colour instead) in render.log;
 #   train.json: the training list (`grop make-pairs --protocol objaverse --split train
-#     --test-objects 0`: every ordered view pair of an object below 90 degrees).
+#     --test-objects 0`: every ordered view pair of an object below 90 degrees);
+#   mix-train.json: that list and GROP-Synth's training list in one (data/ as its root), these
+#     objects and pair ids prefixed "sh3d-" so that they sort before GROP-Synth's "train-*":
+#     `grop train` holds out the last objects by name, so a run on it validates on the same 51
+#     GROP-Synth objects as every run on GROP-Synth alone.
 # Each step is skipped when its output exists; delete data/sh3d/ to start over.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -57,4 +61,42 @@ if [[ ! -f $out/views.done ]]; then
 fi
 [[ -f $out/train.json ]] || "$grop" make-pairs --protocol objaverse --root "$out/views" \
   --split train --test-objects 0 --out "$out/train.json"
-echo "training list: $out/train.json"
+synth=data/grop-synth/grop-synth-train.json
+[[ -f $synth ]] || "$grop" make-pairs --protocol synth --split train
+if [[ ! -f $out/mix-train.json ]]; then
+  python3 - "$out/train.json" "$synth" "$out/mix-train.partial.json" <<'EOF'
+import json, os, sys
+sh3d_path, synth_path, dest = sys.argv[1:]
+def load(path):
+    with open(path) as f:
+        lst = json.load(f)
+    # Image paths relative to data/, the mixed list's root ("..": the list sits in data/sh3d/).
+    root = os.path.relpath(os.path.join(os.path.dirname(path), lst["dataset"]["root"]), "data")
+    return lst, root
+def rebase(pair, root, prefix):
+    pair = dict(pair, id=prefix + pair["id"], object=prefix + pair["object"])
+    for side in ("reference", "query"):
+        view = dict(pair[side])
+        for key in ("image", "mask", "depth"):
+            if key in view:
+                view[key] = os.path.join(root, view[key])
+        pair[side] = view
+    return pair
+sh3d, sh3d_root = load(sh3d_path)
+synth, synth_root = load(synth_path)
+mix = {k: v for k, v in synth.items() if k not in ("pairs", "count", "sha256")}
+mix["name"] = "sh3d-and-grop-synth-train"
+mix["dataset"] = dict(synth["dataset"], root="..")
+mix["protocol"] = dict(synth["protocol"],
+                       objects=synth["protocol"]["objects"] + sh3d["protocol"]["objects"],
+                       mixed_from=[{"list": path, "sha256": lst["sha256"]} for path, lst in
+                                   ((sh3d_path, sh3d), (synth_path, synth))])
+mix["pairs"] = ([rebase(p, sh3d_root, "sh3d-") for p in sh3d["pairs"]] +
+                [rebase(p, synth_root, "") for p in synth["pairs"]])
+with open(dest, "w") as f:
+    json.dump(mix, f)
+EOF
+  "$grop" pairs seal "$out/mix-train.partial.json" "$out/mix-train.json"
+  rm "$out/mix-train.partial.json"
+fi
+echo "training lists: $out/train.json, $out/mix-train.json"

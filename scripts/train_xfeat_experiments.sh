@@ -8,7 +8,7 @@
 #        ours-xfeat-each-curriculum | ours-lmo-finetune | ours-lmo-render | ours-occlude-finetune | ours-occlude |
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
-#        ours-sh3d-finetune |
+#        ours-sh3d-finetune | ours-appearance-encoder-finetune | ours-mix-stage2 |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -215,6 +215,31 @@ case "$run" in
     [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-appearance-encoder-finetune)
+    # ours-appearance-finetune with the XFeat encoder trained too, at a tenth of the rate
+    # (--set freeze_encoder=false --encoder-lr-scale 0.1; the issue's "fine-tuned at a lower
+    # rate"): whether descriptors adapted to objects over natural clutter score real crops better.
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --set freeze_encoder=false --encoder-lr-scale 0.1 \
+      --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-mix-stage2)
+    # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1) on the
+    # furniture renders and GROP-Synth together (data/sh3d/mix-train.json from
+    # scripts/furniture_renders.sh, validated on the same 51 GROP-Synth objects as every run), with
+    # the look of real crops throughout (natural backgrounds, photometric 0.5): the whole stage on
+    # real-world shapes, where ours-sh3d-finetune was 2 epochs from the shipped weights. Every
+    # epoch kept. Runs stage 1 first when its weights are missing.
+    [[ -f data/sh3d/mix-train.json ]] || bash scripts/furniture_renders.sh
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    [[ -f out/train/ours-xfeat-selfpairs-each/weights.pt ]] ||
+      bash "$0" ours-xfeat-selfpairs-each "$@"
+    "$grop" train --method ours --pairs data/sh3d/mix-train.json --out "out/train/$run" \
+      --epochs 12 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 \
+      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
+      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
+      --set val_hypotheses=50000 --backgrounds data/backgrounds --photometric-prob 0.5 \
+      --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-appearance-occlude-finetune)
     # ours-appearance-finetune with occluders on half the views as well (--occlude-prob 0.5, as
     # ours-occlude): the two fine-tunes that each lifted the LM-O crops on their own.
