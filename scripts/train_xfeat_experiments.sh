@@ -9,6 +9,7 @@
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
 #        ours-sh3d-finetune | ours-appearance-encoder-finetune | ours-mix-stage2 |
+#        ours-appearance-wide-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -222,6 +223,15 @@ case "$run" in
     [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --set freeze_encoder=false --encoder-lr-scale 0.1 \
+      --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-appearance-wide-finetune)
+    # ours-appearance-finetune with a wider positive region: the 8 sampled positives within 25
+    # degrees of the ground truth instead of 15, the near negatives within 45 instead of 30 (the
+    # objective's positive_deg and near_deg): a smoother score that real crops' noise may move
+    # less, at the cost of a blunter peak (Acc@15).
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --set positive_deg=25 --set near_deg=45 \
       --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
   ours-mix-stage2)
     # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1) on the

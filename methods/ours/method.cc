@@ -249,8 +249,9 @@ MethodInfo OursMethodInfo() {
                       0, 36),
       OptionSpec::Bool("turn_sectors", false,
                        "with turns > 1, each turned query scores only the hypotheses whose "
-                       "in-plane angle is within 180 / turns degrees of none, so that the turns "
-                       "share SO(3) out instead of each covering all of it (random search)"),
+                       "in-plane angle (in its own frame) is within 180 / turns degrees of zero, "
+                       "so that the turns share SO(3) out instead of each covering all of it "
+                       "(random search)"),
       VirtualCameraOptionSpec(),
       OptionSpec::Int("chunk", 2048, "hypotheses scored at once (memory vs. speed)", 1, 1e7),
       learn::ThreadsOptionSpec(),

@@ -54,7 +54,7 @@ Prediction SearchCoarseToFine(const ScoreFn& score, const torch::Tensor& grid,
 // RotZ(theta) adds theta to it), by H <- RotZ(-k * 360 / turns) H with k = round(phi * turns /
 // 360). A left turn keeps the uniform measure of SO(3), so uniform draws stay uniform over the
 // sector, and the turns together cover SO(3) once: every hypothesis is scored through the turn
-// that brings its in-plane angle nearest to none, as training's queries were turned (up to
+// that brings its in-plane angle nearest to zero, as training's queries were turned (up to
 // --inplane-max-deg, 45 for the shipped weights), never through one that leaves it 90 or 180
 // degrees away, where the 2D descriptors no longer match.
 void FoldIntoTurnSector(std::vector<Mat3>& hypotheses, int turns);
