@@ -20,8 +20,8 @@
 #     --test-objects 0`: every ordered view pair of an object below 90 degrees);
 #   mix-train.json: that list and GROP-Synth's training list in one (data/ as its root), these
 #     objects and pair ids prefixed "sh3d-" so that they sort before GROP-Synth's "train-*":
-#     `grop train` holds out the last objects by name, so a run on it validates on the same 51
-#     GROP-Synth objects as every run on GROP-Synth alone.
+#     `grop train` holds out the last objects by name, so a run on it with --val-objects 51
+#     validates on the same 51 GROP-Synth objects as every run on GROP-Synth alone.
 # Each step is skipped when its output exists; delete data/sh3d/ to start over.
 set -euo pipefail
 cd "$(dirname "$0")/.."

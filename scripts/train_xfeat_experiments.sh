@@ -236,7 +236,8 @@ case "$run" in
   ours-mix-stage2)
     # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1) on the
     # furniture renders and GROP-Synth together (data/sh3d/mix-train.json from
-    # scripts/furniture_renders.sh, validated on the same 51 GROP-Synth objects as every run), with
+    # scripts/furniture_renders.sh, validated on the same 51 GROP-Synth objects as every run:
+    # --val-objects 51, where the default tenth would hold out 131, GROP-Synth's included), with
     # the look of real crops throughout (natural backgrounds, photometric 0.5): the whole stage on
     # real-world shapes, where ours-sh3d-finetune was 2 epochs from the shipped weights. Every
     # epoch kept. Runs stage 1 first when its weights are missing.
@@ -249,7 +250,7 @@ case "$run" in
       "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
       --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
       --set val_hypotheses=50000 --backgrounds data/backgrounds --photometric-prob 0.5 \
-      --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+      --val-objects 51 --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-appearance-occlude-finetune)
     # ours-appearance-finetune with occluders on half the views as well (--occlude-prob 0.5, as
     # ours-occlude): the two fine-tunes that each lifted the LM-O crops on their own.
