@@ -67,11 +67,13 @@ if [[ ! -f $out/mix-train.json ]]; then
   python3 - "$out/train.json" "$synth" "$out/mix-train.partial.json" <<'EOF'
 import json, os, sys
 sh3d_path, synth_path, dest = sys.argv[1:]
+# The mixed list's root: the folder above the list's own (data/ for data/sh3d/), which holds both
+# families' view folders; every image path is rewritten relative to it.
+root_dir = os.path.dirname(os.path.dirname(os.path.abspath(dest)))
 def load(path):
     with open(path) as f:
         lst = json.load(f)
-    # Image paths relative to data/, the mixed list's root ("..": the list sits in data/sh3d/).
-    root = os.path.relpath(os.path.join(os.path.dirname(path), lst["dataset"]["root"]), "data")
+    root = os.path.relpath(os.path.join(os.path.dirname(path), lst["dataset"]["root"]), root_dir)
     return lst, root
 def rebase(pair, root, prefix):
     pair = dict(pair, id=prefix + pair["id"], object=prefix + pair["object"])
@@ -86,7 +88,8 @@ sh3d, sh3d_root = load(sh3d_path)
 synth, synth_root = load(synth_path)
 mix = {k: v for k, v in synth.items() if k not in ("pairs", "count", "sha256")}
 mix["name"] = "sh3d-and-grop-synth-train"
-mix["dataset"] = dict(synth["dataset"], root="..")
+mix["dataset"] = dict(synth["dataset"],
+                      root=os.path.relpath(root_dir, os.path.dirname(os.path.abspath(dest))))
 mix["protocol"] = dict(synth["protocol"],
                        objects=synth["protocol"]["objects"] + sh3d["protocol"]["objects"],
                        mixed_from=[{"list": path, "sha256": lst["sha256"]} for path, lst in

@@ -298,6 +298,18 @@ TEST(Report, AnOptionOlderResultsLackTakesTheMethodsDefault) {
   EXPECT_EQ(shown.runs[1].label, "m (h=4, s=true)");
   const Inputs unknown = LoadInputs({a, b}, {});
   EXPECT_EQ(unknown.runs[0].label, "m (h=2, s=(unset))");
+  // Through the program, the defaults come from the method registry: `random`'s delay_ms is 0.
+  const auto old = WriteRun(dir.path(), "old", list, lp, "random", Repeat({5}, 4), {{"seed", 0}});
+  const auto now = WriteRun(dir.path(), "now", list, lp, "random", Repeat({5}, 4),
+                            {{"seed", 1}, {"delay_ms", 0}});
+  const fs::path out = dir / "report";
+  const auto cli = RunGrop({"report", "--no-plots", "--bootstrap", "50", "--out", out.string(),
+                            "--results", old.string(), now.string()});
+  ASSERT_EQ(cli.exit_code, 0) << cli.err;
+  const std::string md = ReadFile(out / "leaderboard.md");
+  EXPECT_NE(md.find("random (seed=0)"), std::string::npos) << md;
+  EXPECT_NE(md.find("random (seed=1)"), std::string::npos) << md;
+  EXPECT_EQ(md.find("unset"), std::string::npos) << md;
 }
 
 TEST(Report, IdenticalResultsShowNoDifference) {
