@@ -44,7 +44,8 @@ target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
 # `grop train`.
 if(GROP_WITH_TORCH)
   grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
-    methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc)
+    methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc
+    grop/learn/modes_test.cc)
   target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
   grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
   target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines

@@ -7,6 +7,7 @@
 
 #include "baselines/learned/turn_back.h"
 #include "grop/error.h"
+#include "grop/learn/modes.h"
 #include "grop/learn/tensor.h"
 #include "grop/learn/weights_file.h"
 #include "grop/random.h"
@@ -113,18 +114,6 @@ torch::Tensor RelPoseLearned::Loss(const learn::Batch& batch) {
   return ours::InfoNce(scores, positive, 1.0, torch::ones({b}), true);
 }
 
-Mat3 ModeMean(const torch::Tensor& rots, const torch::Tensor& scores, int64_t best,
-              double mode_deg) {
-  const torch::Tensor r = rots.to(torch::kFloat64), s = scores.to(torch::kFloat64);
-  // trace(R_best^T R_i) = sum of the entries of R_best * R_i; within mode_deg when above
-  // 1 + 2 cos(mode_deg).
-  const torch::Tensor tr = (r * r[best].unsqueeze(0)).sum({1, 2});
-  const torch::Tensor in = tr >= 1.0 + 2.0 * std::cos(mode_deg * M_PI / 180.0) - 1e-12;
-  const torch::Tensor w = torch::softmax(s.index({in}), 0);
-  const torch::Tensor mean = (w.view({-1, 1, 1}) * r.index({in})).sum(0);
-  return NearestRotation(learn::TensorToRotation(mean));
-}
-
 std::vector<Mat3> RelPoseLearned::Predict(const learn::Batch& batch) {
   // The grid's embedding depends on the weights: recomputed for every validation batch.
   const torch::Tensor grid_e = net_->RotationEmbedding(val_grid_);
@@ -225,7 +214,7 @@ class RelPoseMethod : public Method {
     }
     const int64_t best = total.argmax().item<int64_t>();
     Prediction p;
-    const Mat3 g = mode_deg_ > 0 ? ModeMean(grid_, total, best, mode_deg_)
+    const Mat3 g = mode_deg_ > 0 ? learn::ModeMean(grid_, total, best, mode_deg_)
                                  : learn::TensorToRotation(grid_[best]);
     p.R = RotZ(phi) * g;
     p.score = total[best].item<double>();
@@ -247,7 +236,10 @@ class RelPoseMethod : public Method {
     Prediction p;
     p.R = learn::TensorToRotation(grid_[best]);
     p.score = scores[best].item<double>();
-    if (mode_deg_ > 0) p.R = ModeMean(grid_, scores, best, mode_deg_);
+    // The energy is a plateau over the training positives' ball and its argmax lands anywhere on
+    // it (median error 11.7 degrees on the held-out in-plane pairs; a uniform draw in a 15-degree
+    // ball: 11.9): the plateau's centre is the estimate (grop/learn/modes.h).
+    if (mode_deg_ > 0) p.R = learn::ModeMean(grid_, scores, best, mode_deg_);
     if (refine_ > 0) {
       // Local refinement: random rotations near the grid's best, rescored; keeps the best.
       Rng rng(seed_, "relpose/refine/" + pair_id);

@@ -34,17 +34,6 @@ torch::Tensor RotationPositionalEncoding(const torch::Tensor& rots, int freqs);
 // truth is entry 0 of every row).
 torch::Tensor RelPoseNll(const torch::Tensor& scores);
 
-// The posterior mean of the argmax's mode (option `mode_deg`): the rotations of `rots` [N, 3, 3]
-// within `mode_deg` degrees of rots[best], weighted by softmax(scores [N]) over them (the
-// model's own distribution: the energies are InfoNCE logits at temperature 1), averaged entry by
-// entry and projected onto SO(3) (the chordal L2 mean, NearestRotation). Why: trained with
-// positives drawn over a ball of positive_deg about the ground truth, each held above the
-// negatives, the energy is a plateau over that ball and its argmax lands anywhere on it (median
-// error 11.7 degrees on the held-out in-plane pairs, a uniform draw in a 15-degree ball: 11.9);
-// the plateau's centre is the estimate. Rotations beyond mode_deg (another mode) do not pull it.
-Mat3 ModeMean(const torch::Tensor& rots, const torch::Tensor& scores, int64_t best,
-              double mode_deg);
-
 struct RelPoseNetImpl : torch::nn::Module {
   explicit RelPoseNetImpl(const RelPoseConfig& c);
   torch::Tensor PairEmbedding(const torch::Tensor& ref, const torch::Tensor& qry);  // [B, E]

@@ -8,6 +8,7 @@
 
 #include "grop/error.h"
 #include "grop/files.h"
+#include "grop/learn/modes.h"
 #include "grop/learn/tensor.h"
 #include "grop/random.h"
 #include "grop/virtual_camera.h"
@@ -59,6 +60,8 @@ class OursMethod : public Method {
         search_(o.String("search")),
         max_deg_(o.Double("max_deg")),
         turn_sectors_(o.Bool("turn_sectors")),
+        mode_deg_(o.Double("mode_deg")),
+        mode_candidates_(o.Int("mode_candidates")),
         virtual_camera_(o.Bool("virtual_camera")),
         c2f_{static_cast<int>(o.Int("candidates")), static_cast<int>(o.Int("levels")),
              static_cast<int>(o.Int("refine_samples")), o.Double("refine_deg")} {
@@ -79,6 +82,20 @@ class OursMethod : public Method {
       config_ = OursConfig::FromJson(net);
     } catch (const std::exception& e) {
       throw FormatError(config, "model.net", e.what());
+    }
+    if (mode_deg_ > 0) {
+      // The scores are cosines trained as InfoNCE logits at objective.temperature: the densest
+      // mode weighs the hypotheses by softmax(score / temperature), the weights' own distribution.
+      try {
+        temperature_ =
+            OursTrainConfig::FromJson(w.model.value("objective", Json::object())).temperature;
+      } catch (const std::exception& e) {
+        throw FormatError(config, "model.objective", e.what());
+      }
+      if (search_ == "coarse-to-fine")
+        throw UsageError(
+            "ours: mode_deg needs search=random or fibonacci (a scored set to read "
+            "the mode from)");
     }
     // The ablation options name the variant the weights must be: a mismatch is an error, never a
     // silent run of another model.
@@ -112,6 +129,9 @@ class OursMethod : public Method {
     const int turns = turns_;
     auto [vr, vq] = net_->Volumes(ref.expand({turns, -1, -1, -1}), TurnQueries(qry, turns), false);
     Prediction best;
+    // With mode_deg: every turn's hypotheses in the query's own frame (the turn undone) and their
+    // logits, pooled for the densest mode after the loop.
+    std::vector<torch::Tensor> pooled_rots, pooled_logits;
     for (int t = 0; t < turns; ++t) {
       const torch::Tensor vqt = vq.slice(0, t, t + 1), vrt = vr.slice(0, t, t + 1);
       // The fast path (precomputed first aggregation layer) whenever the model has the module.
@@ -138,6 +158,11 @@ class OursMethod : public Method {
           rots = learn::RotationsToTensor(h);
         }
         const torch::Tensor s = score(rots);
+        if (mode_deg_ > 0) {
+          const torch::Tensor undo = learn::RotationsToTensor({TurnRotation(t, turns).transpose()});
+          pooled_rots.push_back(torch::matmul(undo, rots));
+          pooled_logits.push_back(s.to(torch::kFloat64) / temperature_);
+        }
         const int64_t b = s.argmax().item<int64_t>();
         p.R = learn::TensorToRotation(rots[b]);
         p.score = s[b].item<double>();
@@ -145,6 +170,15 @@ class OursMethod : public Method {
       // The turned query's rotation is RotZ(theta) R_query: undo the turn.
       p.R = TurnRotation(t, turns).transpose() * p.R;
       if (t == 0 || p.score > best.score) best = p;
+    }
+    if (mode_deg_ > 0) {
+      // The densest ball of mode_deg over all turns' hypotheses, and its softmax-weighted centre
+      // (grop/learn/modes.h): the region the verifier's scores favour as a whole, not the single
+      // hypothesis that scored highest.
+      const torch::Tensor rots = torch::cat(pooled_rots), logits = torch::cat(pooled_logits);
+      const int64_t m = learn::DensestMode(rots, logits, mode_deg_, mode_candidates_);
+      best.R = learn::ModeMean(rots, logits, m, mode_deg_);
+      best.score = logits[m].item<double>() * temperature_;
     }
     if (virtual_camera_) best.R = CameraFromCrops(best.R, pair);
     return best;
@@ -158,7 +192,10 @@ class OursMethod : public Method {
   std::string search_;
   double max_deg_;     // hypotheses within this angle of the identity, degrees (180: all of SO(3))
   bool turn_sectors_;  // each turn scores its own sector of in-plane angles (FoldIntoTurnSector)
-  bool virtual_camera_;  // grop/virtual_camera.h
+  double mode_deg_;    // > 0: the densest mode's centre instead of the argmax, degrees
+  int64_t mode_candidates_;
+  double temperature_ = 0.1;  // the weights' objective.temperature (with mode_deg)
+  bool virtual_camera_;       // grop/virtual_camera.h
   CoarseToFine c2f_;
   OursConfig config_;
   OursNet net_{nullptr};
@@ -247,6 +284,14 @@ MethodInfo OursMethodInfo() {
                       "test-time in-plane turns of the query, 360 / turns degrees apart, best "
                       "score kept (0: the weights' own setting, config.json net.turns)",
                       0, 36),
+      OptionSpec::Double("mode_deg", 0.0,
+                         "answer the centre of the ball of this radius that holds the most of "
+                         "the verifier's softmax mass over all hypotheses (every turn's pooled), "
+                         "degrees; 0: the argmax, as the paper (grop/learn/modes.h)",
+                         0, 180),
+      OptionSpec::Int("mode_candidates", 256,
+                      "with mode_deg: the highest-scoring hypotheses whose balls are weighed", 1,
+                      10000000),
       OptionSpec::Bool("turn_sectors", false,
                        "with turns > 1, each turned query scores only the hypotheses whose "
                        "in-plane angle (in its own frame) is within 180 / turns degrees of zero, "

@@ -497,32 +497,6 @@ TEST(TurnBack, RelposeAndRegressDeclareTheSameOptionsAndReadThem) {
   }
 }
 
-// A plateau of equal scores from -7 to 13 degrees about z, whose argmax is its first entry: the
-// mode mean is its centre, 3 degrees; a higher-scoring rotation beyond mode_deg (another mode)
-// does not pull it, and a mode of one rotation is that rotation.
-TEST(RelPoseModeMean, IsTheCentreOfTheArgmaxsPlateau) {
-  std::vector<Mat3> rots;
-  std::vector<float> scores;
-  for (int d = -7; d <= 13; ++d) {
-    rots.push_back(RotZ(RadFromDeg(d)));
-    scores.push_back(1.0f);
-  }
-  for (int d = 20; d <= 60; d += 10) {
-    rots.push_back(RotZ(RadFromDeg(d)));
-    scores.push_back(-30.0f);  // in the window for mode_deg 90, but with weight e^-31
-  }
-  rots.push_back(RotX(RadFromDeg(120)));
-  scores.push_back(1.0f);
-  const torch::Tensor r = learn::RotationsToTensor(rots), s = torch::tensor(scores);
-  const Mat3 m = ModeMean(r, s, 0, 30.0);
-  EXPECT_LT(GeodesicAngleDeg(m, RotZ(RadFromDeg(3))), 1e-4);
-  EXPECT_TRUE(IsRotation(m, 1e-9));
-  EXPECT_LT(GeodesicAngleDeg(ModeMean(r, s, 0, 90.0), RotZ(RadFromDeg(3))), 1e-3);
-  EXPECT_LT(GeodesicAngleDeg(ModeMean(r, s, static_cast<int64_t>(rots.size()) - 1, 30.0),
-                             RotX(RadFromDeg(120))),
-            1e-4);
-}
-
 TEST(LearnedBaselines, SameSeedSameWeights) {
   testing::TempDir tmp;
   const learn::Batch b = TinyBatch(tmp.path(), {0, 3, 5, 8}, true);
