@@ -8,9 +8,12 @@
 namespace grop::learn {
 namespace {
 
-// cos of the geodesic angle's bound through the trace: angle(A, B) <= d exactly when
-// trace(A^T B) >= 1 + 2 cos(d). The small slack keeps a rotation on the boundary (and every
-// rotation at mode_deg 180) inside despite rounding.
+// The geodesic angle's bound through the trace: angle(A, B) <= d exactly when
+// trace(A^T B) >= 1 + 2 cos(d), with a slack of 1e-12 for rounding. Every ball also holds its own
+// centre explicitly: the hypotheses are float tensors, whose rows are unit to about 1e-7, so
+// trace(R^T R) is 3 only to about 3e-7, and a ball of less than about 0.05 degrees (a bound
+// within that of 3) could otherwise miss its centre. From a tenth of a degree up the bound is far
+// below every self-trace and the explicit centre changes nothing (RelPose's mode_deg 15).
 double MinTrace(double mode_deg) {
   return 1.0 + 2.0 * std::cos(mode_deg * M_PI / 180.0) - 1e-12;
 }
@@ -22,7 +25,8 @@ Mat3 ModeMean(const torch::Tensor& rots, const torch::Tensor& logits, int64_t be
   const torch::Tensor r = rots.to(torch::kFloat64), s = logits.to(torch::kFloat64);
   // trace(R_best^T R_i) = sum of the entries of R_best * R_i.
   const torch::Tensor tr = (r * r[best].unsqueeze(0)).sum({1, 2});
-  const torch::Tensor in = tr >= MinTrace(mode_deg);
+  torch::Tensor in = tr >= MinTrace(mode_deg);
+  in[best] = true;  // its own centre, explicitly (MinTrace)
   const torch::Tensor w = torch::softmax(s.index({in}), 0);
   const torch::Tensor mean = (w.view({-1, 1, 1}) * r.index({in})).sum(0);
   return NearestRotation(TensorToRotation(mean));
@@ -45,8 +49,11 @@ int64_t DensestMode(const torch::Tensor& rots, const torch::Tensor& logits, doub
   const double min_tr = MinTrace(mode_deg);
   std::vector<torch::Tensor> masses;
   for (int64_t i = 0; i < k; i += 32) {
-    const torch::Tensor tr = r.index_select(0, cand.slice(0, i, i + 32)).matmul(r.t());
-    masses.push_back((tr >= min_tr).to(torch::kFloat64).matmul(w));
+    const torch::Tensor block = cand.slice(0, i, i + 32);
+    const torch::Tensor tr = r.index_select(0, block).matmul(r.t());
+    // Each candidate's own column set explicitly (MinTrace).
+    const torch::Tensor in = (tr >= min_tr).scatter_(1, block.unsqueeze(1), true);
+    masses.push_back(in.to(torch::kFloat64).matmul(w));
   }
   const torch::Tensor mass = torch::cat(masses);
   // argmax returns the first maximum.

@@ -79,5 +79,33 @@ TEST(OursShippedWeights, TheVirtualCameraTurnsTheAnswerIntoTheCamerasRotation) {
   EXPECT_GT(GeodesicAngleDeg(vc, plain), 10.0);
 }
 
+// mode_deg reads the answer off every turn's pooled hypotheses: with a ball too small to hold two
+// of them each ball's mass is its own weight, so the densest mode is the argmax over all turns
+// and the answer is the default's (to float rounding: the mode's mean is projected onto SO(3),
+// the argmax is the float hypothesis as drawn); a wide ball moves it, to a rotation near a high score (the
+// densest region of 2,000 hypotheses holds the argmax's neighbourhood on this easy pair); and the
+// coarse-to-fine search, which keeps no scored set, refuses it.
+TEST(OursShippedWeights, ModeDegReadsTheAnswerOffThePooledTurns) {
+  const testing::RenderedObject obj(1, /*fine_detail=*/false);
+  const testing::RenderedScene s = testing::MakeRenderedScene(
+      obj, "mode-deg", 0.0, Vec3(0.3, 1.0, 0.2), 100.0, testing::CropK(380, 127.5, 127.5));
+  Options opts("ours", OursMethodInfo().options);
+  opts.Set("hypotheses", 2000);
+  const Prediction argmax = CreateOursMethod(opts)->Predict(s.pair);
+  opts.Set("mode_deg", 1e-4);
+  const Prediction tiny = CreateOursMethod(opts)->Predict(s.pair);
+  EXPECT_LT(GeodesicAngleDeg(tiny.R, argmax.R), 0.05);
+  EXPECT_NEAR(tiny.score, argmax.score, 1e-5);
+  opts.Set("mode_deg", 30.0);
+  const Prediction wide = CreateOursMethod(opts)->Predict(s.pair);
+  EXPECT_TRUE(IsRotation(wide.R, 1e-9));
+  EXPECT_GT(GeodesicAngleDeg(wide.R, argmax.R), 1e-3);
+  EXPECT_LT(GeodesicAngleDeg(wide.R, s.R_gt), 30.0);
+  Options c2f("ours", OursMethodInfo().options);
+  c2f.Set("search", "coarse-to-fine");
+  c2f.Set("mode_deg", 15.0);
+  EXPECT_THROW(CreateOursMethod(c2f), UsageError);
+}
+
 }  // namespace
 }  // namespace grop::ours

@@ -42,7 +42,7 @@ TEST(ModeMean, IsTheCentreOfTheArgmaxsPlateau) {
 // about z within 10 degrees of 40, each at logit 2): the argmax is the spike, but the broad mode
 // holds 11 e^2 = 81 against e^3 = 20 of the mass within 15 degrees, so it is the densest; with
 // one candidate the answer is the argmax, and with a ball too small to hold two of the broad
-// mode's rotations (0.5 degrees) the spike's higher weight wins.
+// mode's rotations (0.5 degrees and less) the spike's higher weight wins.
 TEST(DensestMode, PrefersTheHeaviestBallToAnIsolatedSpike) {
   std::vector<Mat3> rots = {RotX(RadFromDeg(100))};
   std::vector<float> logits = {3.0f};
@@ -60,6 +60,10 @@ TEST(DensestMode, PrefersTheHeaviestBallToAnIsolatedSpike) {
   EXPECT_LT(GeodesicAngleDeg(ModeMean(r, s, m, 15.0), RotZ(RadFromDeg(40))), 1e-4);
   EXPECT_EQ(DensestMode(r, s, 15.0, 1), 0);
   EXPECT_EQ(DensestMode(r, s, 0.5, 64), 0);
+  // A ball of a ten-thousandth of a degree still holds its own float centre, and the mean of a
+  // one-rotation mode is that rotation.
+  EXPECT_EQ(DensestMode(r, s, 1e-4, 64), 0);
+  EXPECT_LT(GeodesicAngleDeg(ModeMean(r, s, 5, 1e-4), TensorToRotation(r[5])), 1e-3);
 }
 
 // Equal masses: the first candidate in descending logit, then the lower index, wins, so that the
