@@ -134,7 +134,7 @@ std::string IndexHtml(const Report& r, const std::vector<Figure>& figs,
     o << "<table class=\"leaderboard\" id=\"leaderboard-" << H(slug)
       << "\">\n<tr><th class=\"name\">Method</th><th>n</th><th>Failures</th><th>Fallbacks</th>";
     for (const Column& c : cols) o << "<th>" << H(c.md) << "</th>";
-    o << "<th>Median time (s/pair)</th><th>Acc@30 vs best</th></tr>\n";
+    o << "<th>Median time (s/pair)</th><th>Threads</th><th>Acc@30 vs best</th></tr>\n";
     const auto best = BestMask(s.rows, cols);
     for (size_t i = 0; i < s.rows.size(); ++i) {
       const LeaderboardRow& row = s.rows[i];
@@ -148,7 +148,8 @@ std::string IndexHtml(const Report& r, const std::vector<Figure>& figs,
         o << Cell(t, false, best[i][c]);
       }
       const std::string mt = Sig3(row.median_time_s);
-      o << Cell(mt.empty() ? "-" : mt) << Cell(H(row.acc30_vs_best)) << "</tr>\n";
+      o << Cell(mt.empty() ? "-" : mt) << Cell(H(OrDash(row.threads))) << Cell(H(row.acc30_vs_best))
+        << "</tr>\n";
     }
     o << "</table>\n";
     if (!s.comparisons.empty()) {

@@ -124,6 +124,30 @@ double JitterLevel(const PairList& list) {
   return 0;
 }
 
+std::string ThreadsText(const std::optional<Json>& provenance) {
+  if (!provenance || !provenance->is_object()) return "";
+  std::map<int64_t, int64_t> rows;  // threads -> rows written
+  if (auto it = provenance->find("sessions"); it != provenance->end() && it->is_array())
+    for (const Json& s : *it) {
+      if (!s.is_object()) continue;
+      auto t = s.find("threads"), w = s.find("rows_written");
+      if (t == s.end() || w == s.end() || !t->is_number_integer() || !w->is_number_integer())
+        continue;
+      if (w->get<int64_t>() > 0) rows[t->get<int64_t>()] += w->get<int64_t>();
+    }
+  if (rows.empty()) {
+    auto t = provenance->find("threads");
+    return t != provenance->end() && t->is_number_integer() ? std::to_string(t->get<int64_t>())
+                                                            : "";
+  }
+  std::vector<std::pair<int64_t, int64_t>> order(rows.begin(), rows.end());
+  std::stable_sort(order.begin(), order.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::string o;
+  for (const auto& [t, n] : order) o += (o.empty() ? "" : "+") + std::to_string(t);
+  return o;
+}
+
 Report BuildReport(Inputs inputs, const ReportOptions& options) {
   options.Check();
   Report r;
@@ -165,6 +189,7 @@ Report BuildReport(Inputs inputs, const ReportOptions& options) {
       row.acc30_pct = {m.acc30_pct, CiOf(boots[i], &Figures::acc30_pct)};
       row.mean_time_s = m.mean_time_s;
       row.median_time_s = MedianOf(times);
+      row.threads = ThreadsText(run.provenance);
       sec.rows.push_back(row);
     }
     std::sort(sec.rows.begin(), sec.rows.end(),

@@ -40,6 +40,9 @@ struct LeaderboardRow {
   int n = 0, failures = 0, fallbacks = 0;
   Estimate mean_err_deg, median_err_deg, acc15_pct, acc30_pct;
   double mean_time_s = 0, median_time_s = 0;  // per pair; NaN when the results give no times
+  // The runner's worker threads behind those times (ThreadsText): "2", or "1+2" when the rows
+  // were written by sessions with different counts; "" without provenance.
+  std::string threads;
   // Acc@30 compared with the list's best method: "best", or the McNemar p-value of the gap
   // ("p=0.003"), marked "n.s." when it is not significant at alpha.
   std::string acc30_vs_best;
@@ -61,6 +64,12 @@ struct CurveBin {
   int count = 0;                  // pairs of the list in the bin (same for every method)
   std::vector<double> acc30_pct;  // per row of the section; NaN for an empty bin
 };
+
+// The worker threads of the sessions that wrote a results file's rows (its provenance's
+// `sessions[].threads`, weighted by `rows_written`): the distinct counts, the most rows first
+// (ties: fewer threads first), joined by "+"; the top-level `threads` when no session wrote a
+// row; "" without provenance or threads. Times per pair are comparable only between equal counts.
+std::string ThreadsText(const std::optional<Json>& provenance);
 
 struct ListSection {
   int list = -1;                        // index into Inputs::lists

@@ -118,7 +118,7 @@ std::string LeaderboardCsv(const Report& r) {
   o << "list,list_sha256,averaging,method,options,n,failures,fallbacks,"
        "mean_err_deg,mean_err_lo,mean_err_hi,median_err_deg,median_err_lo,median_err_hi,"
        "acc15_pct,acc15_lo,acc15_hi,acc30_pct,acc30_lo,acc30_hi,mean_time_s,median_time_s,"
-       "acc30_vs_best,results\n";
+       "threads,acc30_vs_best,results\n";
   auto est = [](const Estimate& e) {
     return Fixed(e.value, 4) + "," + Fixed(e.ci.lo, 4) + "," + Fixed(e.ci.hi, 4);
   };
@@ -131,7 +131,8 @@ std::string LeaderboardCsv(const Report& r) {
         << row.failures << "," << row.fallbacks << "," << est(row.mean_err_deg) << ","
         << est(row.median_err_deg) << "," << est(row.acc15_pct) << "," << est(row.acc30_pct) << ","
         << Fixed(row.mean_time_s, 6) << "," << Fixed(row.median_time_s, 6) << ","
-        << CsvField(row.acc30_vs_best) << "," << CsvField(run.results_path.string()) << "\n";
+        << CsvField(row.threads) << "," << CsvField(row.acc30_vs_best) << ","
+        << CsvField(run.results_path.string()) << "\n";
     }
   }
   return o.str();
@@ -194,16 +195,19 @@ std::string LeaderboardMarkdown(const Report& r) {
     << "; pairs resampled, within objects for per-object lists). Best value per column in bold. "
        "*vs best*: exact McNemar test of the Acc@30 gap to the first row (n.s.: not significant "
        "at "
-    << r.options.alpha << ", uncorrected for multiple comparisons).\n";
+    << r.options.alpha
+    << ", uncorrected for multiple comparisons). *Threads*: the runner's worker threads behind "
+       "the times (several, joined by +: the rows were written by sessions with different counts, "
+       "the most rows first); times per pair compare only at equal counts.\n";
   for (const ListSection& s : r.sections) {
     if (s.rows.empty()) continue;
     const PairList& l = r.inputs.lists[s.list];
     o << "\n## " << MarkdownCell(l.name) << "\n\n" << ListHeadline(r, s) << "\n\n";
     o << "| Method | n | Failures | Fallbacks |";
     for (const Column& c : cols) o << " " << c.md << " |";
-    o << " Median time (s/pair) | Acc@30 vs best |\n|:--|--:|--:|--:|";
+    o << " Median time (s/pair) | Threads | Acc@30 vs best |\n|:--|--:|--:|--:|";
     for (size_t i = 0; i < cols.size(); ++i) o << "--:|";
-    o << "--:|:--|\n";
+    o << "--:|--:|:--|\n";
     const auto best = BestMask(s.rows, cols);
     for (size_t i = 0; i < s.rows.size(); ++i) {
       const LeaderboardRow& row = s.rows[i];
@@ -217,7 +221,8 @@ std::string LeaderboardMarkdown(const Report& r) {
         o << " " << t << " |";
       }
       const std::string mt = Sig3(row.median_time_s);
-      o << " " << (mt.empty() ? "-" : mt) << " | " << row.acc30_vs_best << " |\n";
+      o << " " << (mt.empty() ? "-" : mt) << " | " << OrDash(row.threads) << " | "
+        << row.acc30_vs_best << " |\n";
     }
     if (!s.comparisons.empty()) {
       o << "\n### Paired tests (" << MarkdownCell(l.name) << ")\n\n"

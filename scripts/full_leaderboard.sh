@@ -39,7 +39,14 @@ read -r -a methods <<<"${METHODS:-${all[*]}}"
 jobs=${JOBS:-1}
 threads=${THREADS:-$(( $(nproc) / jobs > 0 ? $(nproc) / jobs : 1 ))}
 mkdir -p "$out" "$logs"
+complete() { [[ -f $out/$1.json ]] && grep -q '"status": *"complete"' "$out/$1.json"; }
 run_one() {
+  # A complete file is left as it is: resuming it would add an empty session to its published
+  # provenance and record the options of today's build (new options' defaults, the threads).
+  if complete "$1"; then
+    echo "== $1: complete"
+    return
+  fi
   echo "== $1 ($(date -u +%H:%M))"
   "$grop" run --method "$1" --pairs "$list" --out "$out/$1.csv" --threads "$threads" --resume
 }
@@ -59,7 +66,7 @@ else
 fi
 results=()
 for m in "${all[@]}"; do
-  if [[ ! -f $out/$m.json ]] || ! grep -q '"status": *"complete"' "$out/$m.json"; then
+  if ! complete "$m"; then
     echo "full_leaderboard: $out/$m.csv is not complete yet; no report (run this again)" >&2
     exit 0
   fi

@@ -256,6 +256,41 @@ TEST(Report, HandCheckedLeaderboardEqualsGropEval) {
   }
 }
 
+// The times per pair are only comparable at equal thread counts, so the leaderboard says which
+// counts wrote each file's rows: one count, or several joined by "+" with the most rows first;
+// sessions that wrote nothing do not count, and without them the top-level count is used.
+TEST(Report, ThreadsNameTheSessionsThatWroteTheRows) {
+  auto prov = [](const std::vector<std::pair<int, int>>& sessions) {
+    Json s = Json::array();
+    for (const auto& [threads, rows] : sessions)
+      s.push_back({{"threads", threads}, {"rows_written", rows}});
+    return std::optional<Json>(Json{{"threads", 8}, {"sessions", s}});
+  };
+  EXPECT_EQ(ThreadsText(prov({{2, 100}})), "2");
+  EXPECT_EQ(ThreadsText(prov({{1, 1570}, {1, 82}, {2, 6466}})), "2+1");
+  EXPECT_EQ(ThreadsText(prov({{2, 10}, {1, 10}})), "1+2");  // a tie: fewer threads first
+  EXPECT_EQ(ThreadsText(prov({{4, 0}, {1, 5}})), "1");      // a session that wrote no row
+  EXPECT_EQ(ThreadsText(prov({})), "8");
+  EXPECT_EQ(ThreadsText(std::nullopt), "");
+  EXPECT_EQ(ThreadsText(Json{{"sessions", "not a list"}}), "");
+
+  // In the tables: the CSV's threads column and the Markdown's Threads column.
+  TempDir dir;
+  const PairList list = Named(MakeSyntheticPairList(4, {"a"}, 41), "threads");
+  const fs::path lp = WriteList(dir.path(), list);
+  const auto a = WriteRun(dir.path(), "a", list, lp, "m", Repeat({5}, 4));
+  Json p = Json::parse(ReadFile(ProvenancePath(a)));
+  p["sessions"] =
+      Json::array({{{"threads", 1}, {"rows_written", 3}}, {{"threads", 2}, {"rows_written", 1}}});
+  WriteFileAtomic(ProvenancePath(a), p.dump());
+  const Report r = BuildReport(LoadInputs({a}, {}), Fast());
+  const auto csv = CsvRows(LeaderboardCsv(r));
+  ASSERT_EQ(csv.size(), 1u);
+  EXPECT_EQ(csv[0].at("threads"), "1+2");
+  EXPECT_NE(LeaderboardMarkdown(r).find("| Threads |"), std::string::npos);
+  EXPECT_NE(LeaderboardMarkdown(r).find("| 1+2 |"), std::string::npos);
+}
+
 TEST(Report, LabelsNameTheOptionsThatTellRunsApart) {
   TempDir dir;
   const PairList list = Named(MakeSyntheticPairList(4, {"a"}, 40), "labels");
