@@ -1,6 +1,7 @@
 #include "renderers/mesh_io.h"
 
 #include <assimp/GltfMaterial.h>
+#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -214,10 +215,31 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
                          aiProcess_GenSmoothNormals | aiProcess_PreTransformVertices |
                          aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(file, flags);
+  if (!scene && std::string(importer.GetErrorString()).find("does not report the LINE flag") !=
+                    std::string::npos) {
+    // Assimp's OBJ importer puts a two-index face ("f a b", a line without area) into a polygon
+    // mesh without flagging it (22 of Debian's 820 sweethome3d-furniture models), which its
+    // validation refuses before any cleanup runs. Read such a file again with the cleanup first:
+    // FindDegenerates drops the faces whose indices are fewer than three or repeat (not its
+    // small-area test, which would drop real triangles of small meshes) and recomputes the
+    // primitive types, SortByPType removes point and line meshes, and validation runs after them.
+    // Only this case: every file that loaded before loads exactly as before.
+    importer.SetPropertyBool(AI_CONFIG_PP_FD_REMOVE, true);
+    importer.SetPropertyBool(AI_CONFIG_PP_FD_CHECKAREA, false);
+    importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                                aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+    scene = importer.ReadFile(
+        file, (flags & ~aiProcess_ValidateDataStructure) | aiProcess_FindDegenerates);
+    if (scene) scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
+  }
   if (!scene) {
     std::string why = importer.GetErrorString();
     std::replace(why.begin(), why.end(), '\n', ' ');
-    if (why.find("contains no faces") != std::string::npos)
+    // ("No meshes remaining", "orphaned": the cleanup above removed every face of a file of
+    // points or lines only.)
+    if (why.find("contains no faces") != std::string::npos ||
+        why.find("No meshes remaining") != std::string::npos ||
+        why.find("all meshes are orphaned") != std::string::npos)
       throw FormatError(file, "", "no triangles (only points or lines, or empty)");
     throw FormatError(file, "", "cannot read mesh: " + (why.empty() ? "unknown error" : why));
   }

@@ -51,8 +51,10 @@ EOF
   mv "$out/meshes.partial" "$out/meshes"
 fi
 if [[ ! -f $out/views.done ]]; then
-  # --keep-going: a model Assimp cannot read (a few of these OBJ files have two-vertex faces that
-  # its validation refuses) is named in render-failures.txt, not a reason to lose the others.
+  # --keep-going: a model Assimp cannot read is named in render-failures.txt, not a reason to lose
+  # the others (22 of these OBJ files have two-index faces, which the renderer reads since
+  # December 23: renderers/mesh_io.cc; before, they were the 22 failures and the lists held 798
+  # objects).
   "$grop" render --meshes "$out/meshes" --out "$out/views" --views 12 --size 256 \
     --threads "${THREADS:-$(nproc)}" --keep-going --quiet 2> "$out/render.log" || true
   grep "^grop: error: " "$out/render.log" > "$out/render-failures.txt" || true

@@ -185,6 +185,27 @@ TEST(MeshIo, BadInputs) {
   ExpectError(tmp / "ktx2.gltf", "KTX2");
 }
 
+// An OBJ whose face list mixes a two-index face ("f 1 2", a line) and a face with a repeated
+// index among its triangles, as 22 of Debian's sweethome3d-furniture models do: Assimp's OBJ
+// importer leaves the line in the polygon mesh unflagged, which its validation refused ("is a
+// LINE but aiMesh::mPrimitiveTypes does not report the LINE flag"). The loader drops the
+// faces without area and keeps every triangle, including one far smaller than 1e-6 square units
+// (the degenerate-face step's area test is off), and the quad still renders in full.
+TEST(MeshIo, ObjLineAndRepeatedIndexFacesAreDroppedAndTrianglesKept) {
+  TempDir tmp;
+  WriteText(tmp / "mixed.obj",
+            "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+            "v 5 5 0\nv 5.0001 5 0\nv 5 5.0001 0\n"
+            "f 1 2 3\nf 1 2\nf 1 3 4\nf 2 2 3\nf 5 6 7\n");
+  const LoadedMesh m = LoadMesh(tmp / "mixed.obj");
+  size_t triangles = 0;
+  for (const Primitive& p : m.mesh.primitives) triangles += p.TriangleCount();
+  EXPECT_EQ(triangles, 3u);  // the quad's two and the tiny one (area 5e-9)
+  // A file of such lines alone has no triangles left: the usual error.
+  WriteText(tmp / "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 2 3\n");
+  ExpectError(tmp / "lines.obj", "no triangles");
+}
+
 TEST(MeshIo, MissingTextureWarnsAndUsesMaterialColour) {
   TempDir tmp;
   WriteQuadObj(tmp, "map_Kd missing.png\n", false);
