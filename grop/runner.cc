@@ -115,6 +115,9 @@ Json SessionJson(const RunOptions& o, int threads, const std::string& start) {
           {"end_time", nullptr},
           {"status", "running"},
           {"threads", threads},
+          // The run's thread budget (--threads, or every core): what an internally parallel
+          // method (one worker above) spends with its `threads` option at 0 or at that budget.
+          {"thread_budget", o.threads},
           {"limit", o.limit},
           {"time_limit_s", o.time_limit_s},
           {"resumed", false},

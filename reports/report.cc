@@ -126,19 +126,33 @@ double JitterLevel(const PairList& list) {
 
 std::string ThreadsText(const std::optional<Json>& provenance) {
   if (!provenance || !provenance->is_object()) return "";
+  const Json& prov = *provenance;
+  auto integer = [](const Json& j, const char* key) -> int64_t {
+    auto it = j.find(key);
+    return it != j.end() && it->is_number_integer() ? it->get<int64_t>() : 0;
+  };
+  // The method's own `threads` option, when it has one and sets it (> 0).
+  int64_t per_worker = 0;
+  if (auto m = prov.find("method"); m != prov.end() && m->is_object())
+    if (auto o = m->find("options"); o != m->end() && o->is_object())
+      per_worker = integer(*o, "threads");
+  auto threads_of = [&](const Json& session) -> int64_t {
+    const int64_t workers = integer(session, "threads");
+    if (workers <= 0) return 0;
+    if (per_worker > 0) return workers * per_worker;
+    const int64_t budget = integer(session, "thread_budget");  // absent before December 23
+    return budget > 0 ? budget : workers;
+  };
   std::map<int64_t, int64_t> rows;  // threads -> rows written
-  if (auto it = provenance->find("sessions"); it != provenance->end() && it->is_array())
+  if (auto it = prov.find("sessions"); it != prov.end() && it->is_array())
     for (const Json& s : *it) {
       if (!s.is_object()) continue;
-      auto t = s.find("threads"), w = s.find("rows_written");
-      if (t == s.end() || w == s.end() || !t->is_number_integer() || !w->is_number_integer())
-        continue;
-      if (w->get<int64_t>() > 0) rows[t->get<int64_t>()] += w->get<int64_t>();
+      const int64_t t = threads_of(s), w = integer(s, "rows_written");
+      if (t > 0 && w > 0) rows[t] += w;
     }
   if (rows.empty()) {
-    auto t = provenance->find("threads");
-    return t != provenance->end() && t->is_number_integer() ? std::to_string(t->get<int64_t>())
-                                                            : "";
+    const int64_t t = threads_of(prov);
+    return t > 0 ? std::to_string(t) : "";
   }
   std::vector<std::pair<int64_t, int64_t>> order(rows.begin(), rows.end());
   std::stable_sort(order.begin(), order.end(),

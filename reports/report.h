@@ -65,10 +65,13 @@ struct CurveBin {
   std::vector<double> acc30_pct;  // per row of the section; NaN for an empty bin
 };
 
-// The worker threads of the sessions that wrote a results file's rows (its provenance's
-// `sessions[].threads`, weighted by `rows_written`): the distinct counts, the most rows first
-// (ties: fewer threads first), joined by "+"; the top-level `threads` when no session wrote a
-// row; "" without provenance or threads. Times per pair are comparable only between equal counts.
+// The threads behind a results file's times, from its provenance: per session that wrote rows
+// (`sessions[]`, weighted by `rows_written`), its workers (`threads`) times the method's own
+// `threads` option when that is set (> 0), else the run's `thread_budget` (an internally parallel
+// method runs one worker on the whole budget; sessions before December 23 lack it: their workers
+// then); the distinct counts, the most rows first (ties: fewer first), joined by "+"; the
+// top-level figures when no session wrote a row; "" without provenance. Times per pair are
+// comparable only between equal counts.
 std::string ThreadsText(const std::optional<Json>& provenance);
 
 struct ListSection {

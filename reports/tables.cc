@@ -196,9 +196,11 @@ std::string LeaderboardMarkdown(const Report& r) {
        "*vs best*: exact McNemar test of the Acc@30 gap to the first row (n.s.: not significant "
        "at "
     << r.options.alpha
-    << ", uncorrected for multiple comparisons). *Threads*: the runner's worker threads behind "
-       "the times (several, joined by +: the rows were written by sessions with different counts, "
-       "the most rows first); times per pair compare only at equal counts.\n";
+    << ", uncorrected for multiple comparisons). *Threads*: the threads behind the times (the "
+       "runner's workers times the method's own threads, or the run's thread budget for a method "
+       "that runs as one parallel worker; several, joined by +: the rows were written by sessions "
+       "with different counts, the most rows first); times per pair compare only at equal "
+       "counts.\n";
   for (const ListSection& s : r.sections) {
     if (s.rows.empty()) continue;
     const PairList& l = r.inputs.lists[s.list];

@@ -258,7 +258,8 @@ TEST(Report, HandCheckedLeaderboardEqualsGropEval) {
 
 // The times per pair are only comparable at equal thread counts, so the leaderboard says which
 // counts wrote each file's rows: one count, or several joined by "+" with the most rows first;
-// sessions that wrote nothing do not count, and without them the top-level count is used.
+// sessions that wrote nothing do not count, and without them the top-level count is used; a
+// method that runs as one parallel worker counts the run's budget or its own threads option.
 TEST(Report, ThreadsNameTheSessionsThatWroteTheRows) {
   auto prov = [](const std::vector<std::pair<int, int>>& sessions) {
     Json s = Json::array();
@@ -271,6 +272,18 @@ TEST(Report, ThreadsNameTheSessionsThatWroteTheRows) {
   EXPECT_EQ(ThreadsText(prov({{2, 10}, {1, 10}})), "1+2");  // a tie: fewer threads first
   EXPECT_EQ(ThreadsText(prov({{4, 0}, {1, 5}})), "1");      // a session that wrote no row
   EXPECT_EQ(ThreadsText(prov({})), "8");
+  // One parallel worker spends the run's budget, or its own threads option when that is set; a
+  // method of several workers with one thread each has as many threads as workers.
+  Json parallel = {
+      {"threads", 1},
+      {"sessions", Json::array({{{"threads", 1}, {"thread_budget", 2}, {"rows_written", 5}}})},
+      {"method", {{"options", {{"threads", 0}}}}}};
+  EXPECT_EQ(ThreadsText(parallel), "2");
+  parallel["method"]["options"]["threads"] = 3;
+  EXPECT_EQ(ThreadsText(parallel), "3");
+  parallel["sessions"][0]["threads"] = 2;
+  parallel["method"]["options"]["threads"] = 1;
+  EXPECT_EQ(ThreadsText(parallel), "2");
   EXPECT_EQ(ThreadsText(std::nullopt), "");
   EXPECT_EQ(ThreadsText(Json{{"sessions", "not a list"}}), "");
 
