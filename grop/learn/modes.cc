@@ -1,5 +1,6 @@
 #include "grop/learn/modes.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
