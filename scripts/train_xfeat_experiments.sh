@@ -49,6 +49,13 @@ common=(--epochs 8 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --i
 xfeat=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64)
 ours=(--set blocks=2 --set train_hypotheses=256 --set val_hypotheses=4096 --set turns=4
       --set max_gt_deg=180 --inplane-max-deg 45)
+# Stage 2 of the shipped weights (ours-xfeat-each-curriculum): its schedule, the model and its
+# objective; the runs that repeat the stage with one change (ours-occlude-stage2, ours-vc-stage2,
+# ours-mix-stage2) add only that change and their --init.
+stage2=(--epochs 12 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1
+        "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25
+        --set near_deg=30 --set positive_samples=8 --set positive_loss=each
+        --set val_hypotheses=50000)
 # The occluder fine-tunes (ours-occlude-finetune, ours-occlude, ours-occlude25): stage 2's options
 # from the shipped weights at lr 1e-4 (--epochs and --occlude-prob are the runs' own).
 occlude=(--steps-per-epoch 250 --batch 8 --lr 1e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}"
@@ -156,10 +163,7 @@ case "$run" in
   ours-xfeat-each-curriculum)
     # ours-xfeat-each started from the smallest case's weights (ours-xfeat-selfpairs-each: in-plane
     # turns of self pairs, 200 steps), a curriculum from in-plane to out-of-plane rotations.
-    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
-      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" "${stage2[@]}" \
       --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-occlude-stage2)
     # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1 weights)
@@ -167,10 +171,7 @@ case "$run" in
     # weights trained without them (ours-occlude*, which traded synthetic for real accuracy;
     # docs/experiments.md, end of "Real LM-O"). Every epoch's weights are kept (--keep-epochs),
     # to be chosen on both held-out lists.
-    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
-      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" "${stage2[@]}" \
       --occlude-prob 0.25 --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-occlude-finetune)
     # The shipped weights' stage 2 recipe continued on the same GROP-Synth training family with
@@ -246,10 +247,7 @@ case "$run" in
     [[ -f out/train/ours-xfeat-selfpairs-each/weights.pt ]] ||
       bash "$0" ours-xfeat-selfpairs-each "$@"
     "$grop" train --method ours --pairs data/sh3d/mix-train.json --out "out/train/$run" \
-      --epochs 12 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 \
-      "${xfeat[@]}" "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 \
-      --set near_deg=30 --set positive_samples=8 --set positive_loss=each \
-      --set val_hypotheses=50000 --backgrounds data/backgrounds --photometric-prob 0.5 \
+      "${stage2[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 \
       --val-objects 51 --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-appearance-occlude-finetune)
     # ours-appearance-finetune with occluders on half the views as well (--occlude-prob 0.5, as
@@ -288,10 +286,7 @@ case "$run" in
     # 3 points on held-out synthetic pairs (docs/experiments.md, "Real LM-O: resolution and
     # off-centre crops"); this measures the frame without the fine-tune. Run the weights with
     # --set virtual_camera=true.
-    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 12 \
-      --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1 "${xfeat[@]}" \
-      "${ours[@]}" --set peer_fraction=0.25 --set near_fraction=0.25 --set near_deg=30 \
-      --set positive_samples=8 --set positive_loss=each --set val_hypotheses=50000 \
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" "${stage2[@]}" \
       --virtual-camera --keep-epochs --init out/train/ours-vc-stage1/weights.pt "$@" ;;
   ours-lmo-finetune)
     # The LINEMOD protocol's training (PROTOCOL.md): real crops of the LM-O training objects (ape,
