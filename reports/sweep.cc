@@ -276,7 +276,8 @@ std::string JobName(const SweepJob& job) {
          " on " + job.pairs_name;
 }
 
-SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
+SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one,
+                      const OptionDefaultFn& option_default) {
   SweepSummary summary;
   const std::vector<SweepJob> plan = PlanSweep(spec);
   if (!run_one) {
@@ -332,7 +333,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one) {
   }
   // Rows are named as the spec names its variants ("ours (w/o attention)") rather than by the
   // options that differ; the options stay in the CSV's key and the provenance.
-  Inputs inputs = LoadInputs(results, spec.pairs);
+  Inputs inputs = LoadInputs(results, spec.pairs, option_default);
   for (Run& r : inputs.runs)
     if (auto it = labels.find(r.results_path); it != labels.end()) r.label = it->second;
   std::stable_sort(inputs.runs.begin(), inputs.runs.end(), [](const Run& a, const Run& b) {

@@ -31,6 +31,7 @@
 
 #include "grop/error.h"
 #include "grop/json_fields.h"
+#include "reports/inputs.h"
 #include "reports/report.h"
 
 namespace grop::reports {
@@ -102,6 +103,9 @@ struct SweepSummary {
 // run_one, a sweep whose jobs are all done only writes the report; otherwise it throws before
 // touching anything. A job whose run_one throws is skipped and the others run; then one
 // UsageError lists every failed job with its reason (no report). SweepInterrupted stops at once.
-SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one);
+// option_default fills, in the report, the options that older results lack, as `grop report`
+// does (LoadInputs).
+SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one,
+                      const OptionDefaultFn& option_default = {});
 
 }  // namespace grop::reports

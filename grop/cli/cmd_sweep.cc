@@ -22,9 +22,7 @@ struct SweepArgs {
 // Runs one (method, options, list) into job.results with the same runner as `grop run`,
 // resuming a partial file. The spec's `run` object may set `threads` (default: all cores) and
 // `time_limit_s`.
-reports::RunOneFn RunOne() {
-  auto registry = std::make_shared<MethodRegistry>();
-  FillRegistry(*registry, {});
+reports::RunOneFn RunOne(std::shared_ptr<MethodRegistry> registry) {
   return [registry](const reports::SweepJob& job, const Json& run) {
     // Stopped between two jobs: the next one is not started (no files for it).
     if (StopRequested())
@@ -70,7 +68,10 @@ int RunSweepCommand(const SweepArgs& a) {
   const StopOnSignals stop_on_signals;
   reports::SweepSummary summary;
   try {
-    summary = reports::RunSweep(spec, RunOne());
+    auto registry = std::make_shared<MethodRegistry>();
+    FillRegistry(*registry, {});
+    // The report fills the options older results lack, as `grop report` does.
+    summary = reports::RunSweep(spec, RunOne(registry), OptionDefaults(*registry));
   } catch (const reports::SweepInterrupted& e) {
     std::cerr << "grop sweep: " << e.what() << "\n";
     return 130;

@@ -192,6 +192,29 @@ TEST(Sweep, RowsCarryTheSpecsVariantLabels) {
   EXPECT_NE(md.find("| m (w/o attention) |"), std::string::npos) << md;
 }
 
+// The report fills an option that some results lack from the method's default, as `grop report`
+// does: here one variant's results were made before the option "s" existed.
+TEST(Sweep, TheReportFillsOptionsOlderResultsLack) {
+  TempDir dir;
+  const SweepSpec spec = OneListSweep(dir, {{"name", "m"},
+                                            {"variants",
+                                             {{{"label", "old"}, {"options", Json::object()}},
+                                              {{"label", "new"}, {"options", {{"s", "x"}}}}}}});
+  int calls = 0;
+  RunSweep(spec, [&](const SweepJob& j, const Json& r) { FakeRun(j, r, &calls); });
+  const OptionDefaultFn defaults = [](const std::string& method,
+                                      const std::string& option) -> std::optional<Json> {
+    if (method == "m" && option == "s") return Json("by-default");
+    return std::nullopt;
+  };
+  RunSweep(spec, nullptr, defaults);  // every job done: only the report
+  const std::string csv = ReadFile(dir / "out" / "report" / "leaderboard.csv");
+  EXPECT_NE(csv.find("by-default"), std::string::npos) << csv;
+  RunSweep(spec, nullptr);  // without the defaults the older run keeps its options as recorded
+  EXPECT_EQ(ReadFile(dir / "out" / "report" / "leaderboard.csv").find("by-default"),
+            std::string::npos);
+}
+
 // A job that cannot run (here: its weights are missing) does not stop the others; the sweep then
 // fails naming it and its reason, without a report. An interruption stops the sweep at once.
 TEST(Sweep, AFailedJobDoesNotStopTheOthers) {
