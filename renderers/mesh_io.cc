@@ -218,19 +218,35 @@ LoadedMesh LoadMesh(const fs::path& path, const MeshLoadOptions& options) {
   if (!scene && std::string(importer.GetErrorString()).find("does not report the LINE flag") !=
                     std::string::npos) {
     // Assimp's OBJ importer puts a two-index face ("f a b", a line without area) into a polygon
-    // mesh without flagging it (22 of Debian's 820 sweethome3d-furniture models), which its
-    // validation refuses before any cleanup runs. Read such a file again with the cleanup first:
-    // FindDegenerates drops the faces whose indices are fewer than three or repeat (not its
-    // small-area test, which would drop real triangles of small meshes) and recomputes the
-    // primitive types, SortByPType removes point and line meshes, and validation runs after them.
-    // Only this case: every file that loaded before loads exactly as before.
+    // mesh without flagging it (22 of Debian's 820 sweethome3d-furniture models), which
+    // validation rightly refuses. Read such a file raw, set each mesh's primitive types from its
+    // faces (the one thing the importer left out; only the faces' index counts are read), then
+    // run the same steps with validation first, as ApplyPostProcessing orders them, so that every
+    // face is checked before any step reads its indices. FindDegenerates drops the faces whose
+    // indices are fewer than three or repeat (not its small-area test, which would drop real
+    // triangles of small meshes); SortByPType removes the point and line meshes. Only this case:
+    // every file that loaded before loads exactly as before.
     importer.SetPropertyBool(AI_CONFIG_PP_FD_REMOVE, true);
     importer.SetPropertyBool(AI_CONFIG_PP_FD_CHECKAREA, false);
     importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                                 aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-    scene = importer.ReadFile(
-        file, (flags & ~aiProcess_ValidateDataStructure) | aiProcess_FindDegenerates);
-    if (scene) scene = importer.ApplyPostProcessing(aiProcess_ValidateDataStructure);
+    if (const aiScene* raw = importer.ReadFile(file, 0)) {
+      // The importer owns the scene; its post-processing steps edit it the same way.
+      aiScene* edit = const_cast<aiScene*>(raw);
+      for (unsigned k = 0; k < edit->mNumMeshes; ++k) {
+        aiMesh* m = edit->mMeshes[k];
+        unsigned types = 0;
+        for (unsigned f = 0; f < m->mNumFaces; ++f) {
+          const unsigned n = m->mFaces[f].mNumIndices;
+          types |= n == 1   ? aiPrimitiveType_POINT
+                   : n == 2 ? aiPrimitiveType_LINE
+                   : n == 3 ? aiPrimitiveType_TRIANGLE
+                            : aiPrimitiveType_POLYGON;
+        }
+        m->mPrimitiveTypes = types;
+      }
+      scene = importer.ApplyPostProcessing(flags | aiProcess_FindDegenerates);
+    }
   }
   if (!scene) {
     std::string why = importer.GetErrorString();

@@ -204,6 +204,9 @@ TEST(MeshIo, ObjLineAndRepeatedIndexFacesAreDroppedAndTrianglesKept) {
   // A file of such lines alone has no triangles left: the usual error.
   WriteText(tmp / "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf 2 3\n");
   ExpectError(tmp / "lines.obj", "no triangles");
+  // A line beside a face indexing a vertex that does not exist is an error, never a read of it.
+  WriteText(tmp / "bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\nf 1 2 9\n");
+  ExpectError(tmp / "bad.obj", "out of range");
 }
 
 TEST(MeshIo, MissingTextureWarnsAndUsesMaterialColour) {
