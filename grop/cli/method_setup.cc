@@ -22,8 +22,7 @@ Options WithRunThreads(const MethodRegistry& registry, const std::string& method
   return options;
 }
 
-std::function<std::optional<Json>(const std::string&, const std::string&)> OptionDefaults(
-    const MethodRegistry& registry) {
+reports::OptionDefaultFn OptionDefaults(const MethodRegistry& registry) {
   return [&registry](const std::string& method, const std::string& option) -> std::optional<Json> {
     if (!registry.Has(method)) return std::nullopt;
     try {

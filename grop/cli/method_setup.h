@@ -2,12 +2,11 @@
 // and any --plugin libraries, and the run's thread budget handed to the method.
 #pragma once
 
-#include <functional>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "grop/method_registry.h"
+#include "reports/inputs.h"
 
 namespace grop::cli {
 
@@ -24,7 +23,6 @@ Options WithRunThreads(const MethodRegistry& registry, const std::string& method
 // An option's declared default by method and option name (reports::OptionDefaultFn, for results
 // whose provenance predates the option): nullopt for a method or option the registry does not
 // know, or a method whose module cannot be loaded. The registry must outlive the function.
-std::function<std::optional<Json>(const std::string& method, const std::string& option)>
-OptionDefaults(const MethodRegistry& registry);
+reports::OptionDefaultFn OptionDefaults(const MethodRegistry& registry);
 
 }  // namespace grop::cli
