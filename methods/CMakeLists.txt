@@ -21,6 +21,7 @@ endif()
 add_library(grop_learn
   ${PROJECT_SOURCE_DIR}/grop/learn/data.cc
   ${PROJECT_SOURCE_DIR}/grop/learn/modes.cc
+  ${PROJECT_SOURCE_DIR}/grop/learn/pointwise_conv.cc
   ${PROJECT_SOURCE_DIR}/grop/learn/tensor.cc
   ${PROJECT_SOURCE_DIR}/grop/learn/trainer.cc)
 target_link_libraries(grop_learn PUBLIC grop_core grop_learned_config ${TORCH_LIBRARIES})

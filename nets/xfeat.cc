@@ -42,10 +42,15 @@ torch::nn::Conv2d MakeConv(const ConvSpec& s) {
                                .bias(true));
 }
 
+// The 1x1 layers as learn::PointwiseConv2d, so that the descriptors do not depend on the thread
+// count (grop/learn/pointwise_conv.h); same parameters, so LoadOnnx and Convs() see Conv2d.
 torch::nn::Sequential MakeBlock(const std::vector<ConvSpec>& specs) {
   torch::nn::Sequential seq;
   for (const ConvSpec& s : specs) {
-    seq->push_back(MakeConv(s));
+    if (s.kernel == 1)
+      seq->push_back(learn::PointwiseConv2d(s.in, s.out));
+    else
+      seq->push_back(MakeConv(s));
     if (s.relu) seq->push_back(torch::nn::ReLU());
   }
   return seq;
@@ -85,7 +90,7 @@ std::string XFeatDefaultPath() {
 XFeatImpl::XFeatImpl() {
   const auto& b = Blocks();
   block1 = register_module("block1", MakeBlock(b[0]));
-  skip1 = register_module("skip1", MakeConv(b[1][0]));
+  skip1 = register_module("skip1", learn::PointwiseConv2d(b[1][0].in, b[1][0].out));
   block2 = register_module("block2", MakeBlock(b[2]));
   block3 = register_module("block3", MakeBlock(b[3]));
   block4 = register_module("block4", MakeBlock(b[4]));
@@ -103,7 +108,7 @@ std::vector<torch::nn::Conv2d> XFeatImpl::Convs() const {
         convs.push_back(torch::nn::Conv2d(c));
   };
   add(block1);
-  convs.push_back(skip1);
+  convs.push_back(torch::nn::Conv2d(std::static_pointer_cast<torch::nn::Conv2dImpl>(skip1.ptr())));
   for (const auto* s :
        {&block2, &block3, &block4, &block5, &block_fusion, &heatmap_head, &keypoint_head})
     add(*s);

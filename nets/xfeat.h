@@ -30,6 +30,7 @@
 #include <filesystem>
 #include <string>
 
+#include "grop/learn/pointwise_conv.h"
 #include "nets/onnx_weights.h"
 
 namespace grop::nets {
@@ -58,7 +59,7 @@ struct XFeatImpl : torch::nn::Module {
 
   torch::nn::Sequential block1{nullptr}, block2{nullptr}, block3{nullptr}, block4{nullptr},
       block5{nullptr}, block_fusion{nullptr}, heatmap_head{nullptr}, keypoint_head{nullptr};
-  torch::nn::Conv2d skip1{nullptr};
+  learn::PointwiseConv2d skip1{nullptr};
 
  private:
   torch::Tensor Grey(const torch::Tensor& rgb) const;

@@ -45,11 +45,12 @@ target_link_libraries(grop_learned_config_test PRIVATE grop_learned_config)
 if(GROP_WITH_TORCH)
   grop_add_test(grop_ours_test methods/ours_model_test.cc methods/ours_train_test.cc
     methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc
-    grop/learn/modes_test.cc)
+    grop/learn/modes_test.cc grop/learn/pointwise_conv_test.cc grop/learn/tensor_test.cc)
   target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
-  grop_add_test(grop_learned_baselines_test baselines/learned_test.cc)
+  grop_add_test(grop_learned_baselines_test baselines/learned_test.cc grop/torch_methods_test.cc
+                baselines/rendered_views.cc)
   target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines
-                        grop_torch_registry grop_builtin_methods grop_pairs)
+                        grop_torch_registry grop_builtin_methods grop_pairs grop_renderers)
   grop_add_test(grop_nets_test nets/xfeat_test.cc nets/lighterglue_test.cc)
   target_link_libraries(grop_nets_test PRIVATE grop_nets)
   grop_add_test(grop_xfeat_matching_test baselines/xfeat_matching_test.cc

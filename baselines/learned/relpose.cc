@@ -221,11 +221,17 @@ class RelPoseMethod : public Method {
     return p;
   }
 
-  // The scores of every grid rotation (embeddings e) for one pair embedding, chunk by chunk.
+  // The scores of every grid rotation (embeddings e) for one pair embedding, chunk by chunk, the
+  // chunks spread over LibTorch's threads. OpenBLAS runs each chunk's GEMMs on one thread
+  // (learn::SetTorchThreads) and the chunks' bounds do not depend on the thread count, so neither
+  // do the scores.
   torch::Tensor GridScores(const torch::Tensor& pe, const torch::Tensor& e) {
-    std::vector<torch::Tensor> parts;
-    for (int64_t i = 0; i < e.size(0); i += chunk_)
-      parts.push_back(net_->Scores(pe, e.slice(0, i, i + chunk_))[0]);
+    const int64_t n = (e.size(0) + chunk_ - 1) / chunk_;
+    std::vector<torch::Tensor> parts(static_cast<size_t>(n));
+    learn::ParallelRanges(n, torch::get_num_threads(), 1, [&](int64_t begin, int64_t end) {
+      for (int64_t c = begin; c < end; ++c)
+        parts[c] = net_->Scores(pe, e.slice(0, c * chunk_, (c + 1) * chunk_))[0];
+    });
     return torch::cat(parts);
   }
 
@@ -293,7 +299,10 @@ MethodInfo RelPoseMethodInfo() {
                          "answer the softmax-weighted mean of the grid rotations within this "
                          "many degrees of the argmax, degrees (0: the argmax)",
                          0, 180),
-      OptionSpec::Int("chunk", 10000, "rotations scored at once (memory vs. speed)", 1, 1e7)};
+      OptionSpec::Int("chunk", 2500,
+                      "rotations scored at once per thread (memory vs. speed; the chunks are "
+                      "spread over the threads)",
+                      1, 1e7)};
   // The turn-back's options, then how a pass fuses its turns. 1 pass: on the held-out training
   // objects' in-plane pairs Acc@15 60.5 -> 71.1, on their family pairs Acc@30 23.4 -> 26.2 (543
   // pairs; README, "Test-time turn-back"). Spread (with the weights retrained December 18): 10

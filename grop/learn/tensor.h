@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -20,8 +21,16 @@ torch::Tensor CropToTensor(const cv::Mat& rgb, int out);
 torch::Tensor RotationsToTensor(const std::vector<Mat3>& rs);
 Mat3 TensorToRotation(const torch::Tensor& r);  // [3, 3]
 
-// Sets LibTorch's intra-op threads (at least 1), and OpenBLAS's to the same when it is the BLAS,
-// and returns the previous count.
+// Sets LibTorch's intra-op threads (at least 1) and OpenBLAS's to 1 when it is the BLAS (a
+// threaded sgemm's result depends on its thread count), and returns the previous count.
 int SetTorchThreads(int n);
+
+// fn(begin, end) over [0, n) split into at most `threads` contiguous ranges of at least `grain`
+// items, each on its own std::thread (the caller's thread runs the first): this LibTorch build's
+// at::parallel_for runs on one thread. The worker threads get the caller's grad mode (LibTorch
+// keeps it per thread); the first exception thrown is rethrown here after every range ended.
+// Results must not depend on the split (they do not when each item is computed alone).
+void ParallelRanges(int64_t n, int64_t threads, int64_t grain,
+                    const std::function<void(int64_t, int64_t)>& fn);
 
 }  // namespace grop::learn

@@ -3,8 +3,9 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
-#include <thread>
 #include <type_traits>
+
+#include "grop/learn/tensor.h"
 
 namespace grop::ours {
 
@@ -342,15 +343,8 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
         run(std::integral_constant<int, 64>());
     }
   };
-  // Hypotheses split evenly over LibTorch's intra-op thread count (std::thread: this LibTorch
-  // build's parallel_for ran on one thread).
-  const int64_t threads =
-      std::max<int64_t>(1, std::min<int64_t>(torch::get_num_threads(), m / 256));
-  std::vector<std::thread> pool;
-  for (int64_t t = 1; t < threads; ++t)
-    pool.emplace_back(score, m * t / threads, m * (t + 1) / threads);
-  score(0, m / threads);
-  for (auto& t : pool) t.join();
+  // Hypotheses split evenly over LibTorch's intra-op thread count, at least 256 per thread.
+  learn::ParallelRanges(m, torch::get_num_threads(), 256, score);
   return out;
 }
 

@@ -123,7 +123,7 @@ torch::Tensor AttentionLayerImpl::forward(const torch::Tensor& x, const torch::T
 OursNetImpl::OursNetImpl(const OursConfig& c) : config(c) {
   c.Check();
   encoder = register_module("encoder", CnnEncoder(c));
-  lift = register_module("lift", nn::Conv2d(nn::Conv2dOptions(c.enc_channels, c.dim, 1)));
+  lift = register_module("lift", learn::PointwiseConv2d(c.enc_channels, c.dim));
   res2d_a = register_module("res2d_a",
                             nn::Conv2d(nn::Conv2dOptions(c.dim, c.dim, 3).padding(1).bias(false)));
   res2d_bn_a = register_module("res2d_bn_a", nn::BatchNorm2d(c.dim));
@@ -148,10 +148,10 @@ OursNetImpl::OursNetImpl(const OursConfig& c) : config(c) {
   res3d_b = register_module(
       "res3d_b", nn::Conv3d(nn::Conv3dOptions(c.c3d_out, c.c3d_out, 3).padding(1).bias(false)));
   res3d_bn_b = register_module("res3d_bn_b", nn::BatchNorm3d(c.c3d_out));
-  res3d_skip = register_module("res3d_skip", nn::Conv3d(nn::Conv3dOptions(c.c3d, c.c3d_out, 1)));
+  res3d_skip = register_module("res3d_skip", learn::PointwiseConv3d(c.c3d, c.c3d_out));
   const int planes = 3 * c.c3d_out * c.feature_size;
-  agg1 = register_module("agg1", nn::Conv2d(nn::Conv2dOptions(planes, c.agg_dim, 1)));
-  agg2 = register_module("agg2", nn::Conv2d(nn::Conv2dOptions(c.agg_dim, c.agg_dim, 1)));
+  agg1 = register_module("agg1", learn::PointwiseConv2d(planes, c.agg_dim));
+  agg2 = register_module("agg2", learn::PointwiseConv2d(c.agg_dim, c.agg_dim));
   pos_enc = register_buffer("pos_enc",
                             SineCosinePositionalEncoding(c.dim, c.feature_size, c.feature_size));
 }

@@ -26,6 +26,7 @@
 #include <string>
 
 #include "grop/json_fields.h"
+#include "grop/learn/pointwise_conv.h"
 #include "grop/rotation.h"
 #include "methods/ours/config.h"
 #include "nets/xfeat.h"
@@ -80,12 +81,15 @@ struct OursNetImpl : torch::nn::Module {
 
   OursConfig config;
   CnnEncoder encoder{nullptr};
-  torch::nn::Conv2d lift{nullptr}, res2d_a{nullptr}, res2d_b{nullptr};
+  // 1x1 layers as learn::PointwiseConv2d: results independent of the thread count.
+  learn::PointwiseConv2d lift{nullptr};
+  torch::nn::Conv2d res2d_a{nullptr}, res2d_b{nullptr};
   torch::nn::BatchNorm2d res2d_bn_a{nullptr}, res2d_bn_b{nullptr};
   torch::nn::ModuleList self_q, self_r, cross_q, cross_r;
-  torch::nn::Conv3d res3d_a{nullptr}, res3d_b{nullptr}, res3d_skip{nullptr};
+  torch::nn::Conv3d res3d_a{nullptr}, res3d_b{nullptr};
+  learn::PointwiseConv3d res3d_skip{nullptr};
   torch::nn::BatchNorm3d res3d_bn_a{nullptr}, res3d_bn_b{nullptr};
-  torch::nn::Conv2d agg1{nullptr}, agg2{nullptr};
+  learn::PointwiseConv2d agg1{nullptr}, agg2{nullptr};
   torch::Tensor pos_enc;  // [1, dim, H, W] buffer
 };
 TORCH_MODULE(OursNet);

@@ -30,7 +30,7 @@ torch::Tensor Crop(int size) {
 // and the three turned-back queries, each with its mode's mean (mode_deg 15).
 void BM_RelPosePair(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(1)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(1)));
   const RelPoseConfig c = Shipped<RelPoseConfig>("relpose", RelPoseDefaultWeightsPath());
   RelPoseNet net{c};
   net->eval();
@@ -50,7 +50,7 @@ BENCHMARK(BM_RelPosePair)->Args({50000, 1})->Args({50000, 2})->Unit(benchmark::k
 
 void BM_RegressPair(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(0)));
   const RegressConfig c = Shipped<RegressConfig>("regress", RegressDefaultWeightsPath());
   RegressNet net{c};
   net->eval();
@@ -69,7 +69,7 @@ BENCHMARK(BM_RegressPair)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 // `rotations_per_pair` says what each relpose pair scored.
 void BM_RelPoseTrainStep(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(2);
+  grop::learn::SetTorchThreads(2);
   const RelPoseConfig c = Shipped<RelPoseConfig>("relpose", RelPoseDefaultWeightsPath());
   RelPoseLearned model(c);
   grop::learn::bench::TimeTrainSteps(state, model);
@@ -79,7 +79,7 @@ BENCHMARK(BM_RelPoseTrainStep)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_RegressTrainStep(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(2);
+  grop::learn::SetTorchThreads(2);
   RegressLearned model(Shipped<RegressConfig>("regress", RegressDefaultWeightsPath()));
   grop::learn::bench::TimeTrainSteps(state, model);
 }

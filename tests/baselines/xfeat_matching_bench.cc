@@ -13,6 +13,7 @@
 
 #include "baselines/xfeat_matching.h"
 #include "grop/allocator.h"
+#include "grop/learn/tensor.h"
 #include "rendered_views.h"
 
 namespace grop::baselines {
@@ -52,7 +53,7 @@ void BM_Predict(benchmark::State& state, const std::string& label) {
 
 void Register() {
   TuneAllocatorForThroughput();
-  at::set_num_threads(1);
+  grop::learn::SetTorchThreads(1);
   Pair();  // render before any timing, on the main thread
   for (const char* m : {"xfeat-lg", "xfeat-lg-upright", "xfeat-dense", "xfeat-dense-upright"})
     for (int t : {1, 2})

@@ -147,6 +147,18 @@ TEST_P(XFeatMethodTest, IsDeterministic) {
   EXPECT_EQ(first.R, b->Predict(s.pair).R);
 }
 
+// The threads option is speed only: XFeat's 1x1 layers and LighterGlue's GEMMs give the same bits
+// at 1 and 2 LibTorch threads (grop/learn/pointwise_conv.h, learn::SetTorchThreads).
+TEST_P(XFeatMethodTest, AnswersBitIdenticallyAtOneAndTwoThreads) {
+  const RenderedObject o(5);
+  const Scene s = MakeScene(o, "threads", 25.0, Vec3(0.3, 1.0, 0.2), 70.0);
+  const Prediction a = Make(GetParam(), {"threads=1"})->Predict(s.pair);
+  const Prediction b = Make(GetParam(), {"threads=2"})->Predict(s.pair);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.R, b.R);
+  EXPECT_EQ(a.score, b.score);
+}
+
 TEST_P(XFeatMethodTest, AWeightsFileOfAnotherNetworkIsRefusedNamingIt) {
   testing::TempDir dir;
   const fs::path cut = dir / "cut.onnx";

@@ -17,7 +17,7 @@ using grop::ours::OursNet;
 
 void BM_OursVolumes(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(0)));
   OursNet net{OursConfig{}};
   net->eval();
   torch::NoGradGuard ng;
@@ -32,7 +32,7 @@ BENCHMARK(BM_OursVolumes)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 // `aggregation` false: the ablation scoring the cosine of the raw volumes.
 void ScoreBenchmark(benchmark::State& state, bool fast, bool aggregation = true) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(1)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(1)));
   OursConfig config;
   config.aggregation = aggregation;
   OursNet net{config};
@@ -88,7 +88,7 @@ BENCHMARK(BM_OursFastRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchma
 // items_per_second = training pairs per second; the counter `hyps_per_pair` says what each saw.
 void BM_OursTrainStep(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(2);
+  grop::learn::SetTorchThreads(2);
   OursConfig c;
   c.blocks = 2;
   if (state.range(1) == 1) {

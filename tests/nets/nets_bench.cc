@@ -6,6 +6,7 @@
 //   BM_LighterGlueMatch/T  LighterGlue matching two 512-keypoint sets
 #include <benchmark/benchmark.h>
 
+#include "grop/learn/tensor.h"
 #include "nets/lighterglue.h"
 #include "nets/xfeat.h"
 
@@ -13,7 +14,7 @@ namespace {
 
 void BM_LighterGlueMatch(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(0)));
   grop::nets::LighterGlue net = grop::nets::LoadLighterGlue();
   const int64_t n = 512;
   const torch::Tensor k0 = torch::rand({n, 2}) * 640, k1 = torch::rand({n, 2}) * 640;
@@ -26,7 +27,7 @@ void BM_LighterGlueMatch(benchmark::State& state) {
 }
 void BM_XFeatForward(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(static_cast<int>(state.range(0)));
+  grop::learn::SetTorchThreads(static_cast<int>(state.range(0)));
   grop::nets::XFeat net = grop::nets::LoadXFeat();
   torch::InferenceMode inference;
   const torch::Tensor x = torch::rand({5, 3, 256, 256});
@@ -37,7 +38,7 @@ BENCHMARK(BM_XFeatForward)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 void BM_XFeatKeypoints(benchmark::State& state) {
   torch::manual_seed(0);
-  torch::set_num_threads(1);
+  grop::learn::SetTorchThreads(1);
   grop::nets::XFeat net = grop::nets::LoadXFeat();
   torch::InferenceMode inference;
   const grop::nets::XFeatOutput out = net->forward(torch::rand({1, 3, 256, 256}));

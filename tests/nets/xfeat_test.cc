@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "grop/error.h"
+#include "grop/learn/tensor.h"
 #include "grop/npy.h"
 #include "test_util.h"
 
@@ -188,6 +189,27 @@ TEST(XFeatTest, DenseCellsAreTheMostReliableAtCellCentres) {
   EXPECT_TRUE((k.scores.slice(0, 1) <= k.scores.slice(0, 0, -1)).all().item<bool>());
   const double kth = k.scores[-1].item<double>();
   EXPECT_EQ((out.reliability.flatten() > kth).sum().item<int64_t>() <= 100, true);
+}
+
+// A LibTorch forward at n intra-op threads, the previous count restored.
+template <class F>
+auto AtThreads(int n, F f) {
+  const int before = learn::SetTorchThreads(n);
+  auto out = f();
+  learn::SetTorchThreads(before);
+  return out;
+}
+
+TEST(XFeatTest, OutputsAreBitIdenticalAtOneAndTwoThreads) {
+  XFeat net = LoadXFeat();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor img = TexturedImage(256).repeat({4, 1, 1, 1});
+  auto run = [&] { return net->forward(img); };
+  const XFeatOutput a = AtThreads(1, run), b = AtThreads(2, run);
+  EXPECT_TRUE(torch::equal(a.descriptors, b.descriptors)) << MaxAbs(a.descriptors, b.descriptors);
+  EXPECT_TRUE(torch::equal(a.reliability, b.reliability)) << MaxAbs(a.reliability, b.reliability);
+  EXPECT_TRUE(torch::equal(a.keypoint_logits, b.keypoint_logits))
+      << MaxAbs(a.keypoint_logits, b.keypoint_logits);
 }
 
 }  // namespace
