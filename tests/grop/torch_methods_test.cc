@@ -13,7 +13,7 @@ namespace grop {
 namespace {
 
 // Each learned method at 1 and 2 LibTorch threads on the same rendered pairs: the same bits.
-// Before December 24 they differed in the last digits (1x1 convolutions and OpenBLAS GEMMs whose
+// Before December 23 they differed in the last digits (1x1 convolutions and OpenBLAS GEMMs whose
 // sums change with the thread count; grop/learn/pointwise_conv.h, learn::SetTorchThreads).
 // Options that shorten the run keep every parallel path: ours' verifier splits its hypotheses
 // over the threads, relpose's grid scoring its chunks.
