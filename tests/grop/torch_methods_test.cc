@@ -21,12 +21,9 @@ TEST(TorchMethods, LearnedMethodsAnswerBitIdenticallyAtOneAndTwoThreads) {
   MethodRegistry registry;
   RegisterTorchMethods(registry);
   const testing::RenderedObject obj(1, /*fine_detail=*/false);
-  std::vector<PairInput> pairs;
-  for (const double roll : {-100.0, 40.0})
-    pairs.push_back(testing::MakeRenderedScene(obj,
-                                               "roll-" + std::to_string(static_cast<int>(roll)),
-                                               25.0, Vec3(0.3, 1.0, 0.2), roll)
-                        .pair);
+  // One pair (the sanitized CI runs this program too): 25 degrees apart, rolled by -100.
+  const std::vector<PairInput> pairs = {
+      testing::MakeRenderedScene(obj, "threads", 25.0, Vec3(0.3, 1.0, 0.2), -100.0).pair};
   const std::vector<std::pair<std::string, std::vector<std::string>>> methods = {
       {"ours", {"hypotheses=4000", "refine_samples=16"}},
       {"relpose", {"rotations=6000", "chunk=1000"}},
