@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <regex>
+#include <sstream>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -761,9 +762,18 @@ TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
     explicit InFolder(const fs::path& p) { fs::current_path(p); }
     ~InFolder() { fs::current_path(before); }
   } in_root(root);
-  const std::vector<std::string> methods = {"identity", "inplane",     "sparse",
-                                            "dense",    "xfeat-lg",    "regress",
-                                            "relpose",  "xfeat-dense", "ours"};
+  // The methods, in the order the script reports them: its `all=(...)` line, so that the two
+  // cannot drift apart.
+  std::vector<std::string> methods;
+  {
+    const std::string script = ReadFile(root / "scripts/full_leaderboard.sh");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(script, m, std::regex(R"(\nall=\(([^)]*)\))")))
+        << "scripts/full_leaderboard.sh has no all=(...) line";
+    std::istringstream names(m[1].str());
+    for (std::string n; names >> n;) methods.push_back(n);
+    ASSERT_GE(methods.size(), 9u);
+  }
   std::vector<std::string> args = {"report", "--pairs",
                                    (root / "pairs/lists/grop-synth-test.json").string(),
                                    "--no-plots", "--results"};
