@@ -2,7 +2,8 @@
 //
 // Debian's LibTorch 1.13 computes 2D and 3D 1x1 convolutions on the CPU by a path whose float
 // sums change with the intra-op thread count: the same layer on the same input differs by up to
-// 6e-5 between 1 and 2 threads, enough to move a learned method's answers by up to 0.1 degree.
+// 6e-5 between 1 and 2 threads. With OpenBLAS's thread dependence (learn::SetTorchThreads) it
+// moved a method's answers by hundredths of a degree, and a few pairs of the full list by degrees.
 // A matrix product over the channels is the same arithmetic, and is bit-identical at any thread
 // count while OpenBLAS runs on one thread (learn::SetTorchThreads), as are the 3x3 and 3x3x3
 // convolutions, softmax, norms and grid sampling (measured op by op, README, Determinism). So

@@ -48,10 +48,10 @@ int SetTorchThreads(int n) {
   const int old = torch::get_num_threads();
   torch::set_num_threads(std::max(1, n));
   // OpenBLAS always runs on one thread; LibTorch's own ops use the n.
-  // - Determinism: OpenBLAS splits a multi-threaded GEMM into blocks whose edges take other
-  //   kernels, so an sgemm's result changes in the last bits with its thread count (measured:
-  //   [64, 64] x [64, 1024] up to 1e-5 apart between 1 and 2 threads). On one thread it is the
-  //   same whatever n is, and rows must not depend on the thread count (README, Determinism).
+  // - Determinism: a multi-threaded OpenBLAS sgemm's result changes in the last bits with its
+  //   thread count (measured: [64, 64] x [64, 1024] up to 1e-5 apart between 1 and 2 threads).
+  //   On one thread it is the same whatever n is, and rows must not depend on the thread count
+  //   (README, Determinism).
   // - Speed: Debian's LibTorch does not pass its thread count on to OpenBLAS, whose own pool then
   //   ran every sgemm on all cores and spun in sched_yield between them: measured with
   //   grop_xfeat_matching_bench, xfeat-lg on 2 instances x 1 thread gave 3.5 pairs/s with OpenBLAS
