@@ -133,6 +133,17 @@ std::string RelPoseStarDefaultWeightsPath() {
   return std::string(GROP_SOURCE_DIR "/methods/weights/relpose-star-grop-synth/weights.pt");
 }
 
+torch::Tensor RelPoseGridScores(RelPoseNet& net, const torch::Tensor& pe, const torch::Tensor& e,
+                                int64_t chunk) {
+  const int64_t n = (e.size(0) + chunk - 1) / chunk;
+  std::vector<torch::Tensor> parts(static_cast<size_t>(n));
+  learn::ParallelRanges(n, torch::get_num_threads(), 1, [&](int64_t begin, int64_t end) {
+    for (int64_t c = begin; c < end; ++c)
+      parts[c] = net->Scores(pe, e.slice(0, c * chunk, (c + 1) * chunk))[0];
+  });
+  return torch::cat(parts);
+}
+
 namespace {
 
 class RelPoseMethod : public Method {
@@ -221,18 +232,8 @@ class RelPoseMethod : public Method {
     return p;
   }
 
-  // The scores of every grid rotation (embeddings e) for one pair embedding, chunk by chunk, the
-  // chunks spread over LibTorch's threads. OpenBLAS runs each chunk's GEMMs on one thread
-  // (learn::SetTorchThreads) and the chunks' bounds do not depend on the thread count, so neither
-  // do the scores.
   torch::Tensor GridScores(const torch::Tensor& pe, const torch::Tensor& e) {
-    const int64_t n = (e.size(0) + chunk_ - 1) / chunk_;
-    std::vector<torch::Tensor> parts(static_cast<size_t>(n));
-    learn::ParallelRanges(n, torch::get_num_threads(), 1, [&](int64_t begin, int64_t end) {
-      for (int64_t c = begin; c < end; ++c)
-        parts[c] = net_->Scores(pe, e.slice(0, c * chunk_, (c + 1) * chunk_))[0];
-    });
-    return torch::cat(parts);
+    return RelPoseGridScores(net_, pe, e, chunk_);
   }
 
   // The argmax over the grid for one pair embedding, then the optional local refinement.

@@ -49,6 +49,14 @@ struct RelPoseNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(RelPoseNet);
 
+// The scores [N] of every rotation (embeddings e [N, E]) for one pair embedding pe [1, E], in
+// chunks of `chunk` rotations spread over LibTorch's threads (learn::ParallelRanges), as
+// `relpose` scores its grid. OpenBLAS runs each chunk's GEMMs on one thread
+// (learn::SetTorchThreads) and the chunks' bounds do not depend on the thread count, so neither do
+// the scores.
+torch::Tensor RelPoseGridScores(RelPoseNet& net, const torch::Tensor& pe, const torch::Tensor& e,
+                                int64_t chunk);
+
 class RelPoseLearned : public PairLearned<RelPoseNet, RelPoseConfig> {
  public:
   explicit RelPoseLearned(const RelPoseConfig& c);

@@ -39,10 +39,11 @@ void BM_RelPosePair(benchmark::State& state) {
       grop::SuperFibonacciRotations(static_cast<int>(state.range(0))));
   const torch::Tensor grid_e = net->RotationEmbedding(grid);
   const torch::Tensor a = Crop(c.pair.backbone.input_size), b = Crop(c.pair.backbone.input_size);
+  // The method's own chunk default and scoring (RelPoseGridScores, the chunks over the threads).
+  const int64_t chunk = grop::Options("relpose", RelPoseMethodInfo().options).Int("chunk");
   for (auto _ : state) {
     const torch::Tensor pe = net->PairEmbedding(a, b);
-    for (int64_t i = 0; i < grid_e.size(0); i += 10000)
-      benchmark::DoNotOptimize(net->Scores(pe, grid_e.slice(0, i, i + 10000)).argmax());
+    benchmark::DoNotOptimize(RelPoseGridScores(net, pe, grid_e, chunk).argmax());
   }
   state.SetItemsProcessed(state.iterations());
 }

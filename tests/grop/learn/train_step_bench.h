@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "grop/allocator.h"
 #include "grop/learn/tensor.h"
 #include "grop/learn/trainer.h"
 #include "grop/random.h"
@@ -34,8 +35,14 @@ inline Batch RandomBatch(int64_t n, int size) {
 
 // Times one training step per iteration of `state` on a batch of 8 random pairs at the model's
 // input size; items_per_second = training pairs per second. The step counter advances as in
-// training, so each step draws its own hypotheses.
+// training, so each step draws its own hypotheses. The allocator is tuned as `grop train` tunes
+// it (grop::learn::Train): without it, a step's large tensors are mapped and page-faulted in
+// afresh every step (perf on this project's 2-core VM: page faults the largest single item, a
+// quarter of a regress step's samples). Measured December 24 without it and with it: regress
+// 1.05 s against 0.15 s a step, relpose 2.03 s against 0.55 s, ours (256 hypotheses) 2.60 s
+// against 1.05 s: a cost `grop train` does not pay.
 inline void TimeTrainSteps(benchmark::State& state, LearnedModel& model) {
+  TuneAllocatorForTraining();
   model.module().train();
   std::vector<torch::Tensor> params;
   for (auto& p : model.module().parameters())
