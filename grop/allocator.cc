@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <limits>
 
 namespace grop {
 
@@ -25,6 +26,9 @@ bool TuneAllocatorForThroughput() {
 bool TuneAllocatorForTraining() {
   bool ok = TuneAllocatorForThroughput();
   if (!std::getenv("MALLOC_MMAP_MAX_")) ok &= mallopt(M_MMAP_MAX, 0) == 1;
+  // The largest threshold mallopt takes (an int, so 2 GiB - 1): a step's peak above 1 GiB is kept.
+  if (!std::getenv("MALLOC_TRIM_THRESHOLD_"))
+    ok &= mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max()) == 1;
   return ok;
 }
 

@@ -18,6 +18,7 @@ function(grop_add_test name)
 endfunction()
 
 grop_add_test(grop_core_test
+  grop/allocator_test.cc
   grop/crop_test.cc
   grop/datasets_test.cc
   grop/eval_test.cc
