@@ -26,7 +26,7 @@ bool TuneAllocatorForThroughput();
 // Training tensors (hypothesis volumes, their planes and gradients) are hundreds of MB, above the
 // largest mmap threshold (32 MiB), so each step mapped them and page-faulted them in afresh:
 // measured on 2 cores with the default `ours` (batch 8, 256 hypotheses) 4.4 s per step before,
-// 2.7 s after. With more hypotheses a step's peak passes the 1 GiB trim threshold (4.4 GB resident
+// 2.7 s after. With more hypotheses a step's peak passes the 1 GiB trim threshold (4.2 GiB resident
 // at 1,024 a pair) and each step's frees gave the heap's top back: BM_OursTrainStep/1024/1 alone in
 // its process, warm steps, 4.8-4.9 s at 1 GiB against 2.6-3.0 s at 2 GiB (December 24, 2 cores). A
 // user's MALLOC_MMAP_MAX_ and MALLOC_TRIM_THRESHOLD_ win. Returns false when glibc refused.

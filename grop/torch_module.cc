@@ -7,6 +7,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "grop/sanitizer.h"
 #include "grop/version.h"
 
 // The module's path relative to the directory of `grop`, from grop/CMakeLists.txt.
@@ -20,13 +21,6 @@
 // preloaded, or a program linked with it, is checked cleanly). So a process that loaded the
 // module skips that one check: ASan's and UBSan's checks stay on, and the LibTorch test programs,
 // linked with it, still check for leaks. LeakSanitizer asks this weak hook at exit.
-#if defined(__SANITIZE_ADDRESS__)
-#define GROP_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define GROP_ASAN 1
-#endif
-#endif
 #ifdef GROP_ASAN
 namespace {
 std::atomic<bool> torch_module_loaded{false};

@@ -220,7 +220,8 @@ class RelPoseMethod : public Method {
       const torch::Tensor pe = net_->PairEmbedding(
           ref,
           learn::CropToTensor(TurnCropAboutCentre(query_crop, -DegFromRad(a)), s).unsqueeze(0));
-      const torch::Tensor lp = torch::log_softmax(GridScores(pe, turned_e_[t]), 0);
+      const torch::Tensor lp =
+          torch::log_softmax(RelPoseGridScores(net_, pe, turned_e_[t], chunk_), 0);
       total = t == 0 ? lp : total + lp;
     }
     const int64_t best = total.argmax().item<int64_t>();
@@ -232,13 +233,9 @@ class RelPoseMethod : public Method {
     return p;
   }
 
-  torch::Tensor GridScores(const torch::Tensor& pe, const torch::Tensor& e) {
-    return RelPoseGridScores(net_, pe, e, chunk_);
-  }
-
   // The argmax over the grid for one pair embedding, then the optional local refinement.
   Prediction Search(const std::string& pair_id, const torch::Tensor& pe) {
-    const torch::Tensor scores = GridScores(pe, grid_e_);
+    const torch::Tensor scores = RelPoseGridScores(net_, pe, grid_e_, chunk_);
     const int64_t best = scores.argmax().item<int64_t>();
     Prediction p;
     p.R = learn::TensorToRotation(grid_[best]);

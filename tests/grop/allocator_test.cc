@@ -5,27 +5,15 @@
 
 #include <cstdlib>
 
-namespace {
+#include "grop/sanitizer.h"
 
-// Whether malloc is glibc's (AddressSanitizer and the like replace it and ignore mallopt).
-bool GlibcMalloc() {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  return false;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
-    __has_feature(memory_sanitizer)
-  return false;
-#else
-  return true;
-#endif
-#else
-  return true;
-#endif
-}
+namespace {
 
 // ctest runs each test in its own process, so the process-wide settings stay in this test.
 TEST(AllocatorTest, TrainingTuningKeepsAFreedBlockAboveOneGibInTheHeap) {
-  if (!GlibcMalloc()) GTEST_SKIP() << "malloc is not glibc's here (sanitizer)";
+#ifdef GROP_SANITIZER_MALLOC
+  GTEST_SKIP() << "a sanitizer replaces glibc's malloc here";
+#endif
   if (std::getenv("MALLOC_MMAP_MAX_") || std::getenv("MALLOC_TRIM_THRESHOLD_") ||
       std::getenv("MALLOC_MMAP_THRESHOLD_"))
     GTEST_SKIP() << "the environment sets glibc's allocator";

@@ -39,8 +39,8 @@ inline Batch RandomBatch(int64_t n, int size) {
 // it (grop::learn::Train): without it, a step's large tensors are mapped and page-faulted in
 // afresh every step (perf on this project's 2-core VM: page faults the largest single item, a
 // quarter of a regress step's samples). Measured December 24 without it and with it: regress
-// 1.05 s against 0.15 s a step, relpose 2.03 s against 0.55 s, ours (256 hypotheses) 2.60 s
-// against 1.05 s: a cost `grop train` does not pay.
+// 1.05 s against 0.15 s a step, relpose 2.03 s against 0.55 s, ours (256 hypotheses, the CNN
+// encoder: BM_OursTrainStep/256/0) 2.60 s against 1.05 s: a cost `grop train` does not pay.
 inline void TimeTrainSteps(benchmark::State& state, LearnedModel& model) {
   TuneAllocatorForTraining();
   model.module().train();
