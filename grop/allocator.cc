@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <cstdlib>
-#include <limits>
 
 namespace grop {
 
@@ -26,9 +25,9 @@ bool TuneAllocatorForThroughput() {
 bool TuneAllocatorForTraining() {
   bool ok = TuneAllocatorForThroughput();
   if (!std::getenv("MALLOC_MMAP_MAX_")) ok &= mallopt(M_MMAP_MAX, 0) == 1;
-  // The largest threshold mallopt takes (an int, so 2 GiB - 1): a step's peak above 1 GiB is kept.
-  if (!std::getenv("MALLOC_TRIM_THRESHOLD_"))
-    ok &= mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max()) == 1;
+  // -1: trimming off (man mallopt). The largest finite threshold, 2 GiB - 1 (an int), still gave
+  // back the top of a step whose peak passed it (thousands of hypotheses a pair).
+  if (!std::getenv("MALLOC_TRIM_THRESHOLD_")) ok &= mallopt(M_TRIM_THRESHOLD, -1) == 1;
   return ok;
 }
 

@@ -21,14 +21,16 @@ namespace grop {
 // peak stays with the process until it exits. Returns false when glibc refused a setting.
 bool TuneAllocatorForThroughput();
 
-// For training (grop::learn::Train): also takes glibc's mmap out of use (M_MMAP_MAX 0) and raises
-// the trim threshold to the most mallopt allows (2 GiB - 1).
+// For training (grop::learn::Train): also takes glibc's mmap out of use (M_MMAP_MAX 0) and turns
+// trimming off (M_TRIM_THRESHOLD -1).
 // Training tensors (hypothesis volumes, their planes and gradients) are hundreds of MB, above the
 // largest mmap threshold (32 MiB), so each step mapped them and page-faulted them in afresh:
 // measured on 2 cores with the default `ours` (batch 8, 256 hypotheses) 4.4 s per step before,
 // 2.7 s after. With more hypotheses a step's peak passes the 1 GiB trim threshold (4.2 GiB resident
 // at 1,024 a pair) and each step's frees gave the heap's top back: BM_OursTrainStep/1024/1 alone in
-// its process, warm steps, 4.8-4.9 s at 1 GiB against 2.6-3.0 s at 2 GiB (December 24, 2 cores). A
+// its process, warm steps, 4.8-4.9 s at 1 GiB against 2.6-3.0 s at 2 GiB (December 24, 2 cores);
+// and a peak above 2 GiB was given back again: with train_scoring=fast and 4,096 hypotheses a pair,
+// 4.7 s a step at 2 GiB - 1 (a third of it the kernel's page faults), 1.6 s with trimming off. A
 // user's MALLOC_MMAP_MAX_ and MALLOC_TRIM_THRESHOLD_ win. Returns false when glibc refused.
 bool TuneAllocatorForTraining();
 

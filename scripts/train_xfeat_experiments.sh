@@ -9,7 +9,7 @@
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
 #        ours-sh3d-finetune | ours-appearance-encoder-finetune | ours-mix-stage2 |
-#        ours-appearance-wide-finetune |
+#        ours-appearance-wide-finetune | ours-fast4096-stage2 |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -43,7 +43,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 run=${1:?run name}
 shift
-grop=build/bin/grop
+# GROP=path/to/grop runs a frozen copy of the binary (a long run beside an edited build).
+grop=${GROP:-build/bin/grop}
 train=data/grop-synth/grop-synth-train.json
 common=(--epochs 8 --steps-per-epoch 250 --batch 8 --lr 3e-4 --val-pairs 128 --inplane-prob 1)
 xfeat=(--set encoder=xfeat --set freeze_encoder=true --set input_size=256 --set enc_channels=64)
@@ -249,6 +250,18 @@ case "$run" in
     "$grop" train --method ours --pairs data/sh3d/mix-train.json --out "out/train/$run" \
       "${stage2[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 \
       --val-objects 51 --keep-epochs --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
+  ours-fast4096-stage2)
+    # Stage 2 of the shipped weights (ours-xfeat-each-curriculum, from the same stage 1 as the
+    # other stage 2 reruns) with 16 times the hypotheses per pair, 4,096 instead of 256, scored by
+    # the fast path with its own backward pass (train_scoring=fast; equal to the grid path up to
+    # float rounding, 1.6 s a step at 4,096 where the grid path takes 0.93 s at 256). The one
+    # lever of the issue's "cheaper steps": more of the InfoNCE's negatives, towards the paper's
+    # 9,000. Every epoch kept. Runs stage 1 first when its weights are missing.
+    [[ -f out/train/ours-xfeat-selfpairs-each/weights.pt ]] ||
+      bash "$0" ours-xfeat-selfpairs-each "$@"
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" "${stage2[@]}" \
+      --set train_hypotheses=4096 --set train_scoring=fast --keep-epochs \
+      --init out/train/ours-xfeat-selfpairs-each/weights.pt "$@" ;;
   ours-appearance-occlude-finetune)
     # ours-appearance-finetune with occluders on half the views as well (--occlude-prob 0.5, as
     # ours-occlude): the two fine-tunes that each lifted the LM-O crops on their own.

@@ -75,6 +75,7 @@ const learn::FieldTable<OursTrainConfig>& OursObjectiveFields() {
                                          {"mined_fraction", &T::mined_fraction},
                                          {"mine_hypotheses", &T::mine_hypotheses},
                                          {"positive_loss", &T::positive_loss},
+                                         {"train_scoring", &T::train_scoring},
                                          {"seed", &T::seed}};
   return t;
 }
@@ -119,6 +120,8 @@ OursTrainConfig OursTrainConfig::FromJson(const Json& j) {
     throw std::invalid_argument("mined_fraction must be in [0, 1)");
   if (o.positive_loss != "any" && o.positive_loss != "each")
     throw std::invalid_argument("positive_loss must be \"any\" or \"each\"");
+  if (o.train_scoring != "grid" && o.train_scoring != "fast")
+    throw std::invalid_argument("train_scoring must be \"grid\" or \"fast\"");
   if (o.mine_hypotheses < 1) throw std::invalid_argument("mine_hypotheses must be positive");
   return o;
 }

@@ -87,6 +87,13 @@ struct OursTrainConfig {
   // positive above the negatives, so the score must be high over all of positive_deg; use with
   // positive_samples).
   std::string positive_loss = "any";
+  // How a training step scores its hypotheses: "grid" (the paper's path: every reference volume
+  // rotated by affine grid + trilinear grid sample, then aggregated; the shipped weights were
+  // trained so) or "fast" (FastTrainScores: the first aggregation conv applied before the
+  // rotation, with its own backward pass; equal up to float rounding, several times cheaper per
+  // hypothesis, so that thousands of hypotheses per pair fit a CPU step). "fast" needs the
+  // aggregation module (not the aggregation=false ablation).
+  std::string train_scoring = "grid";
   uint64_t seed = 0;
   // The sampling fields as the draw shared with relpose (grop/learn/hypotheses.h).
   learn::HypothesisDraw Draw() const {

@@ -1,5 +1,6 @@
 #include "methods/ours/fast_verify.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -276,6 +277,218 @@ float RawScore(GROP_RAW_SCORE_ARGS) {
   return RawScoreBody<KD, 8>(r, s, u, query);
 }
 
+// Training's differentiable path (FastTrainScores): the linear part of ScoreBatchBody alone, the
+// first aggregation conv's pre-activation planes of nb hypotheses without its bias,
+// out[b][plane][k] = sum over output voxels x and axes a whose plane position is p of the
+// trilinear blend of u[a][slice_a(x)] at R_b^T x; and its adjoint, which scatters the planes'
+// gradients back into u's gradient with the same weights. Both keep ScoreBatchBody's loop order
+// (voxel outer, batch inner) for the same cache reasons; the order of every float addition
+// depends only on the hypotheses and their batch of kBatch, never on the thread count.
+template <int KD, int L>
+__attribute__((always_inline)) inline void GatherBody(const float* rs, int nb, int s,
+                                                      const float* __restrict__ u,
+                                                      float* __restrict__ out) {
+  typedef typename Vec<L>::type VecL;
+  constexpr int kd = KD, nv = KD / L;
+  const int planes = s * s, s3 = s * s * s;
+  std::fill_n(out, static_cast<size_t>(nb) * planes * kd, 0.0f);
+  for (int d = 0; d < s; ++d) {
+    const float z = Coord(d, s);
+    const float* ud = u + static_cast<size_t>(0 * s + d) * s3 * kd;
+    for (int h = 0; h < s; ++h) {
+      const float y = Coord(h, s);
+      const float* uh = u + static_cast<size_t>(1 * s + h) * s3 * kd;
+      for (int w = 0; w < s; ++w) {
+        const float x = Coord(w, s);
+        const float* uw = u + static_cast<size_t>(2 * s + w) * s3 * kd;
+        for (int b = 0; b < nb; ++b) {
+          VecL ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
+          ForEachCorner(rs + 9 * b, s, x, y, z, [&](int voxel, float wt) {
+            const int vi = voxel * kd;
+#pragma GCC unroll 4
+            for (int j = 0; j < nv; ++j) {
+              VecL vd, vh, vw;
+              std::memcpy(&vd, ud + vi + L * j, sizeof(VecL));
+              std::memcpy(&vh, uh + vi + L * j, sizeof(VecL));
+              std::memcpy(&vw, uw + vi + L * j, sizeof(VecL));
+              ad[j] += wt * vd;
+              ah[j] += wt * vh;
+              aw[j] += wt * vw;
+            }
+          });
+          float* acc = out + static_cast<size_t>(b) * planes * kd;
+          const VecL* blends[3] = {ad, ah, aw};
+          float* dsts[3] = {acc + (h * s + w) * kd, acc + (d * s + w) * kd, acc + (d * s + h) * kd};
+          for (int a = 0; a < 3; ++a)
+#pragma GCC unroll 4
+            for (int j = 0; j < nv; ++j) {
+              VecL v;
+              std::memcpy(&v, dsts[a] + L * j, sizeof(VecL));
+              v += blends[a][j];
+              std::memcpy(dsts[a] + L * j, &v, sizeof(VecL));
+            }
+        }
+      }
+    }
+  }
+}
+
+// The adjoint of GatherBody: du[a][slice_a(x)][corner] += weight * grad[b][plane_a(x)], over the
+// nb hypotheses' output voxels and corners. du accumulates (the caller zeroes it once per pair).
+template <int KD, int L>
+__attribute__((always_inline)) inline void ScatterBody(const float* rs, int nb, int s,
+                                                       const float* __restrict__ grad,
+                                                       float* __restrict__ du) {
+  typedef typename Vec<L>::type VecL;
+  constexpr int kd = KD, nv = KD / L;
+  const int planes = s * s, s3 = s * s * s;
+  for (int d = 0; d < s; ++d) {
+    const float z = Coord(d, s);
+    float* ud = du + static_cast<size_t>(0 * s + d) * s3 * kd;
+    for (int h = 0; h < s; ++h) {
+      const float y = Coord(h, s);
+      float* uh = du + static_cast<size_t>(1 * s + h) * s3 * kd;
+      for (int w = 0; w < s; ++w) {
+        const float x = Coord(w, s);
+        float* uw = du + static_cast<size_t>(2 * s + w) * s3 * kd;
+        for (int b = 0; b < nb; ++b) {
+          const float* g = grad + static_cast<size_t>(b) * planes * kd;
+          VecL gd[nv], gh[nv], gw[nv];
+          for (int j = 0; j < nv; ++j) {
+            std::memcpy(&gd[j], g + (h * s + w) * kd + L * j, sizeof(VecL));
+            std::memcpy(&gh[j], g + (d * s + w) * kd + L * j, sizeof(VecL));
+            std::memcpy(&gw[j], g + (d * s + h) * kd + L * j, sizeof(VecL));
+          }
+          ForEachCorner(rs + 9 * b, s, x, y, z, [&](int voxel, float wt) {
+            const int vi = voxel * kd;
+#pragma GCC unroll 4
+            for (int j = 0; j < nv; ++j) {
+              VecL vd, vh, vw;
+              std::memcpy(&vd, ud + vi + L * j, sizeof(VecL));
+              std::memcpy(&vh, uh + vi + L * j, sizeof(VecL));
+              std::memcpy(&vw, uw + vi + L * j, sizeof(VecL));
+              vd += wt * gd[j];
+              vh += wt * gh[j];
+              vw += wt * gw[j];
+              std::memcpy(ud + vi + L * j, &vd, sizeof(VecL));
+              std::memcpy(uh + vi + L * j, &vh, sizeof(VecL));
+              std::memcpy(uw + vi + L * j, &vw, sizeof(VecL));
+            }
+          });
+        }
+      }
+    }
+  }
+}
+
+#define GROP_GATHER_ARGS \
+  const float *rs, int nb, int s, const float *__restrict__ src, float *__restrict__ dst
+
+#if GROP_DISPATCH
+template <int KD>
+__attribute__((target("arch=x86-64-v4"))) void GatherV4(GROP_GATHER_ARGS) {
+  GatherBody<KD, 16>(rs, nb, s, src, dst);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v3"))) void GatherV3(GROP_GATHER_ARGS) {
+  GatherBody<KD, 8>(rs, nb, s, src, dst);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v4"))) void ScatterV4(GROP_GATHER_ARGS) {
+  ScatterBody<KD, 16>(rs, nb, s, src, dst);
+}
+template <int KD>
+__attribute__((target("arch=x86-64-v3"))) void ScatterV3(GROP_GATHER_ARGS) {
+  ScatterBody<KD, 8>(rs, nb, s, src, dst);
+}
+#endif
+
+template <int KD>
+void Gather(GROP_GATHER_ARGS) {
+#if GROP_DISPATCH
+  if (CpuLevel() == 2) return GatherV4<KD>(rs, nb, s, src, dst);
+  if (CpuLevel() == 1) return GatherV3<KD>(rs, nb, s, src, dst);
+#endif
+  GatherBody<KD, 8>(rs, nb, s, src, dst);
+}
+
+template <int KD>
+void Scatter(GROP_GATHER_ARGS) {
+#if GROP_DISPATCH
+  if (CpuLevel() == 2) return ScatterV4<KD>(rs, nb, s, src, dst);
+  if (CpuLevel() == 1) return ScatterV3<KD>(rs, nb, s, src, dst);
+#endif
+  ScatterBody<KD, 8>(rs, nb, s, src, dst);
+}
+
+// Runs f with KD as a compile-time constant (the agg_dim values Supports admits).
+template <typename F>
+void WithK(int k, F&& f) {
+  if (k == 32)
+    f(std::integral_constant<int, 32>());
+  else if (k == 16)
+    f(std::integral_constant<int, 16>());
+  else
+    f(std::integral_constant<int, 64>());
+}
+
+// planes = GatherPlanes(u, rots): u [B, 3*S, S^3, K] (axis, slice; reference voxel; channel),
+// rots [B, M, 3, 3] (constants: no gradient) -> [B, M, S*S, K]. Backward gives u's gradient.
+class GatherPlanes : public torch::autograd::Function<GatherPlanes> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& u,
+                               const torch::Tensor& rots) {
+    const torch::Tensor uc = u.contiguous(), rc = rots.contiguous();
+    const int64_t b = uc.size(0), s = uc.size(1) / 3, k = uc.size(3), m = rc.size(1);
+    const int64_t unit = static_cast<int64_t>(uc.size(1)) * uc.size(2) * k;  // one pair's table
+    torch::Tensor out = torch::empty({b, m, s * s, k}, uc.options());
+    const float* up = uc.data_ptr<float>();
+    const float* rp = rc.data_ptr<float>();
+    float* op = out.data_ptr<float>();
+    const int64_t per_pair = (m + kBatch - 1) / kBatch;  // hypothesis batches per pair
+    // Every (pair, batch of kBatch hypotheses) is independent: shared out over the threads.
+    learn::ParallelRanges(b * per_pair, torch::get_num_threads(), 4, [&](int64_t lo, int64_t hi) {
+      for (int64_t t = lo; t < hi; ++t) {
+        const int64_t i = t / per_pair, j0 = (t % per_pair) * kBatch;
+        const int nb = static_cast<int>(std::min<int64_t>(kBatch, m - j0));
+        WithK(static_cast<int>(k), [&](auto kd) {
+          Gather<decltype(kd)::value>(rp + 9 * (i * m + j0), nb, static_cast<int>(s), up + i * unit,
+                                      op + (i * m + j0) * s * s * k);
+        });
+      }
+    });
+    ctx->save_for_backward({rc});
+    ctx->saved_data["u_sizes"] = uc.sizes();
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const torch::Tensor rc = ctx->get_saved_variables()[0];
+    const std::vector<int64_t> sizes = ctx->saved_data["u_sizes"].toIntVector();
+    const torch::Tensor g = grads[0].contiguous();
+    const int64_t b = sizes[0], s = sizes[1] / 3, k = sizes[3], m = rc.size(1);
+    const int64_t unit = sizes[1] * sizes[2] * k;
+    torch::Tensor du = torch::zeros(sizes, g.options());
+    const float* gp = g.data_ptr<float>();
+    const float* rp = rc.data_ptr<float>();
+    float* dp = du.data_ptr<float>();
+    // One pair's gradient table is written by one thread, its hypotheses in order: the sums
+    // do not depend on the thread count.
+    learn::ParallelRanges(b, torch::get_num_threads(), 1, [&](int64_t lo, int64_t hi) {
+      for (int64_t i = lo; i < hi; ++i)
+        for (int64_t j0 = 0; j0 < m; j0 += kBatch) {
+          const int nb = static_cast<int>(std::min<int64_t>(kBatch, m - j0));
+          WithK(static_cast<int>(k), [&](auto kd) {
+            Scatter<decltype(kd)::value>(rp + 9 * (i * m + j0), nb, static_cast<int>(s),
+                                         gp + (i * m + j0) * s * s * k, dp + i * unit);
+          });
+        }
+    });
+    return {du, torch::Tensor()};
+  }
+};
+
 }  // namespace
 
 FastVerifier::FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r) {
@@ -346,6 +559,31 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
   // Hypotheses split evenly over LibTorch's intra-op thread count, at least 256 per thread.
   learn::ParallelRanges(m, torch::get_num_threads(), 256, score);
   return out;
+}
+
+torch::Tensor FastTrainScores(OursNet& net, const torch::Tensor& vr, const torch::Tensor& vq,
+                              const torch::Tensor& rots) {
+  const OursConfig& c = net->config;
+  if (!c.aggregation || !FastVerifier::Supports(c))
+    throw std::invalid_argument(
+        "FastTrainScores: needs the aggregation module with agg_dim 16, "
+        "32 or 64");
+  const int64_t b = vr.size(0), ch = vr.size(1), s = vr.size(2), k = c.agg_dim;
+  const int64_t s3 = s * s * s;
+  // W1 [K, 3*C*S], channel index axis*C*S + c*S + slice (OursNet::Embed's concatenation) ->
+  // [3*S, C, K]; u = V_r W1 per (axis, slice): [B, 3*S, S^3, K]. All of it in autograd.
+  const torch::Tensor w1 =
+      net->agg1->weight.view({k, 3, ch, s}).permute({1, 3, 2, 0}).reshape({3 * s, ch, k});
+  const torch::Tensor vrf = vr.reshape({b, ch, s3}).transpose(1, 2);  // [B, S^3, C]
+  const torch::Tensor u = torch::matmul(vrf.unsqueeze(1), w1.unsqueeze(0));
+  const torch::Tensor planes =
+      GatherPlanes::apply(u, rots.detach().to(torch::kFloat32));  // [B, M, S*S, K]
+  torch::Tensor a = torch::relu(planes + net->agg1->bias);
+  torch::Tensor e = torch::matmul(a, net->agg2->weight.view({k, k}).t()) + net->agg2->bias;
+  e = torch::nn::functional::normalize(e, torch::nn::functional::NormalizeFuncOptions().dim(-1));
+  // The query's embedding [B, K, S, S] as [B, 1, S*S, K].
+  const torch::Tensor eq = net->Embed(vq).view({b, k, s * s}).transpose(1, 2).unsqueeze(1);
+  return (e * eq).sum(-1).mean(-1);
 }
 
 }  // namespace grop::ours

@@ -44,4 +44,17 @@ class FastVerifier {
   std::vector<float> query_;  // [S*S][K] (raw: [S^3][C]), L2-normalised query embedding
 };
 
+// Training's scores, differentiable: [B, M] for per-pair hypotheses rots [B, M, 3, 3] (query from
+// reference; constants, no gradient) and volumes vr, vq [B, C, S, S, S], equal to rotating every
+// reference volume by grid sampling and aggregating it (the paper's path, OursNet::Rotate then
+// Embed) up to float rounding, with the gradients of the volumes and of both aggregation convs.
+// The same commutation as FastVerifier: the first conv is applied to the reference voxels once
+// per pair (in autograd), a custom autograd function gathers its trilinear blends into each
+// hypothesis's planes (forward) and scatters the planes' gradients back (backward), and ReLU, the
+// second conv, the normalisation and the cosine run in autograd on [B, M, S*S, K] planes instead
+// of [B*M, 3*C*S, S, S] ones. Needs aggregation with an agg_dim Supports admits. The sums' order
+// does not depend on the thread count.
+torch::Tensor FastTrainScores(OursNet& net, const torch::Tensor& vr, const torch::Tensor& vq,
+                              const torch::Tensor& rots);
+
 }  // namespace grop::ours

@@ -336,7 +336,11 @@ torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive
 }
 
 OursLearned::OursLearned(const OursConfig& model, const OursTrainConfig& train)
-    : config_(model), train_(train), net_(model) {}
+    : config_(model), train_(train), net_(model) {
+  if (train_.train_scoring == "fast" && !(config_.aggregation && FastVerifier::Supports(config_)))
+    throw std::invalid_argument(
+        "train_scoring=fast needs the aggregation module with agg_dim 16, 32 or 64");
+}
 
 std::vector<torch::Tensor> OursLearned::EncoderParameters() {
   return net_->encoder->parameters();
@@ -421,7 +425,9 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   const torch::Tensor ang = torch::acos(((tr - 1) / 2).clamp(-1, 1)) * (180.0 / M_PI);
   torch::Tensor pos = ang < train_.positive_deg;
   pos.slice(1, 0, std::max(1, train_.positive_samples)).fill_(true);
-  return InfoNce(BatchScores(net_, vr, vq, rots), pos, train_.temperature, torch::tensor(keep),
+  const torch::Tensor scores = train_.train_scoring == "fast" ? FastTrainScores(net_, vr, vq, rots)
+                                                              : BatchScores(net_, vr, vq, rots);
+  return InfoNce(scores, pos, train_.temperature, torch::tensor(keep),
                  train_.positive_loss == "each");
 }
 

@@ -10,7 +10,7 @@
 namespace {
 
 // ctest runs each test in its own process, so the process-wide settings stay in this test.
-TEST(AllocatorTest, TrainingTuningKeepsAFreedBlockAboveOneGibInTheHeap) {
+TEST(AllocatorTest, TrainingTuningKeepsAFreedBlockAboveTwoGibInTheHeap) {
 #ifdef GROP_SANITIZER_MALLOC
   GTEST_SKIP() << "a sanitizer replaces glibc's malloc here";
 #endif
@@ -19,9 +19,10 @@ TEST(AllocatorTest, TrainingTuningKeepsAFreedBlockAboveOneGibInTheHeap) {
     GTEST_SKIP() << "the environment sets glibc's allocator";
   ASSERT_TRUE(grop::TuneAllocatorForTraining());
   EXPECT_TRUE(grop::AllocatorTuned());
-  // 1.5 GiB from the heap (no mmap in training), never touched, so it costs no memory; freed at
-  // the heap's top, it stays there below the 2 GiB threshold where the 1 GiB one gave it back.
-  constexpr size_t kBlock = size_t{3} << 29;
+  // 3 GiB from the heap (no mmap in training), never touched, so it costs no memory; freed at the
+  // heap's top, it stays there: trimming is off, where the largest finite threshold mallopt
+  // takes (2 GiB - 1) gave it back.
+  constexpr size_t kBlock = size_t{3} << 30;
   void* p = std::malloc(kBlock);
   ASSERT_NE(p, nullptr);
   const size_t with = mallinfo2().arena;

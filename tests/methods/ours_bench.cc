@@ -83,31 +83,52 @@ BENCHMARK(BM_OursFastRawScore)->Args({50000, 1})->Args({50000, 2})->Unit(benchma
 
 // Training throughput: one optimisation step of `grop train --method ours` (Loss with its
 // hypotheses, backward, AdamW) on a batch of 8 random pairs, the shipped training sizes
-// (blocks=2); range(0) hypotheses per pair, range(1) the encoder (0: the CNN from scratch at
-// 128 px, 1: XFeat frozen at 256 px, the encoder=xfeat recipe), 2 LibTorch threads.
-// items_per_second = training pairs per second; the counter `hyps_per_pair` says what each saw.
-void BM_OursTrainStep(benchmark::State& state) {
+// (blocks=2); `hyps` hypotheses per pair, `xfeat` the encoder (false: the CNN from scratch at
+// 128 px; true: XFeat frozen at 256 px, the encoder=xfeat recipe), `scoring` the objective's
+// train_scoring, 2 LibTorch threads. items_per_second = training pairs per second; the counter
+// `hyps_per_pair` says what each saw.
+void TimeOursTrainStep(benchmark::State& state, int hyps, bool xfeat, const char* scoring) {
   torch::manual_seed(0);
   grop::learn::SetTorchThreads(2);
   OursConfig c;
   c.blocks = 2;
-  if (state.range(1) == 1) {
+  if (xfeat) {
     c.encoder = "xfeat";
     c.freeze_encoder = true;
     c.input_size = 256;
     c.enc_channels = 64;
   }
   grop::ours::OursTrainConfig t;
-  t.train_hypotheses = static_cast<int>(state.range(0));
+  t.train_hypotheses = hyps;
   t.max_gt_deg = 180;
+  t.train_scoring = scoring;
   grop::ours::OursLearned model(c, t);
   grop::learn::bench::TimeTrainSteps(state, model);
-  state.counters["hyps_per_pair"] = static_cast<double>(state.range(0));
+  state.counters["hyps_per_pair"] = hyps;
+}
+
+// range(0) hypotheses per pair, range(1) the encoder (0: CNN, 1: frozen XFeat); the paper's
+// grid-sampling path (train_scoring=grid, the default).
+void BM_OursTrainStep(benchmark::State& state) {
+  TimeOursTrainStep(state, static_cast<int>(state.range(0)), state.range(1) == 1, "grid");
 }
 BENCHMARK(BM_OursTrainStep)
     ->Args({256, 0})
     ->Args({256, 1})
     ->Args({1024, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The same step with train_scoring=fast (FastTrainScores), frozen XFeat: range(0) hypotheses per
+// pair, up to the paper's 9,000. The ratio to BM_OursTrainStep/N/1 is the fast path's gain.
+void BM_OursTrainStepFast(benchmark::State& state) {
+  TimeOursTrainStep(state, static_cast<int>(state.range(0)), true, "fast");
+}
+BENCHMARK(BM_OursTrainStepFast)
+    ->Arg(256)
+    ->Arg(1024)
+    ->Arg(4096)
+    ->Arg(9000)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

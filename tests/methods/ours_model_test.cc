@@ -233,6 +233,94 @@ TEST(OursFastVerifier, ScoresAreBitIdenticalWhateverTheThreadCount) {
   EXPECT_TRUE(torch::equal(one, two));
 }
 
+// The training path's scores and gradients: FastTrainScores against the paper's path written
+// out (every reference volume rotated by grid sampling, then OursNet::Embed; method.cc's
+// BatchScores), for a batch of two pairs with their own hypotheses, at every embedding size the
+// fast path admits. The gradients reach both volumes and both aggregation convs.
+struct ScoresAndGrads {
+  torch::Tensor scores;
+  std::vector<torch::Tensor> grads;  // vr, vq, agg1 weight and bias, agg2 weight and bias
+};
+
+ScoresAndGrads TrainScoresOf(OursNet& net, const torch::Tensor& vr0, const torch::Tensor& vq0,
+                             const torch::Tensor& rots, bool fast) {
+  const torch::Tensor vr = vr0.clone().requires_grad_(true), vq = vq0.clone().requires_grad_(true);
+  net->zero_grad();
+  torch::Tensor scores;
+  if (fast) {
+    scores = FastTrainScores(net, vr, vq, rots);
+  } else {
+    const int64_t b = rots.size(0), m = rots.size(1);
+    const torch::Tensor eq = net->Embed(vq);
+    torch::Tensor rotated =
+        net->Rotate(vr.unsqueeze(1).expand({b, m, -1, -1, -1, -1}).reshape({b * m, 16, 8, 8, 8}),
+                    rots.reshape({b * m, 3, 3}));
+    torch::Tensor er = net->Embed(rotated).view({b, m, eq.size(1), -1});
+    scores = (er * eq.view({b, 1, eq.size(1), -1})).sum(2).mean(2);
+  }
+  // A loss that weighs every score differently, so that each hypothesis's gradient counts.
+  const torch::Tensor w = torch::linspace(-1, 2, scores.numel()).view(scores.sizes());
+  (scores * w).sum().backward();
+  return {scores.detach(),
+          {vr.grad(), vq.grad(), net->agg1->weight.grad().clone(), net->agg1->bias.grad().clone(),
+           net->agg2->weight.grad().clone(), net->agg2->bias.grad().clone()}};
+}
+
+double RelativeError(const torch::Tensor& a, const torch::Tensor& b) {
+  return (a - b).abs().max().item<double>() / std::max(1e-12, b.abs().max().item<double>());
+}
+
+TEST(OursFastTrainScores, EqualTheGridPathAndItsGradientsForEveryEmbeddingSize) {
+  for (int agg_dim : {16, 32, 64}) {
+    torch::manual_seed(agg_dim + 1);
+    OursConfig c;
+    c.agg_dim = agg_dim;
+    OursNet net(c);
+    const torch::Tensor vq = torch::randn({2, 16, 8, 8, 8}), vr = torch::randn({2, 16, 8, 8, 8});
+    Rng rng(agg_dim);
+    std::vector<Mat3> hyps = RandomRotations(2 * 37, rng);
+    hyps[0] = Mat3::Identity();
+    hyps[40] = RotZ(std::acos(-1.0) / 2);
+    const torch::Tensor rots = learn::RotationsToTensor(hyps).view({2, 37, 3, 3});
+    const ScoresAndGrads grid = TrainScoresOf(net, vr, vq, rots, false);
+    const ScoresAndGrads fast = TrainScoresOf(net, vr, vq, rots, true);
+    ASSERT_EQ(fast.scores.sizes(), grid.scores.sizes());
+    EXPECT_LT((fast.scores - grid.scores).abs().max().item<double>(), 1e-4) << agg_dim;
+    const char* names[] = {"vr", "vq", "agg1.weight", "agg1.bias", "agg2.weight", "agg2.bias"};
+    for (size_t i = 0; i < grid.grads.size(); ++i) {
+      ASSERT_TRUE(fast.grads[i].defined()) << names[i];
+      EXPECT_GT(grid.grads[i].abs().max().item<double>(), 0) << names[i];
+      EXPECT_LT(RelativeError(fast.grads[i], grid.grads[i]), 1e-4)
+          << "agg_dim " << agg_dim << ", gradient of " << names[i];
+    }
+  }
+}
+
+TEST(OursFastTrainScores, ScoresAndGradientsAreBitIdenticalWhateverTheThreadCount) {
+  torch::manual_seed(12);
+  OursNet net(OursConfig{});
+  const torch::Tensor vq = torch::randn({3, 16, 8, 8, 8}), vr = torch::randn({3, 16, 8, 8, 8});
+  Rng rng(13);
+  const torch::Tensor rots =
+      learn::RotationsToTensor(RandomRotations(3 * 101, rng)).view({3, 101, 3, 3});
+  const int before = torch::get_num_threads();
+  torch::set_num_threads(1);
+  const ScoresAndGrads one = TrainScoresOf(net, vr, vq, rots, true);
+  torch::set_num_threads(3);
+  const ScoresAndGrads three = TrainScoresOf(net, vr, vq, rots, true);
+  torch::set_num_threads(before);
+  EXPECT_TRUE(torch::equal(one.scores, three.scores));
+  EXPECT_TRUE(torch::equal(one.grads[0], three.grads[0]));  // the scatter's own sums
+}
+
+TEST(OursFastTrainScores, RefusesTheAblationWithoutAggregation) {
+  OursConfig c;
+  c.aggregation = false;
+  OursNet net(c);
+  const torch::Tensor v = torch::randn({1, 16, 8, 8, 8});
+  EXPECT_THROW(FastTrainScores(net, v, v, torch::eye(3).view({1, 1, 3, 3})), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace grop::ours
 

@@ -402,9 +402,10 @@ TEST(OursObjective, InfoNceEqualsAHandComputation) {
 }
 
 // One training step of a tiny model with objective `tc` on four box pairs: every parameter gets a
-// gradient. Returns the model and its batch for further checks.
+// gradient. Returns the model and its batch for further checks. agg_dim > 0 replaces the tiny
+// model's embedding size.
 std::pair<std::unique_ptr<OursLearned>, learn::Batch> StepReachesEveryParameter(
-    const OursTrainConfig& tc, const fs::path& dir) {
+    const OursTrainConfig& tc, const fs::path& dir, int agg_dim = 0) {
   const PairList list = BoxPairs(dir, 1);
   learn::DataOptions d = Data(32);
   d.augment = false;
@@ -412,6 +413,7 @@ std::pair<std::unique_ptr<OursLearned>, learn::Batch> StepReachesEveryParameter(
   torch::manual_seed(1);
   OursConfig c = Tiny();
   c.mask = "none";
+  if (agg_dim > 0) c.agg_dim = agg_dim;
   auto model = std::make_unique<OursLearned>(c, tc);
   model->module().train();
   const torch::Tensor loss = model->Loss(b);
@@ -431,6 +433,28 @@ TEST(OursObjective, GradientsReachEveryParameter) {
   OursTrainConfig tc;
   tc.train_hypotheses = 32;
   StepReachesEveryParameter(tc, tmp.path());
+}
+
+// train_scoring=fast: the same loss as the grid path up to float rounding, gradients to every
+// parameter; a bad value and the ablation without aggregation are refused.
+TEST(OursObjective, FastScoringGivesTheGridPathsLossAndReachesEveryParameter) {
+  testing::TempDir tmp;
+  OursTrainConfig grid;
+  grid.train_hypotheses = 48;
+  OursTrainConfig fast = grid;
+  fast.train_scoring = "fast";
+  auto [a, ba] = StepReachesEveryParameter(grid, tmp.path(), 16);  // the fast path's sizes
+  auto [b, bb] = StepReachesEveryParameter(fast, tmp.path(), 16);
+  torch::NoGradGuard ng;
+  a->module().eval();
+  b->module().eval();
+  EXPECT_NEAR(a->Loss(ba).item<double>(), b->Loss(bb).item<double>(), 1e-4);
+  OursTrainConfig bad;
+  bad.train_scoring = "gpu";
+  EXPECT_THROW(OursTrainConfig::FromJson(bad.ToJson()), std::invalid_argument);
+  OursConfig raw = Tiny();
+  raw.aggregation = false;
+  EXPECT_THROW(OursLearned(raw, fast), std::invalid_argument);
 }
 
 TEST(OursWeights, ATruncatedFileIsAClearError) {

@@ -49,13 +49,19 @@ inline void TimeTrainSteps(benchmark::State& state, LearnedModel& model) {
     if (p.requires_grad()) params.push_back(p);
   torch::optim::AdamW opt(params, torch::optim::AdamWOptions(3e-4));
   Batch b = RandomBatch(8, model.InputSize());
-  for (auto _ : state) {
+  auto step = [&] {
     opt.zero_grad();
     torch::Tensor loss = model.Loss(b);
     loss.backward();
     opt.step();
     ++b.step;
-  }
+  };
+  // One untimed step first: the first one faults the step's peak (gigabytes with thousands of
+  // hypotheses) into the heap, which the tuned allocator then keeps. Without it a case whose
+  // step exceeds the minimum time ran once, cold: BM_OursTrainStep/1024/1 read 8.3 s against
+  // 2.7 s warm (December 24).
+  step();
+  for (auto _ : state) step();
   state.SetItemsProcessed(b.ref.size(0) * state.iterations());
 }
 
