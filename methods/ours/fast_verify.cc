@@ -100,8 +100,9 @@ int CpuLevel() {
 }
 #endif
 
-// Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out, with vectors of L
-// floats; inlined into one wrapper per instruction set (above), so the binary stays portable.
+// Adds to accs [nb][S*S][K] the first aggregation conv's contributions (without its bias) of nb
+// hypotheses: for every output voxel, the trilinear blends of the three table slices it reads,
+// into its three plane positions. Shared by inference (ScoreBatchBody) and training (GatherBody).
 //
 // Loop order and accumulation are what make it fast (2.8 to 3 times the straightforward loop of
 // one hypothesis at a time that blended each corner straight into the plane accumulator; see
@@ -115,17 +116,12 @@ int CpuLevel() {
 // Per hypothesis the order of the floating-point additions depends only on the hypothesis, not on
 // the batch it is in or the thread count: results are bit-identical for any threading.
 template <int KD, int L>
-__attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int nb, int s,
-                                                          const float* __restrict__ u,
-                                                          const float* b1, const float* w2,
-                                                          const float* b2, const float* query,
-                                                          float* __restrict__ accs, float* out) {
+__attribute__((always_inline)) inline void AccumulatePlanes(const float* rs, int nb, int s,
+                                                            const float* __restrict__ u,
+                                                            float* __restrict__ accs) {
   typedef typename Vec<L>::type VecL;  // L floats
   constexpr int kd = KD, nv = KD / L;
   const int planes = s * s, s3 = s * s * s;
-  for (int b = 0; b < nb; ++b)
-    for (int p = 0; p < planes; ++p)
-      for (int k = 0; k < kd; ++k) accs[(b * planes + p) * kd + k] = b1[k];
   for (int d = 0; d < s; ++d) {
     const float z = Coord(d, s);
     const float* ud = u + static_cast<size_t>(0 * s + d) * s3 * kd;
@@ -167,6 +163,22 @@ __attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int n
       }
     }
   }
+}
+
+// Scores nb <= kBatch hypotheses (rs: nb row-major 3x3 rotations) into out, with vectors of L
+// floats; inlined into one wrapper per instruction set (above), so the binary stays portable.
+template <int KD, int L>
+__attribute__((always_inline)) inline void ScoreBatchBody(const float* rs, int nb, int s,
+                                                          const float* __restrict__ u,
+                                                          const float* b1, const float* w2,
+                                                          const float* b2, const float* query,
+                                                          float* __restrict__ accs, float* out) {
+  constexpr int kd = KD;
+  const int planes = s * s;
+  for (int b = 0; b < nb; ++b)
+    for (int p = 0; p < planes; ++p)
+      for (int k = 0; k < kd; ++k) accs[(b * planes + p) * kd + k] = b1[k];
+  AccumulatePlanes<KD, L>(rs, nb, s, u, accs);
   // ReLU, second 1x1 conv, L2 normalisation, cosine with the query, mean over positions.
   float e[kMaxK];
   for (int b = 0; b < nb; ++b) {
@@ -281,56 +293,15 @@ float RawScore(GROP_RAW_SCORE_ARGS) {
 // first aggregation conv's pre-activation planes of nb hypotheses without its bias,
 // out[b][plane][k] = sum over output voxels x and axes a whose plane position is p of the
 // trilinear blend of u[a][slice_a(x)] at R_b^T x; and its adjoint, which scatters the planes'
-// gradients back into u's gradient with the same weights. Both keep ScoreBatchBody's loop order
+// gradients back into u's gradient with the same weights. Both keep AccumulatePlanes' loop order
 // (voxel outer, batch inner) for the same cache reasons; the order of every float addition
 // depends only on the hypotheses and their batch of kBatch, never on the thread count.
 template <int KD, int L>
 __attribute__((always_inline)) inline void GatherBody(const float* rs, int nb, int s,
                                                       const float* __restrict__ u,
                                                       float* __restrict__ out) {
-  typedef typename Vec<L>::type VecL;
-  constexpr int kd = KD, nv = KD / L;
-  const int planes = s * s, s3 = s * s * s;
-  std::fill_n(out, static_cast<size_t>(nb) * planes * kd, 0.0f);
-  for (int d = 0; d < s; ++d) {
-    const float z = Coord(d, s);
-    const float* ud = u + static_cast<size_t>(0 * s + d) * s3 * kd;
-    for (int h = 0; h < s; ++h) {
-      const float y = Coord(h, s);
-      const float* uh = u + static_cast<size_t>(1 * s + h) * s3 * kd;
-      for (int w = 0; w < s; ++w) {
-        const float x = Coord(w, s);
-        const float* uw = u + static_cast<size_t>(2 * s + w) * s3 * kd;
-        for (int b = 0; b < nb; ++b) {
-          VecL ad[nv] = {}, ah[nv] = {}, aw[nv] = {};
-          ForEachCorner(rs + 9 * b, s, x, y, z, [&](int voxel, float wt) {
-            const int vi = voxel * kd;
-#pragma GCC unroll 4
-            for (int j = 0; j < nv; ++j) {
-              VecL vd, vh, vw;
-              std::memcpy(&vd, ud + vi + L * j, sizeof(VecL));
-              std::memcpy(&vh, uh + vi + L * j, sizeof(VecL));
-              std::memcpy(&vw, uw + vi + L * j, sizeof(VecL));
-              ad[j] += wt * vd;
-              ah[j] += wt * vh;
-              aw[j] += wt * vw;
-            }
-          });
-          float* acc = out + static_cast<size_t>(b) * planes * kd;
-          const VecL* blends[3] = {ad, ah, aw};
-          float* dsts[3] = {acc + (h * s + w) * kd, acc + (d * s + w) * kd, acc + (d * s + h) * kd};
-          for (int a = 0; a < 3; ++a)
-#pragma GCC unroll 4
-            for (int j = 0; j < nv; ++j) {
-              VecL v;
-              std::memcpy(&v, dsts[a] + L * j, sizeof(VecL));
-              v += blends[a][j];
-              std::memcpy(dsts[a] + L * j, &v, sizeof(VecL));
-            }
-        }
-      }
-    }
-  }
+  std::fill_n(out, static_cast<size_t>(nb) * s * s * KD, 0.0f);
+  AccumulatePlanes<KD, L>(rs, nb, s, u, out);
 }
 
 // The adjoint of GatherBody: du[a][slice_a(x)][corner] += weight * grad[b][plane_a(x)], over the
@@ -438,6 +409,9 @@ class GatherPlanes : public torch::autograd::Function<GatherPlanes> {
  public:
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& u,
                                const torch::Tensor& rots) {
+    TORCH_CHECK(u.device().is_cpu() && u.scalar_type() == torch::kFloat32 &&
+                    rots.device().is_cpu() && rots.scalar_type() == torch::kFloat32,
+                "FastTrainScores: float32 tensors on the CPU only");
     const torch::Tensor uc = u.contiguous(), rc = rots.contiguous();
     const int64_t b = uc.size(0), s = uc.size(1) / 3, k = uc.size(3), m = rc.size(1);
     const int64_t unit = static_cast<int64_t>(uc.size(1)) * uc.size(2) * k;  // one pair's table
@@ -464,6 +438,7 @@ class GatherPlanes : public torch::autograd::Function<GatherPlanes> {
 
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
                                                  torch::autograd::variable_list grads) {
+    if (!grads[0].defined()) return {torch::Tensor(), torch::Tensor()};
     const torch::Tensor rc = ctx->get_saved_variables()[0];
     const std::vector<int64_t> sizes = ctx->saved_data["u_sizes"].toIntVector();
     const torch::Tensor g = grads[0].contiguous();
