@@ -245,49 +245,44 @@ __attribute__((always_inline)) inline float RawScoreBody(const float* r, int s,
   return total / (s * s * s);
 }
 
-#define GROP_SCORE_BATCH_ARGS                                                                    \
-  const float *rs, int nb, int s, const float *__restrict__ u, const float *b1, const float *w2, \
-      const float *b2, const float *query, float *__restrict__ accs, float *out
-#define GROP_RAW_SCORE_ARGS \
-  const float *r, int s, const float *__restrict__ u, const float *__restrict__ query
-
+// GROP_DISPATCHED(RET, NAME, BODY, (PARAMS), (ARGS)) defines NAME<KD>(PARAMS): BODY<KD, 16>
+// compiled for x86-64-v4, BODY<KD, 8> for x86-64-v3 and for the baseline, the best chosen at run
+// time by the CPU's feature bits (CpuLevel). ARGS passes PARAMS' names on.
 #if GROP_DISPATCH
-template <int KD>
-__attribute__((target("arch=x86-64-v4"))) void ScoreBatchV4(GROP_SCORE_BATCH_ARGS) {
-  ScoreBatchBody<KD, 16>(rs, nb, s, u, b1, w2, b2, query, accs, out);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v3"))) void ScoreBatchV3(GROP_SCORE_BATCH_ARGS) {
-  ScoreBatchBody<KD, 8>(rs, nb, s, u, b1, w2, b2, query, accs, out);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v4"))) float RawScoreV4(GROP_RAW_SCORE_ARGS) {
-  return RawScoreBody<KD, 16>(r, s, u, query);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v3"))) float RawScoreV3(GROP_RAW_SCORE_ARGS) {
-  return RawScoreBody<KD, 8>(r, s, u, query);
-}
+#define GROP_DISPATCHED(RET, NAME, BODY, PARAMS, ARGS)            \
+  template <int KD>                                               \
+  __attribute__((target("arch=x86-64-v4"))) RET NAME##V4 PARAMS { \
+    return BODY<KD, 16> ARGS;                                     \
+  }                                                               \
+  template <int KD>                                               \
+  __attribute__((target("arch=x86-64-v3"))) RET NAME##V3 PARAMS { \
+    return BODY<KD, 8> ARGS;                                      \
+  }                                                               \
+  template <int KD>                                               \
+  RET NAME PARAMS {                                               \
+    if (CpuLevel() == 2) return NAME##V4<KD> ARGS;                \
+    if (CpuLevel() == 1) return NAME##V3<KD> ARGS;                \
+    return BODY<KD, 8> ARGS;                                      \
+  }
+#else
+#define GROP_DISPATCHED(RET, NAME, BODY, PARAMS, ARGS) \
+  template <int KD>                                    \
+  RET NAME PARAMS {                                    \
+    return BODY<KD, 8> ARGS;                           \
+  }
 #endif
 
-// Scores nb <= kBatch hypotheses with the best kernel for this CPU (CpuLevel).
-template <int KD>
-void ScoreBatch(GROP_SCORE_BATCH_ARGS) {
-#if GROP_DISPATCH
-  if (CpuLevel() == 2) return ScoreBatchV4<KD>(rs, nb, s, u, b1, w2, b2, query, accs, out);
-  if (CpuLevel() == 1) return ScoreBatchV3<KD>(rs, nb, s, u, b1, w2, b2, query, accs, out);
-#endif
-  ScoreBatchBody<KD, 8>(rs, nb, s, u, b1, w2, b2, query, accs, out);
-}
-
-template <int KD>
-float RawScore(GROP_RAW_SCORE_ARGS) {
-#if GROP_DISPATCH
-  if (CpuLevel() == 2) return RawScoreV4<KD>(r, s, u, query);
-  if (CpuLevel() == 1) return RawScoreV3<KD>(r, s, u, query);
-#endif
-  return RawScoreBody<KD, 8>(r, s, u, query);
-}
+// ScoreBatch<KD>: scores nb <= kBatch hypotheses; RawScore<KD>: one hypothesis without the
+// aggregation module.
+GROP_DISPATCHED(void, ScoreBatch, ScoreBatchBody,
+                (const float* rs, int nb, int s, const float* __restrict__ u, const float* b1,
+                 const float* w2, const float* b2, const float* query, float* __restrict__ accs,
+                 float* out),
+                (rs, nb, s, u, b1, w2, b2, query, accs, out))
+GROP_DISPATCHED(float, RawScore, RawScoreBody,
+                (const float* r, int s, const float* __restrict__ u,
+                 const float* __restrict__ query),
+                (r, s, u, query))
 
 // Training's differentiable path (FastTrainScores): the linear part of ScoreBatchBody alone, the
 // first aggregation conv's pre-activation planes of nb hypotheses without its bias,
@@ -352,45 +347,14 @@ __attribute__((always_inline)) inline void ScatterBody(const float* rs, int nb, 
   }
 }
 
-#define GROP_GATHER_ARGS \
-  const float *rs, int nb, int s, const float *__restrict__ src, float *__restrict__ dst
-
-#if GROP_DISPATCH
-template <int KD>
-__attribute__((target("arch=x86-64-v4"))) void GatherV4(GROP_GATHER_ARGS) {
-  GatherBody<KD, 16>(rs, nb, s, src, dst);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v3"))) void GatherV3(GROP_GATHER_ARGS) {
-  GatherBody<KD, 8>(rs, nb, s, src, dst);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v4"))) void ScatterV4(GROP_GATHER_ARGS) {
-  ScatterBody<KD, 16>(rs, nb, s, src, dst);
-}
-template <int KD>
-__attribute__((target("arch=x86-64-v3"))) void ScatterV3(GROP_GATHER_ARGS) {
-  ScatterBody<KD, 8>(rs, nb, s, src, dst);
-}
-#endif
-
-template <int KD>
-void Gather(GROP_GATHER_ARGS) {
-#if GROP_DISPATCH
-  if (CpuLevel() == 2) return GatherV4<KD>(rs, nb, s, src, dst);
-  if (CpuLevel() == 1) return GatherV3<KD>(rs, nb, s, src, dst);
-#endif
-  GatherBody<KD, 8>(rs, nb, s, src, dst);
-}
-
-template <int KD>
-void Scatter(GROP_GATHER_ARGS) {
-#if GROP_DISPATCH
-  if (CpuLevel() == 2) return ScatterV4<KD>(rs, nb, s, src, dst);
-  if (CpuLevel() == 1) return ScatterV3<KD>(rs, nb, s, src, dst);
-#endif
-  ScatterBody<KD, 8>(rs, nb, s, src, dst);
-}
+GROP_DISPATCHED(void, Gather, GatherBody,
+                (const float* rs, int nb, int s, const float* __restrict__ src,
+                 float* __restrict__ dst),
+                (rs, nb, s, src, dst))
+GROP_DISPATCHED(void, Scatter, ScatterBody,
+                (const float* rs, int nb, int s, const float* __restrict__ src,
+                 float* __restrict__ dst),
+                (rs, nb, s, src, dst))
 
 // Runs f with KD as a compile-time constant (the agg_dim values Supports admits).
 template <typename F>
