@@ -24,7 +24,8 @@ TEST(AllocatorTest, TrainingTuningKeepsAFreedBlockAboveTwoGibInTheHeap) {
   // takes (2 GiB - 1) gave it back.
   constexpr size_t kBlock = size_t{3} << 30;
   void* p = std::malloc(kBlock);
-  ASSERT_NE(p, nullptr);
+  // Under strict overcommit (vm.overcommit_memory=2) a machine may refuse the reservation.
+  if (p == nullptr) GTEST_SKIP() << "this machine does not reserve 3 GiB";
   const size_t with = mallinfo2().arena;
   std::free(p);
   const size_t after = mallinfo2().arena;
