@@ -483,16 +483,10 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
     std::vector<float> accs(static_cast<size_t>(kBatch) * s_ * s_ * k_);
     for (int64_t i = begin; i < end; i += kBatch) {
       const int nb = static_cast<int>(std::min<int64_t>(kBatch, end - i));
-      auto run = [&](auto kd) {
+      WithK(k_, [&](auto kd) {
         ScoreBatch<decltype(kd)::value>(rp + 9 * i, nb, s_, u_.data(), b1_.data(), w2_.data(),
                                         b2_.data(), query_.data(), accs.data(), op + i);
-      };
-      if (k_ == 32)
-        run(std::integral_constant<int, 32>());
-      else if (k_ == 16)
-        run(std::integral_constant<int, 16>());
-      else
-        run(std::integral_constant<int, 64>());
+      });
     }
   };
   // Hypotheses split evenly over LibTorch's intra-op thread count, at least 256 per thread.
