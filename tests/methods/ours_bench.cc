@@ -124,7 +124,9 @@ BENCHMARK(BM_OursTrainStep)
 void BM_OursTrainStepFast(benchmark::State& state) {
   TimeOursTrainStep(state, static_cast<int>(state.range(0)), true, "fast");
 }
+// At least 10 s of steps: at 9,000 a run of one timed step read 5.1 s against 2.9 s over 3.
 BENCHMARK(BM_OursTrainStepFast)
+    ->MinTime(10)
     ->Arg(256)
     ->Arg(1024)
     ->Arg(4096)
