@@ -497,7 +497,7 @@ torch::Tensor FastVerifier::Score(const torch::Tensor& rots) const {
 torch::Tensor FastTrainScores(OursNet& net, const torch::Tensor& vr, const torch::Tensor& vq,
                               const torch::Tensor& rots) {
   const OursConfig& c = net->config;
-  if (!c.aggregation || !FastVerifier::Supports(c))
+  if (!FastVerifier::SupportsTraining(c))
     throw std::invalid_argument(
         "FastTrainScores: needs the aggregation module with agg_dim 16, "
         "32 or 64");

@@ -28,6 +28,9 @@ class FastVerifier {
     return c.aggregation ? (c.agg_dim == 16 || c.agg_dim == 32 || c.agg_dim == 64)
                          : (c.c3d_out == 16 || c.c3d_out == 32);
   }
+  // Whether FastTrainScores (below) handles the configuration: the aggregation module with an
+  // agg_dim Supports admits.
+  static bool SupportsTraining(const OursConfig& c) { return c.aggregation && Supports(c); }
   // Precomputes the per-pair tables. vol_q, vol_r: [1, C, S, S, S].
   FastVerifier(OursNet& net, const torch::Tensor& vol_q, const torch::Tensor& vol_r);
   // Scores [M] of rotations rots [M, 3, 3] (query from reference), parallel over hypotheses with
@@ -52,8 +55,8 @@ class FastVerifier {
 // per pair (in autograd), a custom autograd function gathers its trilinear blends into each
 // hypothesis's planes (forward) and scatters the planes' gradients back (backward), and ReLU, the
 // second conv, the normalisation and the cosine run in autograd on [B, M, S*S, K] planes instead
-// of [B*M, 3*C*S, S, S] ones. Needs aggregation with an agg_dim Supports admits. The sums' order
-// does not depend on the thread count.
+// of [B*M, 3*C*S, S, S] ones. Needs FastVerifier::SupportsTraining. The sums' order does not
+// depend on the thread count.
 torch::Tensor FastTrainScores(OursNet& net, const torch::Tensor& vr, const torch::Tensor& vq,
                               const torch::Tensor& rots);
 

@@ -36,21 +36,6 @@ std::string VariantWeightsPath(const Options& o) {
 
 namespace {
 
-// Scores [B, M] of per-sample hypotheses rots [B, M, 3, 3].
-torch::Tensor BatchScores(OursNet& net, const torch::Tensor& vr, const torch::Tensor& vq,
-                          const torch::Tensor& rots) {
-  const int64_t b = rots.size(0), m = rots.size(1);
-  const torch::Tensor eq = net->Embed(vq);  // [B, ...]
-  torch::Tensor rotated =
-      net->Rotate(vr.unsqueeze(1)
-                      .expand({b, m, -1, -1, -1, -1})
-                      .reshape({b * m, vr.size(1), vr.size(2), vr.size(3), vr.size(4)}),
-                  rots.reshape({b * m, 3, 3}));
-  torch::Tensor er = net->Embed(rotated);
-  er = er.view({b, m, er.size(1), -1});
-  return (er * eq.view({b, 1, eq.size(1), -1})).sum(2).mean(2);
-}
-
 class OursMethod : public Method {
  public:
   explicit OursMethod(const Options& o)
@@ -337,7 +322,7 @@ torch::Tensor InfoNce(const torch::Tensor& scores, const torch::Tensor& positive
 
 OursLearned::OursLearned(const OursConfig& model, const OursTrainConfig& train)
     : config_(model), train_(train), net_(model) {
-  if (train_.train_scoring == "fast" && !(config_.aggregation && FastVerifier::Supports(config_)))
+  if (train_.train_scoring == "fast" && !FastVerifier::SupportsTraining(config_))
     throw std::invalid_argument(
         "train_scoring=fast needs the aggregation module with agg_dim 16, 32 or 64");
 }
@@ -426,7 +411,7 @@ torch::Tensor OursLearned::Loss(const learn::Batch& batch) {
   torch::Tensor pos = ang < train_.positive_deg;
   pos.slice(1, 0, std::max(1, train_.positive_samples)).fill_(true);
   const torch::Tensor scores = train_.train_scoring == "fast" ? FastTrainScores(net_, vr, vq, rots)
-                                                              : BatchScores(net_, vr, vq, rots);
+                                                              : net_->BatchScores(vr, vq, rots);
   return InfoNce(scores, pos, train_.temperature, torch::tensor(keep),
                  train_.positive_loss == "each");
 }

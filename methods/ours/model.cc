@@ -245,4 +245,18 @@ torch::Tensor OursNetImpl::Score(const torch::Tensor& vol_q, const torch::Tensor
   return torch::cat(out);
 }
 
+torch::Tensor OursNetImpl::BatchScores(const torch::Tensor& vr, const torch::Tensor& vq,
+                                       const torch::Tensor& rots) {
+  const int64_t b = rots.size(0), m = rots.size(1);
+  const torch::Tensor eq = Embed(vq);  // [B, ...]
+  torch::Tensor rotated =
+      Rotate(vr.unsqueeze(1)
+                 .expand({b, m, -1, -1, -1, -1})
+                 .reshape({b * m, vr.size(1), vr.size(2), vr.size(3), vr.size(4)}),
+             rots.reshape({b * m, 3, 3}));
+  torch::Tensor er = Embed(rotated);
+  er = er.view({b, m, er.size(1), -1});
+  return (er * eq.view({b, 1, eq.size(1), -1})).sum(2).mean(2);
+}
+
 }  // namespace grop::ours

@@ -78,6 +78,12 @@ struct OursNetImpl : torch::nn::Module {
   // evaluated `chunk` hypotheses at a time.
   torch::Tensor Score(const torch::Tensor& vol_q, const torch::Tensor& vol_r,
                       const torch::Tensor& rots, int64_t chunk = 2048);
+  // Scores [B, M] of per-pair hypotheses rots [B, M, 3, 3] for volumes vr, vq [B, C, D, H, W],
+  // all at once and differentiable: training's paper path (train_scoring=grid), every reference
+  // volume rotated (Rotate) and embedded (Embed). fast_verify.h's FastTrainScores equals it up to
+  // float rounding.
+  torch::Tensor BatchScores(const torch::Tensor& vr, const torch::Tensor& vq,
+                            const torch::Tensor& rots);
 
   OursConfig config;
   CnnEncoder encoder{nullptr};

@@ -233,9 +233,9 @@ TEST(OursFastVerifier, ScoresAreBitIdenticalWhateverTheThreadCount) {
   EXPECT_TRUE(torch::equal(one, two));
 }
 
-// The training path's scores and gradients: FastTrainScores against the paper's path written
-// out (every reference volume rotated by grid sampling, then OursNet::Embed; method.cc's
-// BatchScores), for a batch of two pairs with their own hypotheses, at every embedding size the
+// The training path's scores and gradients: FastTrainScores against the paper's path
+// (OursNet::BatchScores: every reference volume rotated by grid sampling, then embedded), for a
+// batch of two pairs with their own hypotheses, at every embedding size the
 // fast path admits. The gradients reach both volumes and both aggregation convs.
 struct ScoresAndGrads {
   torch::Tensor scores;
@@ -246,18 +246,8 @@ ScoresAndGrads TrainScoresOf(OursNet& net, const torch::Tensor& vr0, const torch
                              const torch::Tensor& rots, bool fast) {
   const torch::Tensor vr = vr0.clone().requires_grad_(true), vq = vq0.clone().requires_grad_(true);
   net->zero_grad();
-  torch::Tensor scores;
-  if (fast) {
-    scores = FastTrainScores(net, vr, vq, rots);
-  } else {
-    const int64_t b = rots.size(0), m = rots.size(1);
-    const torch::Tensor eq = net->Embed(vq);
-    torch::Tensor rotated =
-        net->Rotate(vr.unsqueeze(1).expand({b, m, -1, -1, -1, -1}).reshape({b * m, 16, 8, 8, 8}),
-                    rots.reshape({b * m, 3, 3}));
-    torch::Tensor er = net->Embed(rotated).view({b, m, eq.size(1), -1});
-    scores = (er * eq.view({b, 1, eq.size(1), -1})).sum(2).mean(2);
-  }
+  const torch::Tensor scores =
+      fast ? FastTrainScores(net, vr, vq, rots) : net->BatchScores(vr, vq, rots);
   // A loss that weighs every score differently, so that each hypothesis's gradient counts.
   const torch::Tensor w = torch::linspace(-1, 2, scores.numel()).view(scores.sizes());
   (scores * w).sum().backward();
@@ -283,6 +273,17 @@ TEST(OursFastTrainScores, EqualTheGridPathAndItsGradientsForEveryEmbeddingSize) 
     hyps[40] = RotZ(std::acos(-1.0) / 2);
     const torch::Tensor rots = learn::RotationsToTensor(hyps).view({2, 37, 3, 3});
     const ScoresAndGrads grid = TrainScoresOf(net, vr, vq, rots, false);
+    {
+      // The batched grid path is the per-pair one the tests above pin down.
+      torch::NoGradGuard ng;
+      for (int64_t i = 0; i < 2; ++i)
+        EXPECT_LT(
+            (grid.scores[i] - net->Score(vq.slice(0, i, i + 1), vr.slice(0, i, i + 1), rots[i]))
+                .abs()
+                .max()
+                .item<double>(),
+            1e-5);
+    }
     const ScoresAndGrads fast = TrainScoresOf(net, vr, vq, rots, true);
     ASSERT_EQ(fast.scores.sizes(), grid.scores.sizes());
     EXPECT_LT((fast.scores - grid.scores).abs().max().item<double>(), 1e-4) << agg_dim;
