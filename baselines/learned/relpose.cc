@@ -297,9 +297,13 @@ MethodInfo RelPoseMethodInfo() {
                          "answer the softmax-weighted mean of the grid rotations within this "
                          "many degrees of the argmax, degrees (0: the argmax)",
                          0, 180),
+      // Not a speed-only option: OpenBLAS's sums for a rotation depend on how many are scored
+      // with it, so another chunk moves the answers in their last digits (about 1e-9 in R on
+      // the full list's first 8 pairs, 2500 against 1000 and 333; December 24). The threads do
+      // not: the chunks are fixed pieces spread over them.
       OptionSpec::Int("chunk", 2500,
                       "rotations scored at once per thread (memory vs. speed; the chunks are "
-                      "spread over the threads)",
+                      "spread over the threads; another value changes the answers' last digits)",
                       1, 1e7)};
   // The turn-back's options, then how a pass fuses its turns. 1 pass: on the held-out training
   // objects' in-plane pairs Acc@15 60.5 -> 71.1, on their family pairs Acc@30 23.4 -> 26.2 (543

@@ -311,7 +311,10 @@ TEST(OursFastTrainScores, ScoresAndGradientsAreBitIdenticalWhateverTheThreadCoun
   const ScoresAndGrads three = TrainScoresOf(net, vr, vq, rots, true);
   torch::set_num_threads(before);
   EXPECT_TRUE(torch::equal(one.scores, three.scores));
-  EXPECT_TRUE(torch::equal(one.grads[0], three.grads[0]));  // the scatter's own sums
+  // grads[0] is the scatter's own sums; the rest come through the autograd ops around it.
+  const char* names[] = {"vr", "vq", "agg1.weight", "agg1.bias", "agg2.weight", "agg2.bias"};
+  for (size_t i = 0; i < one.grads.size(); ++i)
+    EXPECT_TRUE(torch::equal(one.grads[i], three.grads[i])) << "gradient of " << names[i];
 }
 
 TEST(OursFastTrainScores, RefusesTheAblationWithoutAggregation) {
