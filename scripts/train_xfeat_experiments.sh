@@ -9,7 +9,7 @@
 #        ours-occlude25 | ours-occlude-stage2 | ours-vc-finetune | ours-vc-stage1 | ours-vc-stage2 |
 #        ours-appearance-finetune | ours-appearance-occlude-finetune | ours-photo-finetune |
 #        ours-sh3d-finetune | ours-appearance-encoder-finetune | ours-mix-stage2 |
-#        ours-appearance-wide-finetune | ours-fast4096-stage2 |
+#        ours-appearance-wide-finetune | ours-fast4096-stage2 | ours-vc-appearance-finetune |
 #        regress-xfeat | relpose-xfeat | relpose-xfeat-selfpairs-each |
 #        relpose-xfeat-selfpairs-gt | relpose-xfeat-selfpairs-hard | relpose-xfeat-each-curriculum |
 #        relpose-xfeat-hard-curriculum | regress-xfeat-3k | relpose-xfeat-corr-selfpairs |
@@ -218,6 +218,16 @@ case "$run" in
     [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
     "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
       "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --keep-epochs "$@" ;;
+  ours-vc-appearance-finetune)
+    # ours-appearance-finetune in the virtual cameras' frame (--virtual-camera, as
+    # ours-vc-finetune): the two fine-tunes that had lifted ours most on real LM-O crops, the
+    # frame (lmo-mini.json with turns=1 and virtual_camera=true: 18.0 -> 22.3) and the look of
+    # real crops (turns=1: 14.3 -> 19.3), together. 2 epochs, every epoch kept; run the weights
+    # with --set virtual_camera=true.
+    [[ -d data/backgrounds ]] || bash scripts/natural_backgrounds.sh
+    "$grop" train --method ours --pairs "$train" --out "out/train/$run" --epochs 2 \
+      "${occlude[@]}" --backgrounds data/backgrounds --photometric-prob 0.5 --virtual-camera \
+      --keep-epochs "$@" ;;
   ours-appearance-encoder-finetune)
     # ours-appearance-finetune with the XFeat encoder trained too, at a tenth of the rate
     # (--set freeze_encoder=false --encoder-lr-scale 0.1; the issue's "fine-tuned at a lower
