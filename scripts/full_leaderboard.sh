@@ -2,7 +2,9 @@
 # The full-list leaderboard (reports/leaderboard/grop-synth-test.*): every built-in method on the
 # published test list pairs/lists/grop-synth-test.json (8,118 pairs of the 128 unseen objects)
 # with its defaults and shipped weights, then `grop report`, and the three published files copied
-# into reports/leaderboard/. Hours on 2 cores (ours about 1.5 pairs/s on 2 threads of an idle
+# into reports/leaderboard/. LIST=pairs/lists/NAME.json does the same for another published list
+# (reports/leaderboard/NAME.* and NAME/; the real LM-O list, lmo-mini, takes about 15 minutes and
+# needs ../shared/data/lmo-mini, the root its pairs name). Hours on 2 cores (ours about 1.5 pairs/s on 2 threads of an idle
 # AMD EPYC, so 1.5 h, and 1.2 s a pair on 2 threads of an AVX2 machine, so 2.7 h; the rest
 # about 2.5 h together), so each method runs with --resume: a killed
 # or interrupted run, or a new session, continues where it stopped by running this command again,
@@ -18,11 +20,12 @@
 #   scripts/full_leaderboard.sh                 # every method, cheapest first
 #   METHODS="relpose regress" scripts/full_leaderboard.sh   # only these runs; the report still
 #                                               # needs every method's results in the folder
+#   LIST=pairs/lists/lmo-mini.json scripts/full_leaderboard.sh   # the real LM-O pairs
 #   THREADS=1 scripts/full_leaderboard.sh       # one core (beside a training), default: all;
 #                                               # the LibTorch methods (ours, relpose, regress)
 #                                               # get it as their own threads (grop run --threads)
 #   JOBS=2 scripts/full_leaderboard.sh          # two methods at once, each on nproc / 2 threads
-#                                               # (each method's progress in out/full/M.log)
+#                                               # (each method's progress in out/full/NAME/M.log)
 #
 # Side by side pays only where a method's threads scale poorly (compare its results' time_s
 # column at each thread count). Threads are speed-only: a run may resume with another THREADS
@@ -31,9 +34,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 grop=build/bin/grop
-out=${RESULTS:-reports/leaderboard/grop-synth-test}
-logs=out/full
-list=pairs/lists/grop-synth-test.json
+list=${LIST:-pairs/lists/grop-synth-test.json}
+name=$(basename "$list" .json)
+out=${RESULTS:-reports/leaderboard/$name}
+logs=out/full/$name
 all=(identity inplane sparse dense xfeat-lg regress relpose xfeat-dense ours)
 read -r -a methods <<<"${METHODS:-${all[*]}}"
 jobs=${JOBS:-1}
@@ -75,6 +79,6 @@ done
 "$grop" report --results "${results[@]}" --out "$logs/report" --no-plots
 mkdir -p reports/leaderboard
 for f in leaderboard.csv leaderboard.md significance.csv; do
-  cp "$logs/report/$f" "reports/leaderboard/grop-synth-test.$f"
+  cp "$logs/report/$f" "reports/leaderboard/$name.$f"
 done
-echo "leaderboard: reports/leaderboard/grop-synth-test.*"
+echo "leaderboard: reports/leaderboard/$name.*"
