@@ -747,16 +747,16 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryTableAndPlot) {
   }
 }
 
-// The published full-list leaderboard (reports/leaderboard/grop-synth-test.*) is what its
-// published per-pair results (reports/leaderboard/grop-synth-test/) give through `grop report`,
-// byte for byte, as scripts/full_leaderboard.sh makes it. Skipped while a method's run is not
-// complete (the list takes sessions; the script resumes it). The script runs from the
-// repository root with relative results paths, which leaderboard.csv's `results` column records
-// as given, so the report here is made the same way, from the root; `--pairs` because the
-// provenance's list path is the absolute one of the machine that ran it.
-TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
+// A published leaderboard (reports/leaderboard/NAME.*) is what its published per-pair results
+// (reports/leaderboard/NAME/) give through `grop report`, byte for byte, as
+// scripts/full_leaderboard.sh makes it (LIST=pairs/lists/NAME.json). Skipped while a method's run
+// is not complete (the full list takes sessions; the script resumes it). The script runs from
+// the repository root with relative results paths, which leaderboard.csv's `results` column
+// records as given, so the report here is made the same way, from the root; `--pairs` because
+// the provenance's list path is the absolute one of the machine that ran it.
+void ExpectPublishedLeaderboardFromItsResults(const std::string& name) {
   const fs::path root = GROP_SOURCE_DIR;
-  const fs::path dir = "reports/leaderboard/grop-synth-test";  // relative to root, as the script
+  const fs::path dir = "reports/leaderboard/" + name;  // relative to root, as the script
   struct InFolder {  // the working directory for this test only (SpawnGrop's child inherits it)
     fs::path before = fs::current_path();
     explicit InFolder(const fs::path& p) { fs::current_path(p); }
@@ -775,8 +775,8 @@ TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
     ASSERT_GE(methods.size(), 9u);
   }
   std::vector<std::string> args = {"report", "--pairs",
-                                   (root / "pairs/lists/grop-synth-test.json").string(),
-                                   "--no-plots", "--results"};
+                                   (root / "pairs/lists" / (name + ".json")).string(), "--no-plots",
+                                   "--results"};
   for (const std::string& m : methods) {
     const fs::path prov = dir / (m + ".json");
     if (!fs::exists(prov) || Json::parse(ReadFile(prov)).value("status", "") != "complete")
@@ -788,9 +788,18 @@ TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
   const auto r = RunGrop(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"leaderboard.csv", "leaderboard.md", "significance.csv"})
-    EXPECT_EQ(ReadFile(tmp / f),
-              ReadFile(root / "reports/leaderboard" / (std::string("grop-synth-test.") + f)))
-        << f << " differs from what the published results give; rerun scripts/full_leaderboard.sh";
+    EXPECT_EQ(ReadFile(tmp / f), ReadFile(root / "reports/leaderboard" / (name + "." + f)))
+        << name << "." << f
+        << " differs from what the published results give; rerun scripts/full_leaderboard.sh";
+}
+
+TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
+  ExpectPublishedLeaderboardFromItsResults("grop-synth-test");
+}
+
+// The real LM-O list's, per-object averaging included.
+TEST(PublishedLeaderboard, TheLmoListsTablesAreWhatItsPublishedResultsGive) {
+  ExpectPublishedLeaderboardFromItsResults("lmo-mini");
 }
 
 TEST(Text, Escaping) {
