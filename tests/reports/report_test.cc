@@ -797,6 +797,11 @@ TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
   ExpectPublishedLeaderboardFromItsResults("grop-synth-test");
 }
 
+// The in-plane sanity list's, where every learned method must reach 90% Acc@15.
+TEST(PublishedLeaderboard, TheInPlaneSanityListsTablesAreWhatItsPublishedResultsGive) {
+  ExpectPublishedLeaderboardFromItsResults("grop-synth-inplane-mini");
+}
+
 // The real LM-O list's, per-object averaging included.
 TEST(PublishedLeaderboard, TheLmoListsTablesAreWhatItsPublishedResultsGive) {
   ExpectPublishedLeaderboardFromItsResults("lmo-mini");
