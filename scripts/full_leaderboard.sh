@@ -3,7 +3,7 @@
 # published test list pairs/lists/grop-synth-test.json (8,118 pairs of the 128 unseen objects)
 # with its defaults and shipped weights, then `grop report`, and the three published files copied
 # into reports/leaderboard/. LIST=pairs/lists/NAME.json does the same for another published list
-# (reports/leaderboard/NAME.* and NAME/; the real LM-O list, lmo-mini, takes about 15 minutes and
+# (reports/leaderboard/NAME.* and NAME/; the real LM-O list, lmo-mini, takes about 9 minutes and
 # needs ../shared/data/lmo-mini, the root its pairs name). The full list takes hours on 2 cores
 # (ours about 1.5 pairs/s on 2 threads of an idle AMD EPYC, so 1.5 h, and 1.2 s a pair on 2
 # threads of an AVX2 machine, so 2.7 h; the rest about 2.5 h together), so each method runs

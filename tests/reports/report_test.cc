@@ -797,7 +797,8 @@ TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {
   ExpectPublishedLeaderboardFromItsResults("grop-synth-test");
 }
 
-// The in-plane sanity list's, where every learned method must reach 90% Acc@15.
+// The in-plane sanity list's (the 90% Acc@15 target for the learned methods is read off
+// it; this test checks only that the tables are the results').
 TEST(PublishedLeaderboard, TheInPlaneSanityListsTablesAreWhatItsPublishedResultsGive) {
   ExpectPublishedLeaderboardFromItsResults("grop-synth-inplane-mini");
 }
