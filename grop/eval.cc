@@ -154,6 +154,7 @@ EvalReport Evaluate(const PairList& list, const ResultsFile& results,
       o.fallback = row->status == Status::kFallback;
     }
     o.err_deg = GeodesicAngleDeg(pred, p.R_gt);
+    o.R_scored = pred;
     r.outcomes.push_back(std::move(o));
   }
 

@@ -44,6 +44,9 @@ struct PairOutcome {
   bool fallback = false;
   std::string problem;  // why it is a failure
   double time_s = 0;    // NaN when unknown
+  // The rotation scored: the prediction, or the identity for a failure (what a figure of the
+  // pair, such as the report's gallery, has to draw).
+  Mat3 R_scored = Mat3::Identity();
 };
 
 struct EvalReport {
