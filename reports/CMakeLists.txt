@@ -2,6 +2,7 @@
 # Depends on grop_core only; the command line (grop_cli) links it for `grop report`.
 add_library(grop_reports
   curves.cc
+  gallery.cc
   html.cc
   inputs.cc
   plots.cc

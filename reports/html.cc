@@ -122,6 +122,11 @@ std::string IndexHtml(const Report& r, const std::vector<Figure>& figs,
       o << "<li><a href=\"#list-" << H(Slug(in.lists[s.list].name)) << "\">"
         << H(in.lists[s.list].name) << "</a></li>\n";
   if (!r.jitter_families.empty()) o << "<li><a href=\"#jitter\">Box jitter</a></li>\n";
+  if (!r.gallery.empty()) {
+    size_t tiles = 0;
+    for (const GallerySection& g : r.gallery) tiles += g.tiles.size();
+    o << "<li><a href=\"gallery.html\">Gallery</a> (" << tiles << " pairs drawn)</li>\n";
+  }
   o << "<li><a href=\"#provenance\">Provenance</a></li>\n</ul></nav>\n";
 
   const auto cols = PaperColumns();

@@ -106,6 +106,11 @@ void ReportOptions::Check() const {
   if (!(alpha > 0 && alpha < 1)) throw UsageError("alpha must be in (0, 1)");
   if (!(angle_bin_deg > 0 && angle_bin_deg <= 180))
     throw UsageError("the angle bin width must be in (0, 180] degrees");
+  if (gallery < 0)
+    throw UsageError("--gallery " + std::to_string(gallery) + ": must be at least 1");
+  if (gallery_size < 32 || gallery_size > 1024)
+    throw UsageError("--gallery-size " + std::to_string(gallery_size) +
+                     ": must be in [32, 1024] pixels");
 }
 
 double JitterLevel(const PairList& list) {
@@ -294,6 +299,7 @@ Report BuildReport(Inputs inputs, const ReportOptions& options) {
     }
     r.jitter_families.push_back(std::move(fam));
   }
+  r.gallery = BuildGallery(r);
   return r;
 }
 

@@ -7,6 +7,7 @@
 //   curves/*.csv                   the numbers behind every plot
 //   plots/*.svg, *.png, *.gp       robustness curves drawn by gnuplot (the .gp script included)
 //   index.html                     a self-contained page: tables, plots (inline), provenance
+//   gallery.html, gallery/*/*.png  with options.gallery: the qualitative figure (gallery.h)
 // The same inputs, seed and resample count give byte-identical files; the only times in them are
 // the runs' own start and end times from their provenance. Every file is written atomically.
 #pragma once
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "reports/gallery.h"
 #include "reports/inputs.h"
 #include "reports/stats.h"
 
@@ -25,9 +27,11 @@ struct ReportOptions {
   uint64_t seed = 1;     // bootstrap seed; a list's draws derive from it and the list's sha256
   int bootstrap = 1000;  // bootstrap resamples per run; > 0
   double alpha = 0.05;   // significance level of the paired tests (not corrected for multiplicity)
-  double angle_bin_deg = 10;  // bin width of the ground-truth angle curve, degrees
-  bool plots = true;          // false: skip gnuplot (no plots/; the page says so)
-  void Check() const;         // throws UsageError
+  double angle_bin_deg = 10;            // bin width of the ground-truth angle curve, degrees
+  bool plots = true;                    // false: skip gnuplot (no plots/; the page says so)
+  int gallery = 0;                      // pairs per gallery category (gallery.h); 0: no gallery
+  int gallery_size = kGalleryCropSize;  // gallery panel side, pixels
+  void Check() const;                   // throws UsageError
 };
 
 struct Estimate {
@@ -108,8 +112,10 @@ struct Report {
   std::vector<ListSection> sections;  // one per list, in Inputs::lists order
   std::vector<JitterFamily> jitter_families;
   std::vector<std::string> method_keys;  // every Run::key, sorted: index = colour
+  std::vector<GallerySection> gallery;   // with options.gallery: one per list with results
 };
 
+// With options.gallery, reads the images the gallery draws (an IoError naming a missing one).
 Report BuildReport(Inputs inputs, const ReportOptions& options);
 
 // The text files, as they are written (exposed for tests).

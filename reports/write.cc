@@ -34,6 +34,11 @@ std::vector<std::string> WriteReport(const Report& r, const fs::path& out) {
     for (const char* ext : {".svg", ".png", ".gp"}) written.push_back("plots/" + f.plot.name + ext);
     svg[f.plot.name] = ReadFile(out / "plots" / (f.plot.name + ".svg"));
   }
+  if (!r.gallery.empty()) {
+    for (const GallerySection& g : r.gallery)
+      for (const GalleryTile& t : g.tiles) put(t.file, t.png);
+    put("gallery.html", GalleryHtml(r));
+  }
   put("index.html", IndexHtml(r, figs, svg));
   return written;
 }

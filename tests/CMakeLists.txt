@@ -66,8 +66,9 @@ if(GROP_WITH_TORCH)
   endif()
 endif()
 
-grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc)
-target_link_libraries(grop_reports_test PRIVATE grop_reports)
+grop_add_test(grop_reports_test reports/report_test.cc reports/sweep_test.cc
+  reports/gallery_test.cc)
+target_link_libraries(grop_reports_test PRIVATE grop_reports grop_run_fixture)
 add_dependencies(grop_reports_test grop)
 grop_add_test(grop_baselines_test
   baselines/inplane_test.cc

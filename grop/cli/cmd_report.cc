@@ -1,9 +1,11 @@
 // grop report --results A.csv B.csv ... --out DIR [--pairs LIST ...] [--seed N] [--bootstrap N]
+//             [--no-plots] [--gallery N [--gallery-size PX]]
 #include <iostream>
 #include <memory>
 
 #include "grop/cli/commands.h"
 #include "grop/cli/method_setup.h"
+#include "grop/error.h"
 #include "reports/inputs.h"
 #include "reports/report.h"
 
@@ -16,6 +18,8 @@ struct ReportArgs {
   uint64_t seed = 1;
   int bootstrap = 1000;
   bool no_plots = false;
+  int gallery = 0, gallery_size = reports::kGalleryCropSize;
+  CLI::Option* gallery_opt = nullptr;
 };
 
 int RunReport(const ReportArgs& a) {
@@ -25,6 +29,12 @@ int RunReport(const ReportArgs& a) {
   options.seed = a.seed;
   options.bootstrap = a.bootstrap;
   options.plots = !a.no_plots;
+  // 0 means "no gallery" inside; given on the command line it is a mistake.
+  if (a.gallery_opt->count() > 0 && a.gallery < 1)
+    throw UsageError("--gallery " + std::to_string(a.gallery) +
+                     ": must be at least 1 (pairs per category)");
+  options.gallery = a.gallery;
+  options.gallery_size = a.gallery_size;
   options.Check();
   // Results made before a method gained an option take its default (asked only for such files;
   // a LibTorch method's options load its module).
@@ -61,6 +71,15 @@ Command AddReportCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   sub->add_flag("--no-plots", args->no_plots, "Do not run gnuplot (tables and curve data only)");
+  args->gallery_opt = sub->add_option(
+      "--gallery", args->gallery,
+      "Draw the qualitative gallery (gallery.html, gallery/): per list, each method's N best, "
+      "median and worst pairs and the N on which the methods disagree most; needs the lists' "
+      "images (docs/gallery.md)");
+  sub->add_option("--gallery-size", args->gallery_size,
+                  "Gallery panel side in pixels (the crops are the runner's 256-pixel ones, "
+                  "resized)")
+      ->capture_default_str();
   return {sub, [args] { return RunReport(*args); }};
 }
 
