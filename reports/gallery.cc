@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -134,6 +135,17 @@ std::string ErrorText(const PairOutcome& o) {
   return t;
 }
 
+// The crop side a run's method was given: its recorded `crop_size` option (the built-in baselines'
+// crop_size_option), else the runner's default.
+int RunCropSize(const Run& run) {
+  auto it = run.options.find("crop_size");
+  if (it != run.options.end() && it->is_number_integer()) {
+    const int64_t v = it->get<int64_t>();
+    if (v >= 8 && v <= 8192) return static_cast<int>(v);
+  }
+  return kGalleryCropSize;
+}
+
 // The files LoadViewImage reads, checked first: OpenCV's imread would also log a warning of its
 // own about a missing file, a second line beside the error.
 void RequireFiles(const std::filesystem::path& root, const PairView& view) {
@@ -154,28 +166,34 @@ GalleryTile DrawTile(const Report& r, const GallerySection& sec, int pair_index,
   const PairList& list = r.inputs.lists[sec.list];
   const Pair& p = list.pairs[pair_index];
   const std::filesystem::path root = DatasetRoot(list);
-  GalleryCrop ref, query;
-  for (auto [view, out, role] :
-       {std::tuple{&p.reference, &ref, "reference"}, std::tuple{&p.query, &query, "query"}}) {
+  // The query crop at each crop side a run used (most: the runner's default), made once.
+  std::map<int, GalleryCrop> query;
+  GalleryCrop ref;
+  auto crop = [&](const PairView& view, const char* role, int side) {
     try {
-      RequireFiles(root, *view);
-      *out = MakeGalleryCrop(root, *view, panel);
+      RequireFiles(root, view);
+      return MakeGalleryCrop(root, view, panel, side);
     } catch (const IoError& e) {
       throw IoError("gallery of \"" + list.name + "\", pair \"" + p.id + "\", " + role +
                     " view: " + e.what() + " (the gallery draws the list's images; dataset root " +
                     root.string() + ")");
     }
-  }
+  };
+  ref = crop(p.reference, "reference", kGalleryCropSize);
+  query[kGalleryCropSize] = crop(p.query, "query", kGalleryCropSize);
   std::vector<PanelSpec> panels;
   panels.push_back({&ref, &p.reference.R, nullptr, kNeutralBar, "reference", "its own axes"});
-  panels.push_back({&query, &p.query.R, nullptr, kNeutralBar, "query", "ground truth"});
+  panels.push_back(
+      {&query[kGalleryCropSize], &p.query.R, nullptr, kNeutralBar, "query", "ground truth"});
   std::vector<Mat3> predicted;  // R_pred R_reference, one per run
   predicted.reserve(sec.runs.size());
   for (int run : sec.runs) {
     const Run& rn = r.inputs.runs[run];
     const PairOutcome& o = rn.eval.outcomes[pair_index];
+    const int side = RunCropSize(rn);
+    if (!query.count(side)) query[side] = crop(p.query, "query", side);
     predicted.push_back(o.R_scored * p.reference.R);
-    panels.push_back({&query, &p.query.R, &predicted.back(),
+    panels.push_back({&query[side], &p.query.R, &predicted.back(),
                       HexRgb(MethodColour(ColourIndex(r, rn.key))), rn.label, ErrorText(o)});
   }
 
@@ -289,16 +307,17 @@ Vec3 ObjectCentre(const PairView& view) {
   return ray / ray.z();
 }
 
-GalleryCrop MakeGalleryCrop(const std::filesystem::path& root, const PairView& view, int panel) {
-  const ViewInput in = MakeViewInput(root, view, kGalleryCropSize, false);
+GalleryCrop MakeGalleryCrop(const std::filesystem::path& root, const PairView& view, int panel,
+                            int crop_size) {
+  const ViewInput in = MakeViewInput(root, view, crop_size, false);
   GalleryCrop g;
   g.centre = ObjectCentre(view);
-  if (panel == kGalleryCropSize) {
+  if (panel == crop_size) {
     g.image = in.crop;
     g.K = in.K_crop;
     return g;
   }
-  const double f = double(panel) / kGalleryCropSize;
+  const double f = double(panel) / crop_size;
   cv::resize(in.crop, g.image, cv::Size(panel, panel), 0, 0,
              f < 1 ? cv::INTER_AREA : cv::INTER_LINEAR);
   // cv::resize maps pixel centres as x_out = f (x_in + 0.5) - 0.5.
@@ -378,8 +397,10 @@ std::string GalleryHtml(const Report& r) {
        "the ground truth is drawn thick and dashed, a prediction thin and solid with a dark "
        "outline; the bar under a method's panel is its colour in the report's plots. Errors "
        "are angular errors in degrees, marked (fb) for a fallback and (fail) for a failure, "
-       "which is drawn as it was scored: the identity. The crops are the runner's (the "
-    << kGalleryCropSize << "-pixel crops the methods saw), shown at " << r.options.gallery_size
+       "which is drawn as it was scored: the identity. The crops are the runner's, each method's "
+       "panel the crop its run was given (its crop_size "
+       "option, else the runner's "
+    << kGalleryCropSize << " pixels), shown at " << r.options.gallery_size
     << " pixels. Pairs: each method's " << r.options.gallery
     << " best, median and worst by its error (ties by pair id), and the " << r.options.gallery
     << " pairs with the largest spread of the methods' errors.</p>\n<nav><ul>\n";

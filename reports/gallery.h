@@ -7,8 +7,10 @@
 // pair. `gallery.html` shows the tiles by category with a legend table per pair; index.html links
 // it. docs/gallery.md says how to read it.
 //
-// - Crops: the runner's (MakeViewInput, view_loader.h) at its default side, 256, the crops every
-//   built-in method saw; resized (cv::INTER_AREA, bilinear when enlarging) to the panel side.
+// - Crops: the runner's (MakeViewInput, view_loader.h): a method's panel at the side its run was
+//   given (the run's recorded `crop_size` option, else the runner's default, 256), the reference
+//   and ground-truth panels at 256; resized (cv::INTER_AREA, bilinear when enlarging) to the
+//   panel side.
 // - Axes: the object's x, y, z axes as red, green, blue arrows from its centre, projected with the
 //   panel's intrinsics. The centre is the view's translation `t` when the list records it
 //   (make-pairs does), turned by the view's in-plane rotation as the image was; otherwise the
@@ -69,15 +71,16 @@ struct GallerySection {
 std::vector<GalleryCategory> SelectGalleryPairs(const Report& r, const ListSection& s,
                                                 int per_category);
 
-// A view as a panel shows it: the runner's crop resized to `panel` pixels, the panel's
-// intrinsics, and the object's centre in camera coordinates (above: `t`, or a point on the ray
-// through the box centre).
+// A view as a panel shows it: the runner's crop of side `crop_size` resized to `panel` pixels,
+// the panel's intrinsics, and the object's centre in camera coordinates (above: `t`, or a point
+// on the ray through the box centre).
 struct GalleryCrop {
   cv::Mat image;  // panel x panel, CV_8UC3, RGB
   Mat3 K = Mat3::Identity();
   Vec3 centre = Vec3::UnitZ();
 };
-GalleryCrop MakeGalleryCrop(const std::filesystem::path& root, const PairView& view, int panel);
+GalleryCrop MakeGalleryCrop(const std::filesystem::path& root, const PairView& view, int panel,
+                            int crop_size = kGalleryCropSize);
 // The centre alone (no image read).
 Vec3 ObjectCentre(const PairView& view);
 

@@ -193,9 +193,9 @@ TEST(Gallery, TheObjectCentreIsTheTranslationTurnedInPlaneElseTheBoxCentre) {
   EXPECT_NEAR((pixel(ObjectCentre(v)) - expected).norm(), 0, 1e-9);
 }
 
-// The gallery's crops are the runner's: at the runner's crop side the panel is MakeViewInput's
-// crop, byte for byte, with its intrinsics; a smaller panel is that crop resized, its intrinsics
-// scaled about pixel centres.
+// The gallery's crops are the runner's: at the run's crop side the panel is MakeViewInput's crop,
+// byte for byte, with its intrinsics; a smaller panel is that crop resized, its intrinsics scaled
+// about pixel centres.
 TEST(Gallery, CropsAreTheRunnersCrops) {
   TempDir dir;
   const PairList list = WriteRunnablePairList(dir.path(), 2);
@@ -205,6 +205,10 @@ TEST(Gallery, CropsAreTheRunnersCrops) {
   ASSERT_EQ(g.image.size(), in.crop.size());
   EXPECT_EQ(cv::norm(g.image, in.crop, cv::NORM_INF), 0);
   EXPECT_EQ(g.K, in.K_crop);
+  // A run given another crop side (the baselines' crop_size option) is shown its own crop.
+  const GalleryCrop small = MakeGalleryCrop(DatasetRoot(list), v, 96, 96);
+  EXPECT_EQ(
+      cv::norm(small.image, MakeViewInput(DatasetRoot(list), v, 96, false).crop, cv::NORM_INF), 0);
   const GalleryCrop half = MakeGalleryCrop(DatasetRoot(list), v, 128);
   EXPECT_EQ(half.image.cols, 128);
   const Vec3 c = half.centre;
