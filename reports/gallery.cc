@@ -403,7 +403,9 @@ std::string GalleryHtml(const Report& r) {
     << kGalleryCropSize << " pixels), shown at " << r.options.gallery_size
     << " pixels. Pairs: each method's " << r.options.gallery
     << " best, median and worst by its error (ties by pair id), and the " << r.options.gallery
-    << " pairs with the largest spread of the methods' errors.</p>\n<nav><ul>\n";
+    << (r.options.gallery == 1 ? " pair" : " pairs")
+    << " with the largest spread of the methods' errors (with two methods or more).</p>\n"
+    << "<nav><ul>\n";
   for (const GallerySection& g : r.gallery)
     o << "<li><a href=\"#gallery-" << H(Slug(in.lists[g.list].name)) << "\">"
       << H(in.lists[g.list].name) << "</a> (" << g.tiles.size() << " pairs)</li>\n";
@@ -447,7 +449,14 @@ std::string GalleryHtml(const Report& r) {
     }
     o << "</section>\n";
   }
-  o << "</body>\n</html>\n";
+  // Counts the tiles that decoded; headless checks read the body's data attributes.
+  o << "<script>\nwindow.addEventListener('load', function () {\n"
+    << "  var imgs = document.images, ok = 0;\n"
+    << "  for (var i = 0; i < imgs.length; ++i) if (imgs[i].complete && imgs[i].naturalWidth > 0) "
+       "++ok;\n"
+    << "  document.body.setAttribute('data-images-total', imgs.length);\n"
+    << "  document.body.setAttribute('data-images-loaded', ok);\n});\n</script>\n"
+    << "</body>\n</html>\n";
   return o.str();
 }
 

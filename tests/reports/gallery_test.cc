@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
@@ -336,6 +337,25 @@ TEST(Gallery, ThePageLinksEveryTileAndRerunsWriteIdenticalFiles) {
   for (const char* label :
        {"Best pairs of alpha", "Median pairs of beta", "Worst pairs of beta", "disagree most"})
     EXPECT_NE(page.find(label), std::string::npos) << label;
+
+  // In a real browser every tile decodes (skipped without chromium).
+  for (const char* chromium : {"/usr/bin/chromium", "/usr/bin/chromium-browser"}) {
+    if (!fs::exists(chromium)) continue;
+    const fs::path dom = f.dir / "dom.html";
+    const std::string cmd =
+        std::string(chromium) +
+        " --headless --no-sandbox --disable-gpu --disable-background-networking "
+        "--disable-component-update --disable-sync --no-first-run --virtual-time-budget=5000 "
+        "--user-data-dir=" +
+        (f.dir / "profile").string() + " --dump-dom 'file://" + (out1 / "gallery.html").string() +
+        "' > '" + dom.string() + "' 2> /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    const std::string d = ReadFile(dom);
+    // Each tile is shown once per category that chose its pair: 7 categories, one pair each.
+    EXPECT_NE(d.find("data-images-total=\"7\""), std::string::npos) << d.substr(0, 300);
+    EXPECT_NE(d.find("data-images-loaded=\"7\""), std::string::npos);
+    break;
+  }
 
   // Without --gallery: no page, no tiles, no link.
   const fs::path plain = f.dir / "plain";
