@@ -417,5 +417,56 @@ TEST(Gallery, BadInputFailsWithOneLineAndWritesNothing) {
   }
 }
 
+// A published gallery (reports/leaderboard/gallery-NAME/: gallery.html and gallery/) is what
+// `grop report --gallery N --gallery-size S` makes of its published results, byte for byte, as
+// docs/gallery.md's commands made it. Skipped when the list's images are absent (the LM-O images
+// are in ../shared/data; the GROP-Synth renders in data/grop-synth/, made by grop make-pairs).
+void ExpectPublishedGallery(const std::string& list_name, const fs::path& results_dir,
+                            const std::string& folder, int n, int size) {
+  const fs::path root = GROP_SOURCE_DIR;
+  const fs::path list_path = root / "pairs/lists" / (list_name + ".json");
+  const PairList list = ReadPairList(list_path);
+  const fs::path probe = DatasetRoot(list) / list.pairs.at(0).reference.image;
+  if (!fs::exists(probe)) GTEST_SKIP() << probe << " is absent: the gallery needs the images";
+  std::vector<std::string> args = {
+      "report",    "--pairs",         list_path.string(), "--no-plots",         "--bootstrap", "10",
+      "--gallery", std::to_string(n), "--gallery-size",   std::to_string(size), "--results"};
+  std::vector<std::string> csvs;
+  for (const auto& e : fs::directory_iterator(root / results_dir))
+    if (e.path().extension() == ".csv") csvs.push_back(e.path().string());
+  std::sort(csvs.begin(), csvs.end());
+  ASSERT_FALSE(csvs.empty());
+  args.insert(args.end(), csvs.begin(), csvs.end());
+  TempDir tmp;
+  args.insert(args.end(), {"--out", tmp.path().string()});
+  const auto r = RunGrop(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto gallery_files = [](const fs::path& dir) {
+    std::map<std::string, std::string> out;
+    for (const auto& [rel, bytes] : ReadTree(dir))
+      if (rel == "gallery.html" || rel.rfind("gallery/", 0) == 0) out[rel] = bytes;
+    return out;
+  };
+  const auto made = gallery_files(tmp.path());
+  const auto published = gallery_files(root / "reports/leaderboard" / folder);
+  ASSERT_GT(made.size(), 1u);
+  std::set<std::string> names_made, names_published;
+  for (const auto& [rel, bytes] : made) names_made.insert(rel);
+  for (const auto& [rel, bytes] : published) names_published.insert(rel);
+  ASSERT_EQ(names_made, names_published) << folder << " has other files than grop report makes";
+  for (const auto& [rel, bytes] : made)
+    EXPECT_TRUE(bytes == published.at(rel)) << folder << "/" << rel << " differs from what the "
+                                            << "published results give (docs/gallery.md)";
+}
+
+TEST(PublishedGallery, TheLmoGalleryIsWhatItsPublishedResultsGive) {
+  ExpectPublishedGallery("lmo-mini", "reports/leaderboard/lmo-mini", "gallery-lmo-mini", 1, 128);
+}
+
+TEST(PublishedGallery, TheGropSynthMiniGalleryIsWhatItsPublishedResultsGive) {
+  ExpectPublishedGallery("grop-synth-mini", "reports/leaderboard/gallery-grop-synth-mini/results",
+                         "gallery-grop-synth-mini", 2, 128);
+}
+
 }  // namespace
 }  // namespace grop::reports
