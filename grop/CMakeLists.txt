@@ -4,6 +4,7 @@ add_library(grop_core
   crop.cc
   datasets.cc
   npy.cc
+  error.cc
   eval.cc
   files.cc
   json_fields.cc

@@ -104,7 +104,7 @@ int IntIn(const JsonIn& in, const Json& v, const std::string& path, int64_t lo, 
 // A BOP id written as an object key ("6", "000047"): digits only, at most 9 of them.
 int KeyId(const JsonIn& in, const std::string& key, const std::string& path) {
   if (key.empty() || key.size() > 9 || key.find_first_not_of("0123456789") != std::string::npos)
-    in.Fail(path, "key \"" + key.substr(0, 40) + "\" is not an id (digits)");
+    in.Fail(path, "key " + Quoted(key.substr(0, 40)) + " is not an id (digits)");
   return std::stoi(key);
 }
 
@@ -142,7 +142,7 @@ std::vector<BopImage> ParseBopScene(const BopSceneText& s) {
   for (size_t i = 1; i < ims.size(); ++i)
     if (ims[i].first == ims[i - 1].first)
       gin.Fail(ims[i].second, "image " + std::to_string(ims[i].first) + " is listed twice (\"" +
-                                  ims[i - 1].second + "\" and \"" + ims[i].second + "\")");
+                                  ims[i - 1].second + "\" and " + Quoted(ims[i].second) + ")");
   std::vector<BopImage> out;
   for (const auto& [im, key] : ims) {
     BopImage image;

@@ -120,11 +120,12 @@ EvalReport Evaluate(const PairList& list, const ResultsFile& results,
     const int i = list.IndexOf(row.pair_id);
     const std::string where = "line " + std::to_string(row.line) + ", column pair_id";
     if (i < 0)
-      throw FormatError(results_file, where,
-                        "pair \"" + row.pair_id + "\" is not in pair list \"" + list.name + "\"");
+      throw FormatError(
+          results_file, where,
+          "pair " + Quoted(row.pair_id) + " is not in pair list " + Quoted(list.name));
     if (by_pair[i])
       throw FormatError(results_file, where,
-                        "pair \"" + row.pair_id + "\" appears twice (also line " +
+                        "pair " + Quoted(row.pair_id) + " appears twice (also line " +
                             std::to_string(by_pair[i]->line) + ")");
     by_pair[i] = &row;
   }
@@ -176,7 +177,7 @@ void CheckProvenanceMatches(const Json& provenance, const PairList& list,
   const std::string sha = in.String(in.Get(pairs, "sha256", "pairs"), "pairs.sha256");
   if (sha != list.sha256)
     in.Fail("pairs.sha256", "these results were made on another pair list (sha256 " + sha +
-                                ") than the one given (\"" + list.name + "\", sha256 " +
+                                ") than the one given (" + Quoted(list.name) + ", sha256 " +
                                 list.sha256 + ")");
 }
 

@@ -34,7 +34,8 @@ std::vector<std::string> SplitCommandLine(const std::string& cmd, const std::str
   bool have = false;  // an argument has started (possibly empty: "")
   size_t i = 0;
   auto fail = [&](const std::string& what) {
-    throw UsageError("method 'exec', option '" + option + "': " + what + " in \"" + cmd + "\"");
+    throw UsageError("method 'exec', option '" + Printable(option) + "': " + what + " in " +
+                     Quoted(cmd));
   };
   while (i < cmd.size()) {
     const char c = cmd[i];
@@ -97,17 +98,6 @@ std::string Sanitize(const std::string& id) {
   return s.substr(0, 100);
 }
 
-// The first n bytes of s (cut at a UTF-8 character boundary, so that a message made of valid
-// UTF-8 stays valid), on one line.
-std::string Clip(const std::string& s, size_t n = 120) {
-  if (s.size() > n)
-    while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
-  std::string t = s.size() > n ? s.substr(0, n) + "..." : s;
-  for (char& c : t)
-    if (c == '\n' || c == '\r') c = ' ';
-  return t;
-}
-
 // An error row's prediction.
 Prediction AnswerError(std::string message) {
   Prediction p;
@@ -128,7 +118,7 @@ Prediction ParseAnswerFields(const Json& a) {
     else if (s == "error")
       p.status = Status::kError;
     else
-      return AnswerError("malformed answer: status " + Clip(s.dump()) +
+      return AnswerError("malformed answer: status " + Printable(s.dump()) +
                          " is not one of \"ok\", \"fallback\", \"error\"");
   }
   if (a.contains("message")) {
@@ -152,7 +142,7 @@ Prediction ParseAnswerFields(const Json& a) {
   for (size_t i = 0; i < 9; ++i) {
     if (!r[i].is_number())
       return AnswerError("malformed answer: R[" + std::to_string(i) +
-                         "] is not a number: " + Clip(r[i].dump()));
+                         "] is not a number: " + Printable(r[i].dump()));
     v[i] = r[i].get<double>();
   }
   p.R = Mat3FromRowMajor(v);
@@ -161,7 +151,7 @@ Prediction ParseAnswerFields(const Json& a) {
   } else if (a["score"].is_number()) {
     p.score = a["score"].get<double>();
   } else {
-    return AnswerError("malformed answer: score is not a number: " + Clip(a["score"].dump()));
+    return AnswerError("malformed answer: score is not a number: " + Printable(a["score"].dump()));
   }
   return p;
 }
@@ -214,7 +204,7 @@ class Child {
     if (rc != 0) {
       ::close(in[1]);
       ::close(out[0]);
-      throw MethodFatalError("exec: cannot start \"" + argv[0] + "\": " + std::strerror(rc));
+      throw MethodFatalError("exec: cannot start " + Quoted(argv[0]) + ": " + std::strerror(rc));
     }
     pid_ = pid;
     // Non-blocking, so that Send can wait in poll() for room, a stop or its time limit.
@@ -486,9 +476,9 @@ class ExecMethod : public Method {
     if (!j.is_object() || j.value("ready", Json()) != true) {
       child_.Kill();
       throw MethodFatalError("exec: the plugin's first line must be {\"ready\": true}, got \"" +
-                             Clip(line) + "\"" + see);
+                             Printable(line, 120) + "\"" + see);
     }
-    Note("pid " + std::to_string(child_.pid()) + " ready: " + Clip(line, 300));
+    Note("pid " + std::to_string(child_.pid()) + " ready: " + Printable(line, 300));
   }
 
   // The process is gone or untrustworthy: note why, restart, and give the pair's error row.
@@ -577,18 +567,18 @@ ExecAnswer ParseExecAnswer(const std::string& line, const std::string& pair_id) 
     a = Json::parse(line);
   } catch (const Json::exception&) {
     out.resync = true;
-    out.prediction = AnswerError("malformed answer: not JSON: \"" + Clip(line) + "\"");
+    out.prediction = AnswerError("malformed answer: not JSON: " + Quoted(line, 120));
     return out;
   }
   if (!a.is_object()) {
     out.resync = true;
-    out.prediction = AnswerError("malformed answer: not a JSON object: " + Clip(line));
+    out.prediction = AnswerError("malformed answer: not a JSON object: " + Printable(line, 120));
     return out;
   }
   if (a.contains("pair_id") && a["pair_id"] != pair_id) {
     out.resync = true;
-    out.prediction = AnswerError("malformed answer: it is for pair " + Clip(a["pair_id"].dump()) +
-                                 ", expected \"" + pair_id + "\"");
+    out.prediction = AnswerError("malformed answer: it is for pair " +
+                                 Printable(a["pair_id"].dump()) + ", expected " + Quoted(pair_id));
     return out;
   }
   out.prediction = ParseAnswerFields(a);

@@ -19,6 +19,7 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
   for (const auto& s : shards)
     if (std::filesystem::equivalent(s, out, ec))
       throw UsageError("--out " + out.string() + " is one of the shard files");
+  const OutputLock output_lock = OutputLock::Acquire(out);
 
   std::vector<Json> provs;
   for (const auto& s : shards) {
@@ -66,7 +67,7 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
     const Json p = field(provs[0], "pairs", "path");
     if (!p.is_string() || p.get<std::string>().empty())
       throw UsageError(first + " records no pair list path: give it with --pairs");
-    list_path = p.get<std::string>();
+    list_path = ResolveRecordedPath(p.get<std::string>(), shards[0]);
   }
   const PairList list = ReadPairList(list_path);
   if (list.sha256 != sha.get<std::string>())
@@ -87,11 +88,12 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
       const int i = list.IndexOf(r.pair_id);
       const std::string where = "line " + std::to_string(r.line);
       if (i < 0)
-        throw FormatError(s.string(), where, "pair \"" + r.pair_id + "\" is not in the pair list");
+        throw FormatError(s.string(), where,
+                          "pair " + Quoted(r.pair_id) + " is not in the pair list");
       if (by_index[i])
         throw FormatError(
             s.string(), where,
-            "pair \"" + r.pair_id + "\" is also in " + from[i] + ": the shards overlap");
+            "pair " + Quoted(r.pair_id) + " is also in " + from[i] + ": the shards overlap");
       by_index[i] = r;
       from[i] = s.string();
     }
@@ -130,7 +132,7 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
     const std::string s = text("start_time"), e = text("end_time");
     if (!s.empty() && (start.empty() || s < start)) start = s;
     if (e > end) end = e;
-    merged.push_back({{"file", std::filesystem::absolute(shards[i]).lexically_normal().string()},
+    merged.push_back({{"file", RecordedPath(shards[i], out)},
                       {"shard", p.value("shard", Json())},
                       {"status", p.value("status", Json())},
                       {"sessions", p.value("sessions", Json::array())}});
@@ -140,7 +142,7 @@ MergeSummary MergeShards(const std::vector<std::filesystem::path>& shards,
   prov["merged_from"] = merged;
   prov["merged_at"] = UtcTimestamp();
   prov["counts"] = {{"selected", list.pairs.size()}, {"done", list.pairs.size()}};
-  prov["pairs"]["path"] = std::filesystem::absolute(list_path).lexically_normal().string();
+  prov["pairs"]["path"] = RecordedPath(list_path, out);
   const Json build = BuildAndMachineInfo();
   prov["merged_by"] = {{"grop_version", build["grop_version"]},
                        {"git_revision", build["git_revision"]}};

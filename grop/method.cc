@@ -82,13 +82,14 @@ const OptionSpec& Options::Spec(const std::string& key) const {
     if (s.name == key) return s;
   std::string known;
   for (const auto& s : specs_) known += (known.empty() ? "" : ", ") + s.name;
-  throw UsageError("method '" + method_ + "' has no option '" + key + "'" +
+  throw UsageError("method '" + Printable(method_) + "' has no option '" + Printable(key) + "'" +
                    (known.empty() ? " (it has none)" : " (it has: " + known + ")"));
 }
 
 void Options::Set(const std::string& key, const Json& value) {
   const OptionSpec& s = Spec(key);
-  const std::string where = "method '" + method_ + "', option '" + key + "': ";
+  const std::string where =
+      "method '" + Printable(method_) + "', option '" + Printable(key) + "': ";
   auto bad = [&](const std::string& what) { throw UsageError(where + what); };
   Json v = value;
   switch (s.type) {
@@ -122,7 +123,7 @@ void Options::Set(const std::string& key, const Json& value) {
           ok |= c == v.get<std::string>();
           all += (all.empty() ? "" : ", ") + c;
         }
-        if (!ok) bad("\"" + v.get<std::string>() + "\" is not one of: " + all);
+        if (!ok) bad(Quoted(v.get<std::string>()) + " is not one of: " + all);
       }
       break;
   }
@@ -139,29 +140,30 @@ void Options::Set(const std::string& key, const Json& value) {
 void Options::SetFromString(const std::string& kv) {
   const auto eq = kv.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw UsageError("--set expects key=value, got \"" + kv + "\"");
+    throw UsageError("--set expects key=value, got " + Quoted(kv));
   const std::string key = kv.substr(0, eq), text = kv.substr(eq + 1);
   const OptionSpec& s = Spec(key);
-  const std::string where = "method '" + method_ + "', option '" + key + "': ";
+  const std::string where =
+      "method '" + Printable(method_) + "', option '" + Printable(key) + "': ";
   switch (s.type) {
     case OptionSpec::Type::kInt: {
       int64_t v = 0;
       auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
       if (ec != std::errc() || p != text.data() + text.size() || text.empty())
-        throw UsageError(where + "expected an integer, got \"" + text + "\"");
+        throw UsageError(where + "expected an integer, got " + Quoted(text));
       return Set(key, v);
     }
     case OptionSpec::Type::kDouble: {
       double v = 0;
       auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
       if (ec != std::errc() || p != text.data() + text.size() || text.empty())
-        throw UsageError(where + "expected a number, got \"" + text + "\"");
+        throw UsageError(where + "expected a number, got " + Quoted(text));
       return Set(key, v);
     }
     case OptionSpec::Type::kBool:
       if (text == "true" || text == "1" || text == "yes") return Set(key, true);
       if (text == "false" || text == "0" || text == "no") return Set(key, false);
-      throw UsageError(where + "expected " + TypeName(s.type) + ", got \"" + text + "\"");
+      throw UsageError(where + "expected " + TypeName(s.type) + ", got " + Quoted(text));
     case OptionSpec::Type::kString:
       return Set(key, text);
   }
@@ -169,7 +171,7 @@ void Options::SetFromString(const std::string& kv) {
 
 void Options::Merge(const Json& object) {
   if (!object.is_object())
-    throw UsageError("method '" + method_ + "': options must be a JSON object");
+    throw UsageError("method '" + Printable(method_) + "': options must be a JSON object");
   for (auto it = object.begin(); it != object.end(); ++it) Set(it.key(), it.value());
 }
 

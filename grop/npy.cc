@@ -21,7 +21,7 @@ bool IsSpace(char c) {
 
 // Where the value of `'key':` starts in the header dict (spaces skipped), or npos.
 size_t HeaderValue(const std::string& header, const std::string& key) {
-  const std::string quoted = "'" + key + "'";
+  const std::string quoted = "'" + Printable(key) + "'";
   size_t at = header.find(quoted);
   if (at == std::string::npos) return at;
   at += quoted.size();
@@ -111,8 +111,8 @@ NpyArray ParseNpy(const std::string& b, const std::string& file) {
     item = 4;
     integer = true;
   } else {
-    return fail("descr",
-                "unsupported dtype '" + descr + "' (need little-endian float32/64 or int32/64)");
+    return fail("descr", "unsupported dtype '" + Printable(descr) +
+                             "' (need little-endian float32/64 or int32/64)");
   }
   const size_t data_off = offset + header_len;
   // Written as a division so that a huge shape cannot overflow into a small byte count.

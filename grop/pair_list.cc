@@ -147,7 +147,7 @@ PairList ParsePairList(std::string_view text, const std::string& file,
   PairList list;
   const std::string format = in.String(in.Get(doc, "format", ""), "format");
   if (format != kPairsFormat)
-    in.Fail("format", "expected \"" + std::string(kPairsFormat) + "\", got \"" + format + "\"");
+    in.Fail("format", "expected " + Quoted(std::string(kPairsFormat)) + ", got " + Quoted(format));
   const int64_t version = in.Integer(in.Get(doc, "version", ""), "version");
   if (version != kPairsVersion)
     in.Fail("version", "unsupported version " + std::to_string(version) +
@@ -163,7 +163,7 @@ PairList ParsePairList(std::string_view text, const std::string& file,
   else if (averaging == "pooled")
     list.averaging = Averaging::kPooled;
   else
-    in.Fail("averaging", "expected \"per-object\" or \"pooled\", got \"" + averaging + "\"");
+    in.Fail("averaging", "expected \"per-object\" or \"pooled\", got " + Quoted(averaging));
 
   const Json& pairs = in.Array(in.Get(doc, "pairs", ""), "pairs");
   list.pairs.reserve(pairs.size());
@@ -173,7 +173,7 @@ PairList ParsePairList(std::string_view text, const std::string& file,
     list.pairs.push_back(ParsePair(in, pairs[i], path));
     auto [it, fresh] = seen.emplace(list.pairs.back().id, i);
     if (!fresh)
-      in.Fail(path + ".id", "duplicate id \"" + it->first + "\" (also pairs[" +
+      in.Fail(path + ".id", "duplicate id " + Quoted(it->first) + " (also pairs[" +
                                 std::to_string(it->second) + "])");
   }
 

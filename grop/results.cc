@@ -160,7 +160,7 @@ ResultsFile ParseResults(std::string_view text, const std::string& file) {
     header.erase(0, 3);
   if (header != kResultsHeader)
     throw FormatError(file, "line 1",
-                      "header is \"" + header + "\", expected \"" + kResultsHeader + "\"");
+                      "header is " + Quoted(header) + ", expected " + Quoted(kResultsHeader));
   out.complete_bytes = pos;
   while (pos < text.size()) {
     start = pos;
@@ -192,7 +192,7 @@ ResultsFile ParseResults(std::string_view text, const std::string& file) {
         double d;
         if (!ParseDouble(tok, &d)) {
           ok = false;
-          row.R_problem = "R has a non-number \"" + tok + "\"";
+          row.R_problem = "R has a non-number " + Quoted(tok);
           break;
         }
         v.push_back(d);
@@ -213,11 +213,11 @@ ResultsFile ParseResults(std::string_view text, const std::string& file) {
     if (f[2].empty())
       row.score = std::nan("");
     else if (!ParseDouble(f[2], &row.score))
-      throw FormatError(file, where + ", column score", "not a number: \"" + f[2] + "\"");
+      throw FormatError(file, where + ", column score", "not a number: " + Quoted(f[2]));
     if (f[3].empty())
       row.time_s = std::nan("");
     else if (!ParseDouble(f[3], &row.time_s))
-      throw FormatError(file, where + ", column time_s", "not a number: \"" + f[3] + "\"");
+      throw FormatError(file, where + ", column time_s", "not a number: " + Quoted(f[3]));
     if (f[4] == "ok")
       row.status = Status::kOk;
     else if (f[4] == "fallback")
@@ -226,7 +226,7 @@ ResultsFile ParseResults(std::string_view text, const std::string& file) {
       row.status = Status::kError;
     else
       throw FormatError(file, where + ", column status",
-                        "\"" + f[4] + "\" is not one of ok, fallback, error");
+                        Quoted(f[4]) + " is not one of ok, fallback, error");
     row.message = f[5];
     out.rows.push_back(std::move(row));
   }
@@ -276,6 +276,45 @@ std::optional<Json> ReadProvenance(const std::filesystem::path& results_csv) {
   std::error_code ec;
   if (!std::filesystem::exists(p, ec)) return std::nullopt;
   return ParseProvenance(ReadFile(p), p.string());
+}
+
+namespace {
+
+// The nearest folder at or above `dir` that holds `.git` (a folder, or a file in a linked
+// worktree), or "" when there is none.
+std::filesystem::path WorkTreeRoot(std::filesystem::path dir) {
+  std::error_code ec;
+  for (;;) {
+    if (std::filesystem::exists(dir / ".git", ec)) return dir;
+    if (!dir.has_parent_path() || dir.parent_path() == dir) return {};
+    dir = dir.parent_path();
+  }
+}
+
+bool IsWithin(const std::filesystem::path& file, const std::filesystem::path& root) {
+  auto r = root.begin();
+  for (auto f = file.begin(); r != root.end(); ++r, ++f)
+    if (f == file.end() || *f != *r) return false;
+  return true;
+}
+
+}  // namespace
+
+std::string RecordedPath(const std::filesystem::path& file,
+                         const std::filesystem::path& results_file) {
+  const std::filesystem::path abs = std::filesystem::absolute(file).lexically_normal();
+  const std::filesystem::path folder =
+      std::filesystem::absolute(results_file).lexically_normal().parent_path();
+  const std::filesystem::path root = WorkTreeRoot(folder);
+  if (root.empty() || !IsWithin(abs, root)) return abs.string();
+  return abs.lexically_relative(folder).string();
+}
+
+std::filesystem::path ResolveRecordedPath(const std::string& recorded,
+                                          const std::filesystem::path& results_file) {
+  const std::filesystem::path p(recorded);
+  if (p.empty() || p.is_absolute()) return p;
+  return (std::filesystem::absolute(results_file).parent_path() / p).lexically_normal();
 }
 
 Json BuildAndMachineInfo() {

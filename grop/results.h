@@ -72,6 +72,18 @@ Json ResultOptions(const Json& provenance);
 // provenance written before GROP recorded them).
 Json ResultInputs(const Json& provenance);
 
+// How provenance records the path of a file it names (the pair list, a method's weights, a shard):
+// relative to the folder of `results_file` when both lie in one git work tree (the nearest folder
+// above the results file that holds `.git`), so that a published leaderboard reads the same on
+// every clone and names no machine's folders; absolute otherwise (results kept outside any
+// checkout, a list in /tmp). Both are made absolute and normalised first.
+std::string RecordedPath(const std::filesystem::path& file,
+                         const std::filesystem::path& results_file);
+// The file a path read from provenance names: a relative one against the folder of
+// `results_file` (RecordedPath's rule), an absolute one as it is.
+std::filesystem::path ResolveRecordedPath(const std::string& recorded,
+                                          const std::filesystem::path& results_file);
+
 // Machine and build facts for provenance: program version, git revision, build type, hostname,
 // CPU model, logical cores.
 Json BuildAndMachineInfo();

@@ -136,17 +136,16 @@ Json SpeedOnlyOptions(const std::vector<OptionSpec>& specs) {
 }
 
 // The method's input files (MethodInfo::input_files) for provenance: {name: {"path", "sha256"}},
-// the path absolute; a file that cannot be read gets sha256 null (the method then fails to start
-// with its own message). null when the method has none.
-Json InputFiles(const RunMethod& method) {
+// the path as RecordedPath gives it; a file that cannot be read gets sha256 null (the method then
+// fails to start with its own message). null when the method has none.
+Json InputFiles(const RunMethod& method, const std::filesystem::path& results_file) {
   if (!method.info.input_files) return nullptr;
   Json out = Json::object();
   for (const auto& [name, path] : method.info.input_files(method.options)) {
     Json sha;
     std::error_code ec;
     if (std::filesystem::is_regular_file(path, ec)) sha = Sha256Hex(ReadFile(path));
-    out[name] = {{"path", std::filesystem::absolute(path).lexically_normal().string()},
-                 {"sha256", sha}};
+    out[name] = {{"path", RecordedPath(path, results_file)}, {"sha256", sha}};
   }
   return out.empty() ? Json() : out;
 }
@@ -258,7 +257,7 @@ void RunOptions::Check() const {
 void ParseShard(const std::string& text, int* index, int* count) {
   const auto slash = text.find('/');
   auto bad = [&] {
-    throw UsageError("--shard expects I/N with 0 <= I < N (e.g. 0/4), got \"" + text + "\"");
+    throw UsageError("--shard expects I/N with 0 <= I < N (e.g. 0/4), got " + Quoted(text));
   };
   if (slash == std::string::npos) bad();
   try {
@@ -298,6 +297,8 @@ std::vector<size_t> SelectPairs(const PairList& list, int shard_index, int shard
 
 RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOptions& o) {
   o.Check();
+  // Before anything reads the results file: a second run of the same file stops here.
+  const OutputLock output_lock = OutputLock::Acquire(o.out);
   TuneAllocatorForImages();
   const auto wall0 = Clock::now();
   RunSummary summary;
@@ -309,24 +310,22 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   const auto prov_path = ProvenancePath(o.out);
 
   // What this run is, for provenance and for checking a resumed file.
-  Json prov = {
-      {"format", kProvenanceFormat},
-      {"version", kProvenanceVersion},
-      {"method",
-       {{"name", method.info.name},
-        {"options", method.options.Values()},
-        {"speed_only_options", SpeedOnlyOptions(method.options.Specs())},
-        {"source", method.source}}},
-      {"pairs",
-       {{"name", list.name},
-        {"sha256", list.sha256},
-        {"count", list.pairs.size()},
-        {"path", list.source.empty()
-                     ? std::string()
-                     : std::filesystem::absolute(list.source).lexically_normal().string()}}},
-      {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
+  Json prov = {{"format", kProvenanceFormat},
+               {"version", kProvenanceVersion},
+               {"method",
+                {{"name", method.info.name},
+                 {"options", method.options.Values()},
+                 {"speed_only_options", SpeedOnlyOptions(method.options.Specs())},
+                 {"source", method.source}}},
+               {"pairs",
+                {{"name", list.name},
+                 {"sha256", list.sha256},
+                 {"count", list.pairs.size()},
+                 {"path", list.source.empty() ? std::string() : RecordedPath(list.source, o.out)}}},
+               {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
   if (!method.source_sha256.empty()) prov["method"]["source_sha256"] = method.source_sha256;
-  if (const Json inputs = InputFiles(method); !inputs.is_null()) prov["method"]["inputs"] = inputs;
+  if (const Json inputs = InputFiles(method, o.out); !inputs.is_null())
+    prov["method"]["inputs"] = inputs;
 
   // The selection and what is already done.
   const std::vector<size_t> selected = SelectPairs(list, o.shard_index, o.shard_count, o.limit);
@@ -363,10 +362,10 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
     for (const ResultRow& r : rf.rows) {
       if (!in_shard.count(r.pair_id))
         throw FormatError(o.out.string(), "line " + std::to_string(r.line),
-                          "pair \"" + r.pair_id + "\" is not in this shard of the pair list");
+                          "pair " + Quoted(r.pair_id) + " is not in this shard of the pair list");
       if (!done.insert(r.pair_id).second)
         throw FormatError(o.out.string(), "line " + std::to_string(r.line),
-                          "pair \"" + r.pair_id + "\" appears twice");
+                          "pair " + Quoted(r.pair_id) + " appears twice");
     }
   }
   std::vector<size_t> todo;
@@ -462,7 +461,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
         break;  // a stop was requested mid-pair: no row, --resume runs it again
       } catch (const std::exception& e) {
         std::lock_guard lock(mu);
-        if (!fatal) fatal = "pair \"" + pair.id + "\": " + e.what();
+        if (!fatal) fatal = "pair " + Quoted(pair.id) + ": " + e.what();
         halt = true;
         break;
       }
@@ -511,7 +510,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
     } catch (const IoError& e) {
       *fatal += std::string(" (and the provenance could not be updated: ") + e.what() + ")";
     }
-    throw std::runtime_error(*fatal);
+    throw std::runtime_error(OneLine(*fatal));
   }
   write_prov(summary.interrupted ? "interrupted" : "complete");
   return summary;

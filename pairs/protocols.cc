@@ -110,7 +110,7 @@ std::vector<std::string> LinemodObjects(const std::string& protocol, const std::
 
 PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
   if (o.split != "test" && o.split != "train")
-    throw UsageError("--split must be test or train, got \"" + o.split + "\"");
+    throw UsageError("--split must be test or train, got " + Quoted(o.split));
   const std::vector<std::string> objects =
       o.objects.empty() ? LinemodObjects(o.protocol, o.split) : o.objects;
   PairList list;
@@ -145,10 +145,10 @@ PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
         if (i != j && GeodesicAngle(free[i], free[j]) < max_rad) cand.emplace_back(i, j);
     if (static_cast<int>(cand.size()) < o.pairs_per_object)
       throw UsageError(
-          d.root.string() + ": object \"" + object + "\" has only " + std::to_string(cand.size()) +
-          " candidate pairs (" + std::to_string(views.size()) + " usable views) but " +
-          std::to_string(o.pairs_per_object) + " were asked for; use --pairs-per-object " +
-          std::to_string(cand.size()) + " or fewer");
+          d.root.string() + ": object " + Quoted(object) + " has only " +
+          std::to_string(cand.size()) + " candidate pairs (" + std::to_string(views.size()) +
+          " usable views) but " + std::to_string(o.pairs_per_object) +
+          " were asked for; use --pairs-per-object " + std::to_string(cand.size()) + " or fewer");
     Rng rng(o.seed, o.protocol + "/draw/" + object);
     for (size_t k : Draw(cand.size(), o.pairs_per_object, rng)) {
       const DatasetView& r = *views[cand[k].first];
@@ -171,7 +171,7 @@ PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
 
 PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
   if (o.split != "test" && o.split != "train")
-    throw UsageError("--split must be test or train, got \"" + o.split + "\"");
+    throw UsageError("--split must be test or train, got " + Quoted(o.split));
   std::vector<std::string> objects;
   const int n = static_cast<int>(d.objects.size());
   if (o.test_objects < 0) {

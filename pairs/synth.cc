@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 fs::path EnsureSynthRenders(const SynthOptions& o) {
   if (o.split != "test" && o.split != "train")
-    throw UsageError("--split must be test or train, got \"" + o.split + "\"");
+    throw UsageError("--split must be test or train, got " + Quoted(o.split));
   if (o.objects < 1 || o.views < 1 || o.size < 16)
     throw UsageError("synth: objects, views must be >= 1 and size >= 16");
   const fs::path dir = o.cache / o.split;

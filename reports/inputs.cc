@@ -21,12 +21,11 @@ std::string ShortSha(const std::string& sha) {
 fs::path FindListFile(const std::string& path, const fs::path& results) {
   if (path.empty()) return {};
   std::error_code ec;
-  const fs::path p(path);
-  if (fs::is_regular_file(p, ec)) return p;
-  if (p.is_relative()) {
-    const fs::path q = results.parent_path() / p;
-    if (fs::is_regular_file(q, ec)) return q;
-  }
+  // Relative to the results file (RecordedPath's rule), then, for files written by other tools,
+  // to the working folder.
+  const fs::path resolved = ResolveRecordedPath(path, results);
+  if (fs::is_regular_file(resolved, ec)) return resolved;
+  if (fs::is_regular_file(path, ec)) return path;
   return {};
 }
 
@@ -57,7 +56,7 @@ Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::pa
     for (const PairList& other : in.lists)
       if (other.name == list.name)
         throw FormatError(list.source.string(), "name",
-                          "two different pair lists are both named \"" + list.name + "\" (" +
+                          "two different pair lists are both named " + Quoted(list.name) + " (" +
                               other.source.string() + ", sha256 " + ShortSha(other.sha256) +
                               "...; and sha256 " + ShortSha(list.sha256) +
                               "...): their tables would mix; rename one");
@@ -109,10 +108,10 @@ Inputs LoadInputs(const std::vector<fs::path>& results, const std::vector<fs::pa
         const fs::path found = FindListFile(list_path, path);
         if (found.empty())
           j.Fail("pairs",
-                 "these results were made on pair list \"" + list_name + "\" (sha256 " + sha +
+                 "these results were made on pair list " + Quoted(list_name) + " (sha256 " + sha +
                      "), which was not given with --pairs" +
                      (list_path.empty() ? std::string(" and has no pairs.path")
-                                        : " and is not at pairs.path \"" + list_path + "\""));
+                                        : " and is not at pairs.path " + Quoted(list_path)));
         PairList list = ReadPairList(found);
         if (list.sha256 != sha)
           j.Fail("pairs.sha256", "these results were made on another pair list (sha256 " + sha +

@@ -236,7 +236,7 @@ std::vector<SweepJob> PlanSweep(const SweepSpec& spec) {
                                     ? p["pairs"]["sha256"].get<std::string>()
                                     : "";
         if (name != m.name) {
-          why = "method \"" + name + "\" instead of \"" + m.name + "\"";
+          why = "method " + Quoted(name) + " instead of " + Quoted(m.name);
         } else if (sha != list.sha256) {
           why = "made on pair list sha256 " + sha.substr(0, 12) + "..., not " +
                 list.sha256.substr(0, 12) + "...";
@@ -278,6 +278,8 @@ std::string JobName(const SweepJob& job) {
 
 SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one,
                       const OptionDefaultFn& option_default) {
+  // One sweep at a time in a folder: its plan and its jobs' files are this process's.
+  const OutputLock output_lock = OutputLock::Acquire(spec.out);
   SweepSummary summary;
   const std::vector<SweepJob> plan = PlanSweep(spec);
   if (!run_one) {
@@ -312,7 +314,7 @@ SweepSummary RunSweep(const SweepSpec& spec, const RunOneFn& run_one,
       throw;
     } catch (const std::exception& e) {
       ++failures;
-      failed += "\n  " + JobName(job) + ": " + e.what();
+      failed += (failed.empty() ? " " : "; ") + JobName(job) + ": " + e.what();
     }
   }
   if (failures)

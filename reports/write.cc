@@ -11,6 +11,7 @@ namespace grop::reports {
 namespace fs = std::filesystem;
 
 std::vector<std::string> WriteReport(const Report& r, const fs::path& out) {
+  const OutputLock output_lock = OutputLock::Acquire(out);
   std::vector<std::string> written;
   auto put = [&](const std::string& rel, const std::string& content) {
     WriteFileAtomic(out / rel, content);

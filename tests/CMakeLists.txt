@@ -21,7 +21,9 @@ grop_add_test(grop_core_test
   grop/allocator_test.cc
   grop/crop_test.cc
   grop/datasets_test.cc
+  grop/error_test.cc
   grop/eval_test.cc
+  grop/files_test.cc
   grop/method_test.cc
   grop/pair_list_test.cc
   grop/pair_stats_test.cc
@@ -83,7 +85,8 @@ target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
 target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
 grop_add_test(grop_runner_test grop/runner_test.cc grop/trivial_methods_test.cc)
 target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
-grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
+grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc
+  grop/cli/one_writer_test.cc grop/cli/one_line_error_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)

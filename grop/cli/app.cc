@@ -49,8 +49,8 @@ std::string UnknownSubcommand(CLI::App& app, int argc, const char* const* argv) 
       known += (known.empty() ? "" : ", ") + s->get_name();
     }
     if (!next) {
-      const std::string where = level == &app ? "" : " of '" + level->get_name() + "'";
-      return "unknown subcommand '" + word + "'" + where + " (known: " + known + ")";
+      const std::string where = level == &app ? "" : " of '" + Printable(level->get_name()) + "'";
+      return "unknown subcommand '" + Printable(word) + "'" + where + " (known: " + known + ")";
     }
     level = next;
   }
@@ -81,7 +81,7 @@ int Main(int argc, const char* const* argv) {
       commands.emplace_back();
       LoadTorchModule().add_train_command(app, commands.back());
     } catch (const std::exception& e) {
-      std::cerr << "grop: error: " << e.what() << "\n";
+      std::cerr << "grop: error: " << OneLine(e.what()) << "\n";
       return 1;
     }
   } else {
@@ -97,8 +97,8 @@ int Main(int argc, const char* const* argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    std::string what = e.what();
-    std::cerr << "grop: error: " << what << " (see --help)\n";
+    // CLI11 quotes the offending argument as given: it may hold a newline.
+    std::cerr << "grop: error: " << OneLine(e.what()) << " (see --help)\n";
     return 2;
   }
 
@@ -108,10 +108,10 @@ int Main(int argc, const char* const* argv) {
     std::cerr << "grop: error: no subcommand given (see --help)\n";
     return 2;
   } catch (const UsageError& e) {
-    std::cerr << "grop: error: " << e.what() << "\n";
+    std::cerr << "grop: error: " << OneLine(e.what()) << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "grop: error: " << e.what() << "\n";
+    std::cerr << "grop: error: " << OneLine(e.what()) << "\n";
     return 1;
   }
 }

@@ -48,7 +48,7 @@ std::vector<double> ParseLevels(const std::string& s) {
       if (used != tok.size() || v < 0 || v > 1) throw std::invalid_argument(tok);
       out.push_back(v);
     } catch (const std::exception&) {
-      throw UsageError("--jitter-levels: \"" + tok + "\" is not a level in [0, 1]");
+      throw UsageError("--jitter-levels: " + Quoted(tok) + " is not a level in [0, 1]");
     }
   }
   if (out.empty()) throw UsageError("--jitter-levels: no levels given");
@@ -177,7 +177,7 @@ int RunMakePairs(const MakePairsArgs& a) {
     for (const auto& name :
          o.objects.empty() ? pairs::LinemodObjects(a.protocol, a.split) : o.objects) {
       const int id = LinemodObjectId(name);
-      if (id < 0) throw UsageError("unknown object \"" + name + "\"");
+      if (id < 0) throw UsageError("unknown object " + Quoted(name));
       lo.object_ids.push_back(id);
     }
     o.seed = a.seed;

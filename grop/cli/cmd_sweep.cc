@@ -73,7 +73,7 @@ int RunSweepCommand(const SweepArgs& a) {
     // The report fills the options older results lack, as `grop report` does.
     summary = reports::RunSweep(spec, RunOne(registry), OptionDefaults(*registry));
   } catch (const reports::SweepInterrupted& e) {
-    std::cerr << "grop sweep: " << e.what() << "\n";
+    std::cerr << "grop sweep: " << OneLine(e.what()) << "\n";
     return 130;
   }
   std::cout << spec.name << ": " << summary.done_before << " jobs already done, " << summary.ran

@@ -83,7 +83,7 @@ void WriteValidationCurve(const fs::path& out) {
   try {
     reports::RenderPlot(plot, out);
   } catch (const IoError& e) {
-    std::cerr << "grop train: no validation plot (" << e.what() << ")\n";
+    std::cerr << "grop train: no validation plot (" << OneLine(e.what()) << ")\n";
   }
 }
 
@@ -235,6 +235,8 @@ int RunTrain(TrainArgs a) {
               "only (not yet ported or tested on CUDA)"
             : "--device cuda: this LibTorch has no CUDA (Debian's libtorch-dev is built for the "
               "CPU only) or sees no GPU; train with --device cpu");
+  // One training per folder: a second one (or a second --resume) stops here.
+  const OutputLock output_lock = OutputLock::Acquire(a.out);
   Trainable t = TrainableMethod(a.method);
   Json config = t.defaults;
   if (config.contains("objective") && config["objective"].contains("seed"))

@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "grop/error.h"
+
 namespace grop::learn {
 
 namespace {
@@ -45,11 +47,11 @@ std::string Range(int64_t lo, uint64_t hi) {
 }  // namespace
 
 void ConfigFields::Fail(const std::string& key, const std::string& what) const {
-  throw std::invalid_argument(prefix_ + (key.empty() ? "" : "\"" + key + "\": ") + what);
+  throw std::invalid_argument(prefix_ + (key.empty() ? "" : Quoted(key) + ": ") + what);
 }
 
 void ConfigFields::UnknownKey(const std::string& key) const {
-  throw std::invalid_argument(prefix_ + "unknown key \"" + key + "\"");
+  throw std::invalid_argument(prefix_ + "unknown key " + Quoted(key));
 }
 
 const Json& ConfigFields::Object(const Json& v, const std::string& key) const {

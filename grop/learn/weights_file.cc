@@ -23,7 +23,7 @@ TrainedWeights LocateWeights(const std::string& method, const std::string& weigh
   t.model = in.Object(in.Get(cfg, "model", ""), "model");
   const std::string trained = in.String(in.Get(t.model, "method", "model"), "model.method");
   if (trained != method)
-    in.Fail("model.method", "weights of \"" + trained + "\", not of \"" + method + "\"");
+    in.Fail("model.method", "weights of " + Quoted(trained) + ", not of " + Quoted(method));
   if (const Json* data = in.Find(cfg, "data", ""))
     if (const Json* vc = in.Find(in.Object(*data, "data"), "virtual_camera", "data")) {
       if (!vc->is_boolean()) in.Fail("data.virtual_camera", "expected true or false");

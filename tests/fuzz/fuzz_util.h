@@ -6,7 +6,8 @@
 // ExpectOnly; anything else escapes and libFuzzer reports it as a crash: a nlohmann::json
 // exception, std::out_of_range from std::stoi, std::bad_alloc, and of course every ASan / UBSan
 // report, hang (-timeout) or leak. An expected error with an unclear message ("stoi", or one
-// that does not name the file) aborts too: the user would see exactly that one line.
+// that does not name the file) aborts too: the user would see exactly that one line. So does one
+// that quotes the input raw, so that a newline or a megabyte in a field would reach the terminal.
 #pragma once
 
 #include <unistd.h>
@@ -34,6 +35,10 @@ inline void CheckMessage(const char* kind, const std::string& message, std::stri
   // The shortest clear message names a field and what is wrong with it; the standard library's
   // own (std::stoi's "stoi") are shorter than that.
   if (message.size() < 12) Bug(std::string(kind) + " with an unclear message: \"" + message + "\"");
+  // One line, whatever the input: no newline or control character, no byte that is not UTF-8,
+  // bounded in length (OneLine leaves such a message as it is; grop/error.h).
+  if (OneLine(message) != message)
+    Bug(std::string(kind) + " that is not one bounded line: " + Quoted(message));
   if (!file.empty() && message.find(file) == std::string::npos)
     Bug(std::string(kind) + " that does not name the file " + std::string(file) + ": \"" + message +
         "\"");

@@ -109,5 +109,31 @@ TEST(Results, MachineInfoNamesVersionAndRevision) {
   EXPECT_EQ(UtcTimestamp().size(), 20u);
 }
 
+// Provenance names files of the results' own work tree relative to the results file, so that a
+// published leaderboard reads the same on every clone (issue 47); files elsewhere stay absolute.
+TEST(RecordedPath, RelativeInsideTheResultsWorkTreeAbsoluteOutsideIt) {
+  TempDir tmp;
+  const auto repo = tmp / "repo";
+  std::filesystem::create_directories(repo / ".git");
+  WriteText(repo / "pairs" / "l.json", "{}");
+  WriteText(tmp / "elsewhere" / "w.pt", "w");
+  const auto results = repo / "reports" / "board" / "m.csv";
+  EXPECT_EQ(RecordedPath(repo / "pairs" / "l.json", results), "../../pairs/l.json");
+  EXPECT_EQ(RecordedPath(repo / "reports" / "board" / "." / "x.json", results), "x.json");
+  EXPECT_EQ(RecordedPath(tmp / "elsewhere" / "w.pt", results),
+            (tmp / "elsewhere" / "w.pt").string());
+  // A linked worktree has a .git file, not a folder.
+  std::filesystem::create_directories(tmp / "wt");
+  WriteText(tmp / "wt" / ".git", "gitdir: ../repo/.git/worktrees/wt\n");
+  EXPECT_EQ(RecordedPath(tmp / "wt" / "a" / "l.json", tmp / "wt" / "r.csv"), "a/l.json");
+  // Results outside any work tree: absolute, as before this rule.
+  EXPECT_EQ(RecordedPath(tmp / "elsewhere" / "w.pt", tmp / "elsewhere" / "r.csv"),
+            (tmp / "elsewhere" / "w.pt").string());
+  // Read back against the results file, wherever the program runs from.
+  EXPECT_EQ(ResolveRecordedPath("../../pairs/l.json", results), repo / "pairs" / "l.json");
+  EXPECT_EQ(ResolveRecordedPath("/abs/l.json", results), std::filesystem::path("/abs/l.json"));
+  EXPECT_EQ(ResolveRecordedPath("", results), std::filesystem::path());
+}
+
 }  // namespace
 }  // namespace grop

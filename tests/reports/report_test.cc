@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <regex>
 #include <sstream>
 
@@ -752,8 +755,8 @@ TEST(ReportHtml, HeadlessChromiumShowsEveryTableAndPlot) {
 // scripts/full_leaderboard.sh makes it (LIST=pairs/lists/NAME.json). Skipped while a method's run
 // is not complete (the full list takes sessions; the script resumes it). The script runs from
 // the repository root with relative results paths, which leaderboard.csv's `results` column
-// records as given, so the report here is made the same way, from the root; `--pairs` because
-// the provenance's list path is the absolute one of the machine that ran it.
+// records as given, so the report here is made the same way, from the root. No `--pairs`: each
+// provenance names its list relative to itself (RecordedPath), which reads on every clone.
 void ExpectPublishedLeaderboardFromItsResults(const std::string& name) {
   const fs::path root = GROP_SOURCE_DIR;
   const fs::path dir = "reports/leaderboard/" + name;  // relative to root, as the script
@@ -774,9 +777,7 @@ void ExpectPublishedLeaderboardFromItsResults(const std::string& name) {
     for (std::string n; names >> n;) methods.push_back(n);
     ASSERT_GE(methods.size(), 9u);
   }
-  std::vector<std::string> args = {"report", "--pairs",
-                                   (root / "pairs/lists" / (name + ".json")).string(), "--no-plots",
-                                   "--results"};
+  std::vector<std::string> args = {"report", "--no-plots", "--results"};
   for (const std::string& m : methods) {
     const fs::path prov = dir / (m + ".json");
     if (!fs::exists(prov) || Json::parse(ReadFile(prov)).value("status", "") != "complete")
@@ -791,6 +792,58 @@ void ExpectPublishedLeaderboardFromItsResults(const std::string& name) {
     EXPECT_EQ(ReadFile(tmp / f), ReadFile(root / "reports/leaderboard" / (name + "." + f)))
         << name << "." << f
         << " differs from what the published results give; rerun scripts/full_leaderboard.sh";
+}
+
+// Published files name no machine's folders (issue 47): no string value of a JSON file and no
+// word of a text file in reports/leaderboard/, methods/weights/ or pairs/lists/ is an absolute
+// path, so a published leaderboard reads the same on every clone. grop records the paths inside
+// the repository relative to the results file (grop/results.h, RecordedPath);
+// scripts/relative_provenance.py rewrote the files made before that rule.
+TEST(PublishedFiles, HoldNoAbsolutePath) {
+  const fs::path root = GROP_SOURCE_DIR;
+  // "/name/" after the start of the text, a space, a quote, '(', '=', ',' or ':' (a hand scan:
+  // std::regex recurses per character on these multi-megabyte CSVs).
+  auto absolute_path_in = [](const std::string& t) -> std::string {
+    const auto name_char = [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+    };
+    for (size_t i = 0; i < t.size(); ++i) {
+      if (t[i] != '/' || (i > 0 && !std::strchr(" \t\n\"'(=,:", t[i - 1]))) continue;
+      size_t j = i + 1;
+      while (j < t.size() && name_char(t[j])) ++j;
+      if (j > i + 1 && j < t.size() && t[j] == '/') return t.substr(i, 60);
+    }
+    return "";
+  };
+  int files = 0;
+  std::function<void(const Json&, const std::string&, const fs::path&)> walk =
+      [&](const Json& j, const std::string& where, const fs::path& file) {
+        if (j.is_string()) {
+          const std::string v = j.get<std::string>();
+          EXPECT_FALSE(!v.empty() && v[0] == '/') << file << ": " << where << " is " << v;
+        } else if (j.is_structured()) {
+          for (auto it = j.begin(); it != j.end(); ++it)
+            walk(*it, where + "/" + (j.is_object() ? it.key() : "[]"), file);
+        }
+      };
+  for (const char* folder : {"reports/leaderboard", "methods/weights", "pairs/lists"}) {
+    for (const auto& e : fs::recursive_directory_iterator(root / folder)) {
+      if (!e.is_regular_file()) continue;
+      const std::string ext = e.path().extension().string();
+      if (ext != ".json" && ext != ".csv" && ext != ".md" && ext != ".log" && ext != ".txt" &&
+          ext != ".tex")
+        continue;  // weights.pt, plots: binary
+      ++files;
+      const std::string text = ReadFile(e.path());
+      if (ext == ".json") {
+        walk(Json::parse(text), "", e.path());
+      } else {
+        const std::string found = absolute_path_in(text);
+        EXPECT_EQ(found, "") << e.path() << " names an absolute path";
+      }
+    }
+  }
+  EXPECT_GT(files, 50);
 }
 
 TEST(PublishedLeaderboard, TheFullListsTablesAreWhatItsPublishedResultsGive) {

@@ -231,6 +231,37 @@ TEST_F(TrainCli, SigtermMidEpochKeepsTheLastWholeEpochAndResumeContinues) {
   EXPECT_NE(ReadFile(out / "checkpoint.pt"), ckpt);
 }
 
+// One training per folder (issue 47): while one `grop train` writes a folder, a second one into
+// it, with --resume or without, stops at once with one line naming the folder and the holder's
+// pid, and the first goes on (here until its SIGTERM).
+TEST_F(TrainCli, ASecondTrainingIntoTheSameFolderIsRefusedWhileOneRuns) {
+  std::vector<std::string> args = Train("regress", "t");
+  for (size_t i = 0; i + 1 < args.size(); ++i)  // far longer than the test: stopped by SIGTERM
+    if (args[i] == "--steps-per-epoch") args[i + 1] = "1000000";
+  const auto out = tmp / "t";
+  const int pid = testing::SpawnGrop(args, tmp / "o.txt", tmp / "e.txt");
+  const bool running = testing::WaitForText(out / "train.log", "epoch 1 step 20/1000000", 60);
+  std::vector<testing::ProcessResult> second;
+  for (bool resume : {false, true}) {
+    std::vector<std::string> a = args;
+    if (resume) a.push_back("--resume");
+    second.push_back(RunGrop(a));
+  }
+  ::kill(pid, SIGTERM);
+  const int code = testing::WaitForAtMost(pid, 30);
+  ASSERT_TRUE(running) << ReadFile(tmp / "e.txt");
+  for (const auto& r : second) {
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(out.string() + ": another process is writing it (pid " +
+                         std::to_string(pid) + ", "),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+  }
+  EXPECT_EQ(code, 130) << ReadFile(tmp / "e.txt");
+  EXPECT_FALSE(fs::exists(tmp / "t.lock"));  // released by the first, which stopped cleanly
+}
+
 TEST_F(TrainCli, BadSettingsAreOneLineUsageErrors) {
   struct Case {
     std::string method, set, says;
