@@ -152,3 +152,25 @@ if(GROP_BUILD_BENCHMARKS)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
 endif()
+
+# The documentation, checked against the program and the published files so that it cannot
+# rot (tests/docs/; python3 only, no pytest). docs/cli.md's generated blocks are the program's
+# --help texts (regenerate with `python3 scripts/cli_reference.py`); the README's quick start
+# prints what the README shows (a few seconds: two procedural objects); the README's results
+# tables are the published leaderboards' figures; relative links in README.md and docs/ resolve.
+find_program(GROP_PYTHON3 python3)
+if(GROP_PYTHON3)
+  add_test(NAME grop_docs_cli_reference
+    COMMAND ${GROP_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/cli_reference.py --check
+            --grop $<TARGET_FILE:grop> --doc ${PROJECT_SOURCE_DIR}/docs/cli.md)
+  add_test(NAME grop_docs_quickstart
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_quickstart.py
+            --grop $<TARGET_FILE:grop> --readme ${PROJECT_SOURCE_DIR}/README.md)
+  add_test(NAME grop_docs_readme_results
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_readme_results.py
+            ${PROJECT_SOURCE_DIR})
+  add_test(NAME grop_docs_links
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(grop_docs_cli_reference grop_docs_quickstart grop_docs_readme_results
+                       grop_docs_links PROPERTIES LABELS docs TIMEOUT 120)
+endif()
