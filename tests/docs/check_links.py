@@ -6,12 +6,15 @@
 Checks every Markdown link [text](target) and image ![alt](target) whose target is not a URL:
 the path, relative to the page, must exist; a #fragment must be a heading of the target page
 (GitHub's anchors: lower case, punctuation dropped, spaces as hyphens). Code blocks are skipped.
+Also fails when README.md grows past the front page's bounds (300 lines, 25 KB: issue 44): the
+reference belongs in docs/.
 """
 
 import os
 import re
 import sys
 
+README_MAX_LINES, README_MAX_BYTES = 300, 25 * 1024
 # Pages written on other branches at the same time; linked by name before they land.
 PENDING = {"docs/python.md", "docs/captures.md"}
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
@@ -43,6 +46,13 @@ def main():
         os.path.join("docs", p) for p in os.listdir(os.path.join(root, "docs"))
         if p.endswith(".md"))
     errors, count = [], 0
+    with open(os.path.join(root, "README.md"), "rb") as f:
+        data = f.read()
+    nlines = data.count(b"\n")
+    if nlines > README_MAX_LINES or len(data) > README_MAX_BYTES:
+        errors.append(f"README.md: {nlines} lines, {len(data)} bytes: over "
+                      f"{README_MAX_LINES} lines or {README_MAX_BYTES} bytes (move reference "
+                      "material into docs/)")
     for page in pages:
         fence = False
         with open(os.path.join(root, page), encoding="utf-8") as f:
