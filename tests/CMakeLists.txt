@@ -157,7 +157,8 @@ endif()
 # rot (tests/docs/; python3 only, no pytest). docs/cli.md's generated blocks are the program's
 # --help texts (regenerate with `python3 scripts/cli_reference.py`); the README's quick start
 # prints what the README shows (a few seconds: two procedural objects); the README's results
-# tables are the published leaderboards' figures; relative links in README.md and docs/ resolve.
+# tables are the published leaderboards' figures; relative links in README.md and docs/ resolve;
+# docs/protocols.md's list hashes are the lists' own.
 find_program(GROP_PYTHON3 python3)
 if(GROP_PYTHON3)
   add_test(NAME grop_docs_cli_reference
@@ -171,6 +172,9 @@ if(GROP_PYTHON3)
             ${PROJECT_SOURCE_DIR})
   add_test(NAME grop_docs_links
     COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+  add_test(NAME grop_docs_list_hashes
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_list_hashes.py
+            ${PROJECT_SOURCE_DIR})
   set_tests_properties(grop_docs_cli_reference grop_docs_quickstart grop_docs_readme_results
-                       grop_docs_links PROPERTIES LABELS docs TIMEOUT 120)
+                       grop_docs_links grop_docs_list_hashes PROPERTIES LABELS docs TIMEOUT 120)
 endif()
