@@ -6,7 +6,7 @@
 Checks every Markdown link [text](target) and image ![alt](target) whose target is not a URL:
 the path, relative to the page, must exist; a #fragment must be a heading of the target page
 (GitHub's anchors: lower case, punctuation dropped, spaces as hyphens). Code blocks are skipped.
-Also fails when README.md grows past the front page's bounds (300 lines, 25 KB: issue 44): the
+Every Markdown table row must have its header's number of cells. Also fails when README.md grows past the front page's bounds (300 lines, 25 KB: issue 44): the
 reference belongs in docs/.
 """
 
@@ -57,12 +57,22 @@ def main():
         fence = False
         with open(os.path.join(root, page), encoding="utf-8") as f:
             lines = f.read().splitlines()
+        header = None  # cells of the table being read: every row must have as many
         for n, line in enumerate(lines, 1):
             if line.lstrip().startswith("```"):
                 fence = not fence
                 continue
             if fence:
                 continue
+            if line.startswith("|"):
+                cells = len(re.sub(r"\\\|", "", line).strip().strip("|").split("|"))
+                if header is None:
+                    header = cells
+                elif cells != header:
+                    errors.append(f"{page}:{n}: a table row of {cells} cells under a header "
+                                  f"of {header}")
+            else:
+                header = None
             for target in LINK.findall(re.sub(r"`[^`]*`", "", line)):
                 if re.match(r"^[a-z]+:", target):
                     continue
