@@ -157,7 +157,8 @@ endif()
 # rot (tests/docs/; python3 only, no pytest). docs/cli.md's generated blocks are the program's
 # --help texts (regenerate with `python3 scripts/cli_reference.py`); the README's quick start
 # prints what the README shows (a few seconds: two procedural objects); the README's results
-# tables are the published leaderboards' figures; relative links in README.md and docs/ resolve;
+# tables, and the docs/ tables marked <!-- figures: -->, are the published leaderboards' figures;
+# relative links in README.md and docs/ resolve;
 # docs/protocols.md's list hashes are the lists' own.
 find_program(GROP_PYTHON3 python3)
 if(GROP_PYTHON3)

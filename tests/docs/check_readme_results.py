@@ -20,6 +20,15 @@ results). A table's first column is the method; its other columns are matched by
 A figure must be the file's value rounded to the decimals the README shows (so 0.08 stands for
 0.0801, and 75.1 for 75.0697). Every row of the file must be in its table, each method once, and
 every published leaderboard of the headline lists must have a table.
+
+Tables in docs/*.md that quote leaderboard figures follow a marker saying which column holds
+which figure (columns counted from 1; a cell may hold several figures joined by " / ", and an
+empty cell is not checked):
+
+    <!-- figures: method=1 4=grop-synth-mini:acc30_pct 7=lmo-mini:mean_err_deg/acc30_pct -->
+
+Each figure must be the named leaderboard's (reports/leaderboard/LIST.leaderboard.csv) value for
+the row's method, rounded to the decimals shown.
 """
 
 import csv
@@ -27,6 +36,7 @@ import os
 import re
 import sys
 
+FIGURES = re.compile(r"^<!-- figures: (.*) -->$")
 HEADLINE = ["grop-synth-mini", "grop-synth-test", "grop-synth-inplane-mini", "lmo-mini"]
 MARK = re.compile(r"^<!-- leaderboard: (\S+\.leaderboard\.csv) -->$")
 COLUMNS = [  # (header test, csv field, kind)
@@ -117,6 +127,66 @@ def check_table(path, rows_csv, header, body, errors, where):
             errors.append(f"{where}: {path} has '{method}', the table does not")
 
 
+def load_board(root, name, cache):
+    if name not in cache:
+        path = os.path.join(root, "reports", "leaderboard", name + ".leaderboard.csv")
+        with open(path, newline="", encoding="utf-8") as f:
+            cache[name] = {r["method"]: r for r in csv.DictReader(f)}
+    return cache[name]
+
+
+def check_doc_figures(root, page, errors):
+    """Checks the tables of PAGE that follow a <!-- figures: --> marker; their names."""
+    with open(os.path.join(root, page), encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    cache, checked = {}, []
+    for i, line in enumerate(lines):
+        m = FIGURES.match(line.strip())
+        if not m:
+            continue
+        spec, method_col = {}, 1
+        for item in m.group(1).split():
+            key, _, value = item.partition("=")
+            if key == "method":
+                method_col = int(value)
+            else:
+                board, _, fields = value.partition(":")
+                spec[int(key)] = (board, fields.split("/"))
+        j = i + 1
+        while j < len(lines) and not lines[j].startswith("|"):
+            j += 1
+        rows = []
+        while j < len(lines) and lines[j].startswith("|"):
+            rows.append((j + 1, cells(lines[j])))
+            j += 1
+        for n, row in rows[2:]:
+            method = plain(row[method_col - 1]).split(" ")[0]
+            for col, (board, fields) in spec.items():
+                text = plain(row[col - 1])
+                if not text:
+                    continue
+                where = f"{page}:{n}"
+                try:
+                    ref = load_board(root, board, cache)
+                except OSError:
+                    errors.append(f"{where}: no leaderboard {board}")
+                    continue
+                if method not in ref:
+                    errors.append(f"{where}: method '{method}' is not in {board}'s leaderboard")
+                    continue
+                shown = [t.strip() for t in text.split(" / ")]
+                if len(shown) != len(fields):
+                    errors.append(f"{where}: '{text}': {len(fields)} figures expected")
+                    continue
+                for t, field in zip(shown, fields):
+                    value = ref[method][field]
+                    if not re.match(r"^[0-9.]+$", t) or not same(t, value):
+                        errors.append(f"{where}: {method} {board} {field}: '{t}', the "
+                                      f"leaderboard {value}")
+        checked.append(f"{page}:{i + 1}")
+    return checked
+
+
 def main():
     root = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.dirname(
         os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -153,6 +223,9 @@ def main():
         check_table(path, rows_csv, cells(table[0]), table[2:], errors, where)
         checked.append(path)
         i = j
+    for page in sorted(os.listdir(os.path.join(root, "docs"))):
+        if page.endswith(".md"):
+            checked += check_doc_figures(root, os.path.join("docs", page), errors)
     for name in HEADLINE:
         path = f"reports/leaderboard/{name}.leaderboard.csv"
         if path not in checked:
