@@ -176,6 +176,13 @@ if(GROP_PYTHON3)
   add_test(NAME grop_docs_list_hashes
     COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_list_hashes.py
             ${PROJECT_SOURCE_DIR})
+  # The paper's figures quoted beside GROP's, against its LaTeX tables in ../shared/seed/
+  # (skipped, 77, without it).
+  add_test(NAME grop_docs_paper_figures
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_paper_figures.py
+            ${PROJECT_SOURCE_DIR})
+  set_tests_properties(grop_docs_paper_figures PROPERTIES SKIP_RETURN_CODE 77)
   set_tests_properties(grop_docs_cli_reference grop_docs_quickstart grop_docs_readme_results
-                       grop_docs_links grop_docs_list_hashes PROPERTIES LABELS docs TIMEOUT 120)
+                       grop_docs_links grop_docs_list_hashes grop_docs_paper_figures
+                       PROPERTIES LABELS docs TIMEOUT 120)
 endif()
