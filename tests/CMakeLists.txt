@@ -155,7 +155,8 @@ endif()
 
 # The documentation, checked against the program and the published files so that it cannot
 # rot (tests/docs/; python3 only, no pytest). docs/cli.md's generated blocks are the program's
-# --help texts (regenerate with `python3 scripts/cli_reference.py`); the README's quick start
+# --help texts and docs/methods.md's is what `grop methods` prints (regenerate both with
+# `python3 scripts/cli_reference.py`); the README's quick start
 # prints what the README shows (a few seconds: two procedural objects); the README's results
 # tables, and the docs/ tables marked <!-- figures: -->, are the published leaderboards' figures;
 # relative links in README.md and docs/ resolve;
