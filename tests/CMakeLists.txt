@@ -163,9 +163,15 @@ endif()
 # docs/protocols.md's list hashes are the lists' own.
 find_program(GROP_PYTHON3 python3)
 if(GROP_PYTHON3)
-  add_test(NAME grop_docs_cli_reference
-    COMMAND ${GROP_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/cli_reference.py --check
-            --grop $<TARGET_FILE:grop> --doc ${PROJECT_SOURCE_DIR}/docs/cli.md)
+  # The pages describe the whole program: a build without the LibTorch methods (no `grop train`,
+  # fewer methods) prints less, so only a build with them checks the pages.
+  if(GROP_TORCH_METHODS)
+    add_test(NAME grop_docs_cli_reference
+      COMMAND ${GROP_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/cli_reference.py --check
+              --grop $<TARGET_FILE:grop> --doc ${PROJECT_SOURCE_DIR}/docs/cli.md
+              --methods-doc ${PROJECT_SOURCE_DIR}/docs/methods.md)
+    set_tests_properties(grop_docs_cli_reference PROPERTIES LABELS docs TIMEOUT 120)
+  endif()
   add_test(NAME grop_docs_quickstart
     COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_quickstart.py
             --grop $<TARGET_FILE:grop> --readme ${PROJECT_SOURCE_DIR}/README.md)
@@ -183,7 +189,7 @@ if(GROP_PYTHON3)
     COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_paper_figures.py
             ${PROJECT_SOURCE_DIR})
   set_tests_properties(grop_docs_paper_figures PROPERTIES SKIP_RETURN_CODE 77)
-  set_tests_properties(grop_docs_cli_reference grop_docs_quickstart grop_docs_readme_results
+  set_tests_properties(grop_docs_quickstart grop_docs_readme_results
                        grop_docs_links grop_docs_list_hashes grop_docs_paper_figures
                        PROPERTIES LABELS docs TIMEOUT 120)
 endif()
