@@ -18,16 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// k distinct indices of [0, n), drawn by a partial Fisher-Yates shuffle, returned sorted.
-std::vector<size_t> Draw(size_t n, size_t k, Rng& rng) {
-  std::vector<size_t> idx(n);
-  for (size_t i = 0; i < n; ++i) idx[i] = i;
-  for (size_t i = 0; i < k; ++i) std::swap(idx[i], idx[i + rng.Below(n - i)]);
-  idx.resize(k);
-  std::sort(idx.begin(), idx.end());
-  return idx;
-}
-
 std::string LevelTag(double level) {
   char b[32];
   std::snprintf(b, sizeof b, "%.2f", level);
@@ -36,29 +26,6 @@ std::string LevelTag(double level) {
 
 Json BoxJson(const Box& b) {
   return {b.x, b.y, b.w, b.h};
-}
-
-// A pair-list view from a dataset view, with the square box as its bbox.
-PairView MakeView(const DatasetView& v, const Box& object_box) {
-  PairView out;
-  out.image = v.image;
-  out.K = v.K;
-  out.R = v.R;
-  out.bbox = SquareBox(object_box, v.width, v.height);
-  out.extra["image_size"] = {v.width, v.height};
-  out.extra["object_bbox"] = BoxJson(object_box);
-  out.extra["t"] = {v.t.x(), v.t.y(), v.t.z()};
-  if (!v.mask.empty()) out.extra["mask"] = v.mask;
-  return out;
-}
-
-void ApplyJitter(Pair& p, double level, uint64_t seed) {
-  if (level <= 0) return;
-  for (auto [view, role] : {std::pair{&p.reference, "reference"}, std::pair{&p.query, "query"}}) {
-    const auto& size = view->extra.at("image_size");
-    Rng rng(seed, "jitter/" + p.id + "/" + role);
-    view->bbox = JitterBox(view->bbox, level, size.at(0).get<int>(), size.at(1).get<int>(), rng);
-  }
 }
 
 std::string ObjectList(const std::vector<std::string>& names) {
@@ -99,6 +66,48 @@ std::vector<std::string> ImagesUnder(const fs::path& dir) {
 
 }  // namespace
 
+std::vector<std::pair<size_t, size_t>> PairsBelowAngle(const std::vector<Mat3>& rotations,
+                                                       double max_angle_deg, bool self_pairs) {
+  const double max_rad = RadFromDeg(max_angle_deg);
+  std::vector<std::pair<size_t, size_t>> out;
+  for (size_t i = 0; i < rotations.size(); ++i)
+    for (size_t j = 0; j < rotations.size(); ++j)
+      if ((self_pairs || i != j) && GeodesicAngle(rotations[i], rotations[j]) < max_rad)
+        out.emplace_back(i, j);
+  return out;
+}
+
+std::vector<size_t> DrawIndices(size_t n, size_t k, Rng& rng) {
+  std::vector<size_t> idx(n);
+  for (size_t i = 0; i < n; ++i) idx[i] = i;
+  for (size_t i = 0; i < k; ++i) std::swap(idx[i], idx[i + rng.Below(n - i)]);
+  idx.resize(k);
+  std::sort(idx.begin(), idx.end());
+  return idx;
+}
+
+PairView MakePairView(const DatasetView& v, const Box& object_box) {
+  PairView out;
+  out.image = v.image;
+  out.K = v.K;
+  out.R = v.R;
+  out.bbox = SquareBox(object_box, v.width, v.height);
+  out.extra["image_size"] = {v.width, v.height};
+  out.extra["object_bbox"] = BoxJson(object_box);
+  out.extra["t"] = {v.t.x(), v.t.y(), v.t.z()};
+  if (!v.mask.empty()) out.extra["mask"] = v.mask;
+  return out;
+}
+
+void JitterPair(Pair& p, double level, uint64_t seed) {
+  if (level <= 0) return;
+  for (auto [view, role] : {std::pair{&p.reference, "reference"}, std::pair{&p.query, "query"}}) {
+    const auto& size = view->extra.at("image_size");
+    Rng rng(seed, "jitter/" + p.id + "/" + role);
+    view->bbox = JitterBox(view->bbox, level, size.at(0).get<int>(), size.at(1).get<int>(), rng);
+  }
+}
+
 std::vector<std::string> LinemodObjects(const std::string& protocol, const std::string& split) {
   if (split == "train") {
     if (protocol == "lmo") return {"ape", "can", "eggbox", "glue", "holepuncher"};
@@ -129,7 +138,6 @@ PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
                    {"box", "bbox_visib, squared about its centre, clipped"},
                    {"jitter", o.jitter},
                    {"crop_size", o.crop_size}};
-  const double max_rad = RadFromDeg(o.max_angle_deg);
   for (const auto& object : objects) {
     if (std::find(d.objects.begin(), d.objects.end(), object) == d.objects.end())
       throw UsageError(d.root.string() + ": object \"" + object +
@@ -139,10 +147,7 @@ PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
       if (v.object == object && v.bbox && v.px_count_visib >= o.min_visib_px) views.push_back(&v);
     std::vector<Mat3> free;
     for (const auto* v : views) free.push_back(RemoveInplaneRotation(v->R));
-    std::vector<std::pair<size_t, size_t>> cand;
-    for (size_t i = 0; i < views.size(); ++i)
-      for (size_t j = 0; j < views.size(); ++j)
-        if (i != j && GeodesicAngle(free[i], free[j]) < max_rad) cand.emplace_back(i, j);
+    const auto cand = PairsBelowAngle(free, o.max_angle_deg, /*self_pairs=*/false);
     if (static_cast<int>(cand.size()) < o.pairs_per_object)
       throw UsageError(
           d.root.string() + ": object \"" + object + "\" has only " + std::to_string(cand.size()) +
@@ -150,18 +155,18 @@ PairList MakeLinemodPairs(const Dataset& d, const LinemodOptions& o) {
           std::to_string(o.pairs_per_object) + " were asked for; use --pairs-per-object " +
           std::to_string(cand.size()) + " or fewer");
     Rng rng(o.seed, o.protocol + "/draw/" + object);
-    for (size_t k : Draw(cand.size(), o.pairs_per_object, rng)) {
+    for (size_t k : DrawIndices(cand.size(), o.pairs_per_object, rng)) {
       const DatasetView& r = *views[cand[k].first];
       const DatasetView& q = *views[cand[k].second];
       Pair p;
       p.id = object + ":" + r.key + ":" + q.key;
       p.object = object;
-      p.reference = MakeView(r, *r.bbox);
-      p.query = MakeView(q, *q.bbox);
+      p.reference = MakePairView(r, *r.bbox);
+      p.query = MakePairView(q, *q.bbox);
       p.reference.extra["visib_fract"] = r.visib_fract;
       p.query.extra["visib_fract"] = q.visib_fract;
       FinalizePair(p);
-      ApplyJitter(p, o.jitter, o.seed);
+      JitterPair(p, o.jitter, o.seed);
       list.pairs.push_back(std::move(p));
     }
   }
@@ -217,7 +222,6 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
                    {"crop_size", o.crop_size}};
   // Only when set, so that the lists made without it keep their bytes.
   if (o.self_pairs_only) list.protocol["self_pairs_only"] = true;
-  const double max_rad = RadFromDeg(o.max_angle_deg);
   int skipped_empty = 0;
   for (const auto& object : objects) {
     std::vector<const DatasetView*> views;
@@ -225,47 +229,46 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
       if (v.object == object) views.push_back(&v);
     std::vector<cv::Mat> masks;
     for (const auto* v : views) masks.push_back(LoadMask(d.root, *v));
-    for (size_t i = 0; i < views.size(); ++i) {
-      for (size_t j = 0; j < views.size(); ++j) {
-        if (o.self_pairs_only && j != i) continue;
-        const DatasetView &r = *views[i], &q = *views[j];
-        if (GeodesicAngle(r.R, q.R) >= max_rad) continue;
-        const std::string id = object + ":" + r.key + ":" + q.key;
-        double theta = 0;
-        if (inplane) {
-          if (std::abs(q.K(0, 0) - q.K(1, 1)) > 1e-9 * q.K(0, 0) || q.K(0, 1) != 0)
-            throw FormatError(d.root.string(), q.image,
-                              "in-plane rotation needs fx = fy and no skew");
-          Rng rng(o.seed, "inplane/" + id);
-          theta = rng.Uniform(-180.0, 180.0);
-        }
-        const auto rbox = MaskBoundingBox(masks[i]);
-        const cv::Mat qmask =
-            theta == 0 ? masks[j] : RotateInplane(masks[j], q.K, theta, cv::INTER_NEAREST);
-        const auto qbox = MaskBoundingBox(qmask);
-        if (!rbox || !qbox) {
-          ++skipped_empty;
-          continue;
-        }
-        Pair p;
-        p.id = id;
-        p.object = object;
-        p.reference = MakeView(r, *rbox);
-        p.query = MakeView(q, *qbox);
-        p.query.inplane_deg = theta;
-        p.query.R = RotZ(RadFromDeg(theta)) * q.R;
-        if (!backgrounds.empty()) {
-          for (auto [view, role] :
-               {std::pair{&p.reference, "reference"}, std::pair{&p.query, "query"}}) {
-            Rng rng(o.seed, "background/" + id + "/" + role);
-            const fs::path bg = backgrounds[rng.Below(backgrounds.size())];
-            view->extra["background"] = {
-                {"image", fs::absolute(bg).lexically_relative(fs::absolute(d.root)).string()}};
-          }
-        }
-        FinalizePair(p);
-        list.pairs.push_back(std::move(p));
+    std::vector<Mat3> rotations;
+    for (const auto* v : views) rotations.push_back(v->R);
+    for (const auto& [i, j] : PairsBelowAngle(rotations, o.max_angle_deg, /*self_pairs=*/true)) {
+      if (o.self_pairs_only && j != i) continue;
+      const DatasetView &r = *views[i], &q = *views[j];
+      const std::string id = object + ":" + r.key + ":" + q.key;
+      double theta = 0;
+      if (inplane) {
+        if (std::abs(q.K(0, 0) - q.K(1, 1)) > 1e-9 * q.K(0, 0) || q.K(0, 1) != 0)
+          throw FormatError(d.root.string(), q.image,
+                            "in-plane rotation needs fx = fy and no skew");
+        Rng rng(o.seed, "inplane/" + id);
+        theta = rng.Uniform(-180.0, 180.0);
       }
+      const auto rbox = MaskBoundingBox(masks[i]);
+      const cv::Mat qmask =
+          theta == 0 ? masks[j] : RotateInplane(masks[j], q.K, theta, cv::INTER_NEAREST);
+      const auto qbox = MaskBoundingBox(qmask);
+      if (!rbox || !qbox) {
+        ++skipped_empty;
+        continue;
+      }
+      Pair p;
+      p.id = id;
+      p.object = object;
+      p.reference = MakePairView(r, *rbox);
+      p.query = MakePairView(q, *qbox);
+      p.query.inplane_deg = theta;
+      p.query.R = RotZ(RadFromDeg(theta)) * q.R;
+      if (!backgrounds.empty()) {
+        for (auto [view, role] :
+             {std::pair{&p.reference, "reference"}, std::pair{&p.query, "query"}}) {
+          Rng rng(o.seed, "background/" + id + "/" + role);
+          const fs::path bg = backgrounds[rng.Below(backgrounds.size())];
+          view->extra["background"] = {
+              {"image", fs::absolute(bg).lexically_relative(fs::absolute(d.root)).string()}};
+        }
+      }
+      FinalizePair(p);
+      list.pairs.push_back(std::move(p));
     }
   }
   list.protocol["skipped_empty_mask"] = skipped_empty;
@@ -276,10 +279,11 @@ PairList MakeObjaversePairs(const Dataset& d, const ObjaverseOptions& o) {
                        " exist");
     Rng rng(o.seed, o.protocol + "/draw/" + o.split);
     std::vector<Pair> drawn;
-    for (size_t k : Draw(list.pairs.size(), o.max_pairs, rng)) drawn.push_back(list.pairs[k]);
+    for (size_t k : DrawIndices(list.pairs.size(), o.max_pairs, rng))
+      drawn.push_back(list.pairs[k]);
     list.pairs = std::move(drawn);
   }
-  for (auto& p : list.pairs) ApplyJitter(p, o.jitter, o.seed);
+  for (auto& p : list.pairs) JitterPair(p, o.jitter, o.seed);
   list.Reindex();
   return list;
 }
@@ -297,7 +301,7 @@ PairList JitterVariant(const PairList& base, double level) {
     if (!p.reference.extra.contains("image_size") || !p.query.extra.contains("image_size"))
       throw FormatError(base.source.string(), "pairs[].*.image_size",
                         "missing: the list was not made by grop make-pairs, cannot jitter");
-    ApplyJitter(p, level, seed);
+    JitterPair(p, level, seed);
   }
   out.Reindex();
   return out;
@@ -311,7 +315,7 @@ PairList SubsetPerObject(const PairList& base, int per_object, uint64_t seed,
   for (const auto& [object, idx] : by_object) {
     Rng rng(seed, "subset/" + object);
     const size_t k = std::min<size_t>(per_object, idx.size());
-    for (size_t j : Draw(idx.size(), k, rng)) keep.push_back(idx[j]);
+    for (size_t j : DrawIndices(idx.size(), k, rng)) keep.push_back(idx[j]);
   }
   std::sort(keep.begin(), keep.end());
   PairList out = base;

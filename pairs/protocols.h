@@ -13,15 +13,35 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "grop/datasets.h"
 #include "grop/pair_list.h"
 
+namespace grop {
+class Rng;
+}
+
 namespace grop::pairs {
 
 // The default seed of every published list.
 inline constexpr uint64_t kDefaultSeed = 0;
+
+// The rules every protocol shares (LINEMOD, Objaverse, captures: capture.h), written once.
+//
+// Every ordered pair (i, j) of `rotations` whose geodesic angle is strictly below max_angle_deg,
+// in (i, j) order; (i, i) only with self_pairs.
+std::vector<std::pair<size_t, size_t>> PairsBelowAngle(const std::vector<Mat3>& rotations,
+                                                       double max_angle_deg, bool self_pairs);
+// k distinct indices of [0, n) (k <= n), by a partial Fisher-Yates shuffle, sorted.
+std::vector<size_t> DrawIndices(size_t n, size_t k, Rng& rng);
+// A pair-list view from a dataset view, with object_box squared and clipped as its bbox and the
+// extra fields named above (image_size, object_bbox, t, mask).
+PairView MakePairView(const DatasetView& v, const Box& object_box);
+// Jitters both boxes of a pair at `level` (PROTOCOL.md, Box jitter) from the seed and the pair
+// id; level 0 leaves them.
+void JitterPair(Pair& p, double level, uint64_t seed);
 
 // LINEMOD (BOP `lm`) and LINEMOD-Occluded (`lmo`), PROTOCOL.md "LINEMOD pairs".
 struct LinemodOptions {

@@ -30,8 +30,13 @@ grop_add_test(grop_core_test
   grop/rotation_test.cc
   grop/virtual_camera_test.cc
 )
-grop_add_test(grop_pairs_test pairs/protocols_test.cc)
-target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
+grop_add_test(grop_pairs_test pairs/protocols_test.cc pairs/capture_test.cc
+  pairs/capture_formats_test.cc pairs/capture_test_util.cc)
+target_link_libraries(grop_pairs_test PRIVATE grop_pairs grop_renderers opencv_calib3d)
+# `grop make-pairs --protocol capture`: exit codes, default outputs, nothing written on error.
+grop_add_test(grop_capture_cli_test pairs/capture_cli_test.cc pairs/capture_test_util.cc)
+target_link_libraries(grop_capture_cli_test PRIVATE grop_pairs grop_renderers opencv_calib3d)
+add_dependencies(grop_capture_cli_test grop)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 

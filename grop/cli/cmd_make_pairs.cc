@@ -7,6 +7,7 @@
 #include "grop/datasets.h"
 #include "grop/error.h"
 #include "grop/pair_list.h"
+#include "pairs/capture.h"
 #include "pairs/protocols.h"
 #include "pairs/synth.h"
 
@@ -30,6 +31,12 @@ struct MakePairsArgs {
   std::string cache = "data/grop-synth";
   int synth_objects = 0;  // 0: 128 test objects, 512 training objects
   int views = 12, size = 256, threads = 0;
+  bool cache_given = false;  // --cache was on the command line (capture: default ROOT/grop)
+  // Captures (pairs/capture.h)
+  std::string model;
+  std::vector<double> region_center, region_box;
+  double region_radius = 0, min_inside = 0.5;
+  bool no_masks = false;
 };
 
 constexpr const char* kDefaultLists = "pairs/lists";
@@ -156,8 +163,59 @@ int RunSynth(const MakePairsArgs& a) {
   return 0;
 }
 
+// A folder of posed photos (COLMAP model or transforms.json): the list, by default into
+// ROOT/grop/pairs.json beside the undistorted images (pairs/capture.h, docs/captures.md).
+int RunCapture(const MakePairsArgs& a) {
+  if (a.root.empty()) throw UsageError("--root is required for protocol capture");
+  if (a.self_pairs_only)
+    throw UsageError("--self-pairs-only: the capture protocol pairs two different photos");
+  if (!a.jitter_levels.empty()) (void)ParseLevels(a.jitter_levels);  // before anything is written
+  pairs::CaptureOptions o;
+  o.root = a.root;
+  o.model = a.model;
+  if (a.cache_given) o.cache = a.cache;
+  if (!a.region_center.empty()) {
+    if (a.region_center.size() != 3) throw UsageError("--region-center takes X,Y,Z");
+    o.center = Vec3(a.region_center[0], a.region_center[1], a.region_center[2]);
+  }
+  o.radius = a.region_radius;
+  if (!a.region_box.empty()) {
+    if (a.region_box.size() != 6) throw UsageError("--region-box takes X0,Y0,Z0,X1,Y1,Z1");
+    o.box.emplace();
+    std::copy(a.region_box.begin(), a.region_box.end(), o.box->begin());
+  }
+  o.use_masks = !a.no_masks;
+  o.min_inside = a.min_inside;
+  o.seed = a.seed;
+  o.max_angle_deg = a.max_angle;
+  if (a.max_pairs > 0) {
+    o.max_pairs = a.max_pairs;
+    o.exact = true;
+  }
+  o.name = a.name;
+  const PairList list = pairs::MakeCapturePairs(o);
+  const Json& pr = list.protocol;
+  const Json& skipped = pr.at("skipped_views");
+  std::cout << "capture: " << pr.at("source").at("format").get<std::string>() << " model "
+            << list.dataset.at("model").get<std::string>() << ", " << pr.at("views") << " views, "
+            << pr.at("usable_views") << " usable, " << skipped.size() << " skipped";
+  for (size_t i = 0; i < skipped.size() && i < 5; ++i)
+    std::cout << (i ? "; " : " (") << skipped[i].at("image").get<std::string>() << ": "
+              << skipped[i].at("why").get<std::string>();
+  if (!skipped.empty()) std::cout << (skipped.size() > 5 ? "; ...)" : ")");
+  std::cout << ", " << pr.at("undistorted_views") << " undistorted; region "
+            << pr.at("region").dump() << "\n";
+  MakePairsArgs out = a;
+  if (out.out.empty())
+    out.out =
+        ((a.cache_given ? fs::path(a.cache) : fs::path(a.root) / "grop") / "pairs.json").string();
+  WriteRequested(list, out);
+  return 0;
+}
+
 int RunMakePairs(const MakePairsArgs& a) {
   if (a.protocol == "synth") return RunSynth(a);
+  if (a.protocol == "capture") return RunCapture(a);
   if (a.out.empty()) throw UsageError("--out is required (where to write the pair list)");
   if (a.root.empty()) throw UsageError("--root is required for protocol " + a.protocol);
   PairList list;
@@ -204,7 +262,7 @@ int RunMakePairs(const MakePairsArgs& a) {
     list = pairs::MakeObjaversePairs(d, o);
   } else {
     throw UsageError("unknown protocol \"" + a.protocol +
-                     "\" (known: synth, linemod, lmo, objaverse)");
+                     "\" (known: synth, linemod, lmo, objaverse, capture)");
   }
   WriteRequested(list, a);
   return 0;
@@ -218,9 +276,12 @@ Command AddMakePairsCommand(CLI::App& app) {
       "make-pairs",
       "Draw a benchmark's reference/query pair list from a dataset by a published protocol, "
       "from a fixed seed (byte-identical for the same data, protocol and seed)");
-  sub->add_option("--protocol", a->protocol,
-                  "synth (default: the built-in GROP-Synth benchmark) | linemod | lmo | objaverse")
-      ->check(CLI::IsMember({"linemod", "lmo", "objaverse", "synth"}));
+  sub->add_option(
+         "--protocol", a->protocol,
+         "synth (default: the built-in GROP-Synth benchmark) | linemod | lmo | objaverse | "
+         "capture (a folder of posed photos: COLMAP model or transforms.json, "
+         "docs/captures.md)")
+      ->check(CLI::IsMember({"linemod", "lmo", "objaverse", "synth", "capture"}));
   sub->add_option("--root", a->root,
                   "Dataset folder (BOP dataset, Zero123 views, grop render output)");
   sub->add_option("--out", a->out, "Pair list to write (JSON)");
@@ -256,9 +317,30 @@ Command AddMakePairsCommand(CLI::App& app) {
                 "Objaverse, synth: only each view with itself, the query turned in-plane (the "
                 "sanity list; synth default name grop-synth-inplane)");
   sub->add_option("--pairs", a->max_pairs,
-                  "Objaverse, synth: draw this many pairs (training lists)")
+                  "Objaverse, synth: draw this many pairs (training lists); capture: this many "
+                  "(default: at most 1000)")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--cache", a->cache, "Synth: folder of the cached renders (SPLIT/ under it)")
+  CLI::Option* cache = sub->add_option("--cache", a->cache,
+                                       "Synth: folder of the cached renders (SPLIT/ under it); "
+                                       "capture: folder of the undistorted images and the "
+                                       "default list (default ROOT/grop)")
+                           ->capture_default_str();
+  sub->add_option("--model", a->model,
+                  "Capture: the COLMAP model folder or transforms.json (default: found under "
+                  "--root)");
+  sub->add_option("--region-center", a->region_center,
+                  "Capture: the object's centre X,Y,Z in the model's world (default: the point "
+                  "nearest the cameras' optical axes)")
+      ->delimiter(',');
+  sub->add_option("--region-radius", a->region_radius,
+                  "Capture: the radius of the sphere about --region-center, world units "
+                  "(default: its outline spans half the smaller image side in the median view)");
+  sub->add_option("--region-box", a->region_box,
+                  "Capture: the object as a world-axis box X0,Y0,Z0,X1,Y1,Z1 (instead of a sphere)")
+      ->delimiter(',');
+  sub->add_flag("--no-masks", a->no_masks, "Capture: ignore the capture's masks");
+  sub->add_option("--min-inside", a->min_inside,
+                  "Capture: skip a view when less of the region's box is inside the image")
       ->capture_default_str();
   sub->add_option("--synth-objects", a->synth_objects,
                   "Synth: objects of the family (default 128 test, 512 train)");
@@ -266,7 +348,10 @@ Command AddMakePairsCommand(CLI::App& app) {
   sub->add_option("--size", a->size, "Synth: image side, px")->capture_default_str();
   sub->add_option("--threads", a->threads, "Synth: renderer threads (0: all cores)")
       ->capture_default_str();
-  return {sub, [a] { return RunMakePairs(*a); }};
+  return {sub, [a, cache] {
+            a->cache_given = cache->count() > 0;
+            return RunMakePairs(*a);
+          }};
 }
 
 }  // namespace grop::cli
