@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "grop/error.h"
 #include "grop/files.h"
@@ -148,6 +149,17 @@ std::optional<Box> ProjectBox(const Mat3& K, const Mat3& R, const Vec3& C,
     v1 = std::max(v1, p.y() / p.z());
   }
   return Box{u0 + 0.5, v0 + 0.5, u1 - u0, v1 - v0};
+}
+
+// A frame's name as a path inside the cache: no root, ".." and "." components replaced, so that
+// a name like "../x.jpg" or "/data/x.jpg" cannot write outside CACHE/undistorted/.
+fs::path InsideCache(const std::string& name) {
+  fs::path out;
+  for (const fs::path& part : fs::path(name).relative_path()) {
+    if (part == ".") continue;
+    out /= part == ".." ? fs::path("__") : part;
+  }
+  return out.empty() ? fs::path("_") : out;
 }
 
 double Median(std::vector<double> v) {
@@ -416,16 +428,22 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
 
   // 5. The list's views (undistorted ones under the cache).
   std::map<const View*, DatasetView> dv;
+  std::set<std::string> outputs;
   for (const View* v : usable) {
     DatasetView d;
     d.object = object;
     d.key = v->frame->name;
     if (v->undistort) {
-      const fs::path out = (cache / "undistorted" / v->frame->name).replace_extension(".png");
-      d.image = RelativeTo(out, root);
-      if (!v->mask.empty())
-        d.mask = RelativeTo(
-            (cache / "undistorted-masks" / v->frame->name).replace_extension(".png"), root);
+      // NAME.png stays NAME.png; other names get .png appended (IMG_1.jpg.png, as COLMAP names
+      // masks), so that IMG_1.jpg and IMG_1.png stay apart.
+      fs::path name = InsideCache(v->frame->name);
+      if (name.extension() != ".png") name += ".png";
+      if (!outputs.insert(name.generic_string()).second)
+        throw FormatError(file, v->frame->where,
+                          "another frame's undistorted image would also be undistorted/" +
+                              Shown(name.generic_string()) + "; rename one of the images");
+      d.image = RelativeTo(cache / "undistorted" / name, root);
+      if (!v->mask.empty()) d.mask = RelativeTo(cache / "undistorted-masks" / name, root);
     } else {
       d.image = RelativeTo(v->image, root);
       if (!v->mask.empty()) d.mask = RelativeTo(v->mask, root);

@@ -31,7 +31,8 @@ seconds=${1:-30}
 bash scripts/setup.sh
 BUILD_DIR=${BUILD_DIR:-build-fuzz}
 jobs=${FUZZ_JOBS:-$(nproc)}
-all=(pair_list results provenance sweep_spec options bop views npy weights_config exec_answer mesh)
+all=(pair_list results provenance sweep_spec options bop views npy weights_config exec_answer mesh
+  colmap_text colmap_binary transforms)
 read -r -a names <<<"${FUZZERS:-${all[*]}}"
 read -r -a tests <<<"${SANITIZED_TESTS:-}"
 targets=()

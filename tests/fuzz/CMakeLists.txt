@@ -28,6 +28,12 @@ find_package(assimp REQUIRED)
 grop_add_fuzzer(fuzz_mesh)
 target_link_libraries(fuzz_mesh PRIVATE grop_renderers assimp::assimp)
 
+# The capture protocol's model files (pairs/capture_formats.h).
+foreach(f fuzz_colmap_text fuzz_colmap_binary fuzz_transforms)
+  grop_add_fuzzer(${f})
+  target_link_libraries(${f} PRIVATE grop_pairs)
+endforeach()
+
 # The learned methods' configuration readers: grop_learned_config (methods/CMakeLists.txt) has
 # them without LibTorch.
 grop_add_fuzzer(fuzz_weights_config)

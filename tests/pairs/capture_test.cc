@@ -197,6 +197,32 @@ TEST(CaptureProtocol, RerunReusesTheUndistortedImagesAndWritesTheSameBytes) {
   EXPECT_NE(ReadFile(one), before.at("undistorted/images/" + Capture().names[0]));
 }
 
+TEST(CaptureProtocol, UndistortedImagesOfPathsOutsideTheRootStayInTheCache) {
+  TempDir dir;
+  const fs::path root = dir / "cap";
+  testing::WriteImages(Capture(), dir / "elsewhere", kDist);
+  testing::WriteTransformsJson(Capture(), root / "transforms.json", kDist);
+  Json doc = Json::parse(ReadFile(root / "transforms.json"));
+  for (auto& f : doc["frames"])
+    f["file_path"] = "../elsewhere/" + f["file_path"].get<std::string>();
+  WriteText(root / "transforms.json", doc.dump());
+  CaptureOptions o;
+  o.root = root;
+  const PairList list = MakeCapturePairs(o);
+  EXPECT_EQ(list.pairs[0].reference.image.substr(0, 26), "grop/undistorted/__/elsewh");
+  EXPECT_EQ(list.pairs[0].reference.extra.at("source_image").get<std::string>().substr(0, 13),
+            "../elsewhere/");
+  // Every image file is the capture's own or under the cache.
+  for (const auto& e : fs::recursive_directory_iterator(dir.path())) {
+    const std::string p = e.path().string();
+    if (e.path().extension() == ".png") {
+      EXPECT_TRUE(p.find("/cap/grop/undistorted/") != std::string::npos ||
+                  p.find("/elsewhere/images/") != std::string::npos)
+          << p;
+    }
+  }
+}
+
 TEST(CaptureProtocol, RegionFromOptionsAndMasks) {
   TempDir dir;
   const RenderedCapture& c = Capture();
