@@ -300,6 +300,10 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
     if (o.use_masks) {
       const fs::path mask = FrameMask(lm, root, f);
       if (!mask.empty() && (lm.model.format == "nerf-transforms" || IsDir(root / "masks"))) {
+        if (!IsFile(mask))
+          throw FormatError(file, f.where,
+                            "mask " + Shown(mask.string()) +
+                                " is missing (every frame needs a mask, or use --no-masks)");
         v.mask = mask;
         any_mask = true;
       }

@@ -28,13 +28,15 @@
 //
 // Undistortion: a camera with distortion has its images undistorted (OpenCV's
 // initUndistortRectifyMap + remap, bilinear; masks nearest) onto a pinhole camera with the same K
-// and size, written as PNG to CACHE/undistorted/NAME.png (CACHE: options.cache, default
-// ROOT/grop), with CACHE/undistorted.json recording for each the source's and the output's SHA-256
-// and the camera; a rerun reuses an output whose record matches (same source bytes, same camera,
-// output unchanged) and rewrites the others. Pinhole frames keep their original files. The list's
-// view paths are relative to the dataset root, ROOT (undistorted: "grop/undistorted/NAME.png").
-// Every file is written atomically, and only after everything was read and checked: bad input
-// writes nothing.
+// and size, written as PNG to CACHE/undistorted/NAME (CACHE: options.cache, default ROOT/grop;
+// NAME the frame's name with ".png" appended unless it ends so, ".." components as "__" and no
+// root, so that nothing is written outside CACHE), with CACHE/undistorted.json recording for each
+// the source's and the output's SHA-256 and the camera; a rerun reuses an output whose record
+// matches (same source bytes, same camera, output unchanged) and rewrites the others. Pinhole
+// frames keep their original files. The list's view paths are relative to the dataset root, ROOT
+// (undistorted: "grop/undistorted/NAME"), and such a view's `source_image` names its photo. Every
+// file is written atomically, and only after everything was read and checked: bad input writes
+// nothing.
 //
 // The pairs: every ordered pair of two different usable views whose rotations are less than
 // options.max_angle_deg apart (full rotations: a capture has no in-plane policy), at most
