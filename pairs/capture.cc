@@ -31,17 +31,6 @@ bool IsDir(const fs::path& p) {
   return fs::is_directory(p, ec);
 }
 
-// A value from the user's input as it appears in an error message (one line).
-// TODO(lead): grop::Printable (grop/error.h) once it is on main.
-std::string Shown(const std::string& v) {
-  std::string out;
-  for (const char c : v.substr(0, std::min<size_t>(v.size(), 160))) {
-    const auto u = static_cast<unsigned char>(c);
-    out += (u < 0x20 || u == 0x7f) ? '?' : c;
-  }
-  return v.size() > 160 ? out + "..." : out;
-}
-
 Json Vec3Json(const Vec3& v) {
   return {v.x(), v.y(), v.z()};
 }
@@ -125,11 +114,12 @@ fs::path FrameMask(const LoadedCaptureModel& m, const fs::path& root, const Capt
 cv::Mat ReadImage(const fs::path& p, int flags, const std::string& file, const std::string& where,
                   const char* what) {
   if (!IsFile(p))
-    throw FormatError(file, where, std::string(what) + " " + Shown(p.string()) + " is missing");
+    throw FormatError(file, where,
+                      std::string(what) + " " + ShownInput(p.string()) + " is missing");
   cv::Mat m = cv::imread(p.string(), flags);
   if (m.empty())
-    throw FormatError(file, where,
-                      std::string(what) + " " + Shown(p.string()) + " is not a readable image");
+    throw FormatError(
+        file, where, std::string(what) + " " + ShownInput(p.string()) + " is not a readable image");
   return m;
 }
 
@@ -198,17 +188,18 @@ void CaptureOptions::Check() const {
 }
 
 LoadedCaptureModel LoadCaptureModel(const fs::path& root, const fs::path& model) {
-  if (!IsDir(root)) throw UsageError("--root " + Shown(root.string()) + ": no such folder");
+  if (!IsDir(root)) throw UsageError("--root " + ShownInput(root.string()) + ": no such folder");
   if (!model.empty()) {
     const fs::path p = Under(root, model);
     if (IsDir(p)) {
       if (ColmapKind(p).empty())
-        throw UsageError("--model " + Shown(p.string()) +
+        throw UsageError("--model " + ShownInput(p.string()) +
                          ": holds no COLMAP model (cameras.bin + images.bin or cameras.txt + "
                          "images.txt)");
       return LoadColmap(p);
     }
-    if (!IsFile(p)) throw UsageError("--model " + Shown(p.string()) + ": no such file or folder");
+    if (!IsFile(p))
+      throw UsageError("--model " + ShownInput(p.string()) + ": no such file or folder");
     if (p.filename() == "cameras.txt" || p.filename() == "images.txt" ||
         p.filename() == "cameras.bin" || p.filename() == "images.bin")
       return LoadColmap(p.parent_path());
@@ -221,7 +212,7 @@ LoadedCaptureModel LoadCaptureModel(const fs::path& root, const fs::path& model)
   for (const fs::path& dir :
        {root / "sparse" / "0", root / "sparse", root / "colmap" / "sparse" / "0", root})
     if (!ColmapKind(dir).empty()) return LoadColmap(dir);
-  throw UsageError("--root " + Shown(root.string()) +
+  throw UsageError("--root " + ShownInput(root.string()) +
                    ": no capture found (transforms.json, or a COLMAP model: cameras + images, "
                    ".bin or .txt, in sparse/0/, sparse/, colmap/sparse/0/ or the folder itself)");
 }
@@ -302,7 +293,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       if (!mask.empty() && (lm.model.format == "nerf-transforms" || IsDir(root / "masks"))) {
         if (!IsFile(mask))
           throw FormatError(file, f.where,
-                            "mask " + Shown(mask.string()) +
+                            "mask " + ShownInput(mask.string()) +
                                 " is missing (every frame needs a mask, or use --no-masks)");
         v.mask = mask;
         any_mask = true;
@@ -374,7 +365,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       cv::Mat m = ReadImage(v.mask, cv::IMREAD_GRAYSCALE, file, v.frame->where, "mask");
       if (m.cols != v.camera.width || m.rows != v.camera.height)
         throw FormatError(file, v.frame->where,
-                          "mask " + Shown(v.mask.string()) + " is " + std::to_string(m.cols) +
+                          "mask " + ShownInput(v.mask.string()) + " is " + std::to_string(m.cols) +
                               " x " + std::to_string(m.rows) + ", its image " +
                               std::to_string(v.camera.width) + " x " +
                               std::to_string(v.camera.height));
@@ -445,7 +436,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       if (!outputs.insert(name.generic_string()).second)
         throw FormatError(file, v->frame->where,
                           "another frame's undistorted image would also be undistorted/" +
-                              Shown(name.generic_string()) + "; rename one of the images");
+                              ShownInput(name.generic_string()) + "; rename one of the images");
       d.image = RelativeTo(cache / "undistorted" / name, root);
       if (!v->mask.empty()) d.mask = RelativeTo(cache / "undistorted-masks" / name, root);
     } else {
@@ -549,7 +540,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
           cv::IMREAD_UNCHANGED);
       if (img.empty())
         throw FormatError(file, v->frame->where,
-                          "image " + Shown(v->image.string()) + " is not a readable image");
+                          "image " + ShownInput(v->image.string()) + " is not a readable image");
       std::vector<uchar> png;
       cv::imencode(".png", UndistortImage(img, v->camera, cv::INTER_LINEAR), png);
       const std::string bytes(png.begin(), png.end());
