@@ -217,15 +217,30 @@ LoadedCaptureModel LoadCaptureModel(const fs::path& root, const fs::path& model)
                    ".bin or .txt, in sparse/0/, sparse/, colmap/sparse/0/ or the folder itself)");
 }
 
-cv::Mat UndistortImage(const cv::Mat& image, const CaptureCamera& camera, int interpolation) {
+namespace {
+
+// For every pixel of the pinhole image, where it is in the distorted one.
+std::pair<cv::Mat, cv::Mat> UndistortMaps(const CaptureCamera& camera, cv::Size size) {
   cv::Mat K(3, 3, CV_64F);
   const Mat3 k = camera.K();
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) K.at<double>(r, c) = k(r, c);
-  cv::Mat map1, map2, out;
-  cv::initUndistortRectifyMap(K, camera.dist, cv::noArray(), K, image.size(), CV_32FC1, map1, map2);
-  cv::remap(image, out, map1, map2, interpolation, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::Mat map1, map2;
+  cv::initUndistortRectifyMap(K, camera.dist, cv::noArray(), K, size, CV_32FC1, map1, map2);
+  return {map1, map2};
+}
+
+cv::Mat Remap(const cv::Mat& image, const std::pair<cv::Mat, cv::Mat>& maps, int interpolation) {
+  cv::Mat out;
+  cv::remap(image, out, maps.first, maps.second, interpolation, cv::BORDER_CONSTANT,
+            cv::Scalar::all(0));
   return out;
+}
+
+}  // namespace
+
+cv::Mat UndistortImage(const cv::Mat& image, const CaptureCamera& camera, int interpolation) {
+  return Remap(image, UndistortMaps(camera, image.size()), interpolation);
 }
 
 Vec3 NearestPointToAxes(const std::vector<Mat3>& R, const std::vector<Vec3>& centers,
@@ -250,6 +265,8 @@ Vec3 NearestPointToAxes(const std::vector<Mat3>& R, const std::vector<Vec3>& cen
 
 std::optional<Box> ProjectSphere(const Mat3& K, const Mat3& R, const Vec3& C, const Vec3& center,
                                  double radius) {
+  // By hand: OpenCV projects points, not a sphere's outline, and sampling the sphere's surface
+  // would give a box a little too small.
   const Vec3 s = R * (center - C);  // the centre in the camera
   if (!(s.z() > radius * (1 + 1e-9))) return std::nullopt;
   // The outline's dual conic K (s s^T - r^2 I) K^T; the image line l is tangent to the outline
@@ -511,6 +528,14 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       }
     }
     Json images = Json::object();
+    // The maps of each camera, made once (a COLMAP capture usually has one camera).
+    std::map<std::string, std::pair<cv::Mat, cv::Mat>> maps;
+    const auto undistort = [&](const cv::Mat& img, const CaptureCamera& c, int interpolation) {
+      auto it = maps.find(CameraKey(c));
+      if (it == maps.end())
+        it = maps.emplace(CameraKey(c), UndistortMaps(c, cv::Size(c.width, c.height))).first;
+      return Remap(img, it->second, interpolation);
+    };
     for (const View* v : usable) {
       if (!v->undistort) continue;
       const DatasetView& d = dv[v];
@@ -542,19 +567,19 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
         throw FormatError(file, v->frame->where,
                           "image " + ShownInput(v->image.string()) + " is not a readable image");
       std::vector<uchar> png;
-      cv::imencode(".png", UndistortImage(img, v->camera, cv::INTER_LINEAR), png);
+      cv::imencode(".png", undistort(img, v->camera, cv::INTER_LINEAR), png);
       const std::string bytes(png.begin(), png.end());
       WriteFileAtomic(out, bytes);
       entry["sha256"] = Sha256Hex(bytes);
       if (!d.mask.empty()) {
         std::vector<uchar> mpng;
-        cv::imencode(".png",
-                     v->undistorted_mask.empty()
-                         ? UndistortImage(ReadImage(v->mask, cv::IMREAD_GRAYSCALE, file,
-                                                    v->frame->where, "mask"),
-                                          v->camera, cv::INTER_NEAREST)
-                         : v->undistorted_mask,
-                     mpng);
+        cv::imencode(
+            ".png",
+            v->undistorted_mask.empty()
+                ? undistort(ReadImage(v->mask, cv::IMREAD_GRAYSCALE, file, v->frame->where, "mask"),
+                            v->camera, cv::INTER_NEAREST)
+                : v->undistorted_mask,
+            mpng);
         const std::string mbytes(mpng.begin(), mpng.end());
         WriteFileAtomic(root / d.mask, mbytes);
         entry["mask_sha256"] = Sha256Hex(mbytes);

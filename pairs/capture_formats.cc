@@ -117,6 +117,8 @@ void SortAndCheckFrames(CaptureModel& m, const std::string& file) {
 }
 
 // ---- COLMAP text ----
+// By hand for the same reason: the format is COLMAP's Write*Text (whitespace-separated fields,
+// '#' comments, an image's POINTS2D line after its pose line).
 
 std::vector<std::string_view> Tokens(std::string_view line) {
   std::vector<std::string_view> out;
@@ -170,6 +172,10 @@ int64_t ParseInt(std::string_view s, const std::string& file, const std::string&
 }
 
 // ---- COLMAP binary ----
+// Written by hand: COLMAP is no library in Debian 12 (only its program), so its readers
+// (src/colmap/scene/reconstruction_io.cc, scripts/python/read_write_model.py) cannot be linked;
+// this follows their layout: little-endian, camera_t and image_t uint32, model id int32, sizes
+// and counts uint64, parameters double, the name NUL-terminated, 2D points 24 bytes each.
 
 class BinaryIn {
  public:
