@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -426,11 +427,17 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
   std::vector<Mat3> rotations;
   for (const View* v : usable) rotations.push_back(v->frame->R);
   const auto cand = PairsBelowAngle(rotations, o.max_angle_deg, /*self_pairs=*/false);
-  if (cand.empty())
-    throw FormatError(file, "",
-                      "no two usable views (" + std::to_string(usable.size()) + " of " +
-                          std::to_string(views.size()) + ") are less than " +
-                          std::to_string(o.max_angle_deg) + " degrees apart");
+  if (cand.empty()) {
+    char angle[32];
+    std::snprintf(angle, sizeof angle, "%g", o.max_angle_deg);
+    const std::string what = "no two usable views (" + std::to_string(usable.size()) + " of " +
+                             std::to_string(views.size()) + ", " + std::to_string(skipped.size()) +
+                             " skipped) are less than " + angle + " degrees apart";
+    // A region or an angle the user chose is a usage error; the defaults failing, the capture's.
+    if (o.box || o.center || o.max_angle_deg != CaptureOptions().max_angle_deg)
+      throw UsageError(file + ": " + what);
+    throw FormatError(file, "", what);
+  }
   if (o.exact && cand.size() < static_cast<size_t>(o.max_pairs))
     throw UsageError(file + ": " + std::to_string(o.max_pairs) + " pairs were asked for but only " +
                      std::to_string(cand.size()) + " exist");
