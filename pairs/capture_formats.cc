@@ -252,11 +252,13 @@ void ResolveCaptureCamera(CaptureCamera& c, int w, int h, const std::string& fil
     c.width = w;
     c.height = h;
   } else if (c.width != w || c.height != h) {
-    throw FormatError(file, where,
-                      "the image is " + std::to_string(w) + " x " + std::to_string(h) +
-                          " pixels but its camera says " + std::to_string(c.width) + " x " +
-                          std::to_string(c.height) +
-                          " (resized images need the model of the resized images)");
+    throw FormatError(
+        file, where,
+        "the image is " + std::to_string(w) + " x " + std::to_string(h) +
+            " pixels but its camera says " + std::to_string(c.width) + " x " +
+            std::to_string(c.height) +
+            " (resized photos need a model of the resized photos; an EXIF rotation tag is not "
+            "applied)");
   }
   if (std::isnan(c.fx)) c.fx = 0.5 * c.width / std::tan(0.5 * c.angle_x);
   if (std::isnan(c.fy))
