@@ -116,6 +116,11 @@ TEST(CaptureProtocol, ColmapBinaryAndTextGiveTheSameList) {
   EXPECT_EQ(text.sha256, bin.sha256);
   EXPECT_EQ(text.protocol.at("source").at("format"), "colmap-text");
   EXPECT_EQ(bin.protocol.at("source").at("format"), "colmap-binary");
+  // --model may name one of the model's files.
+  o.model = "text/images.txt";
+  PairList by_file = MakeCapturePairs(o);
+  SerializePairList(by_file);
+  EXPECT_EQ(by_file.sha256, text.sha256);
 }
 
 TEST(CaptureProtocol, SameInputSameBytesAndSeedDrawsTheSubset) {
@@ -412,6 +417,23 @@ TEST(CaptureErrors, RegionOutsideEveryViewIsRefused) {
   EXPECT_NE(e.find("images.txt"), std::string::npos) << e;
   EXPECT_NE(e.find("falls outside every view, e.g. line"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(dir / "grop"));
+}
+
+TEST(CaptureErrors, MaskMissingForOneFrameIsNamed) {
+  TempDir dir;
+  testing::WriteImages(Capture(), dir.path());
+  testing::WriteColmapText(Capture(), dir / "sparse/0");
+  fs::create_directories(dir / "masks");
+  for (size_t i = 0; i + 1 < Capture().names.size(); ++i)
+    cv::imwrite((dir / "masks" / Capture().names[i]).string(), Capture().masks[i]);
+  CaptureOptions o;
+  o.root = dir.path();
+  const std::string e = ErrorOf(o);
+  EXPECT_NE(e.find("(" + Capture().names.back() + "): mask "), std::string::npos) << e;
+  EXPECT_NE(e.find("is missing (every frame needs a mask, or use --no-masks)"), std::string::npos)
+      << e;
+  o.use_masks = false;
+  EXPECT_EQ(MakeCapturePairs(o).protocol.at("region").at("kind"), "sphere");
 }
 
 TEST(CaptureErrors, ImageOfAnotherSizeThanItsCameraIsRefused) {
