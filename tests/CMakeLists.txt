@@ -21,7 +21,9 @@ grop_add_test(grop_core_test
   grop/allocator_test.cc
   grop/crop_test.cc
   grop/datasets_test.cc
+  grop/error_test.cc
   grop/eval_test.cc
+  grop/files_test.cc
   grop/method_test.cc
   grop/pair_list_test.cc
   grop/pair_stats_test.cc
@@ -30,8 +32,13 @@ grop_add_test(grop_core_test
   grop/rotation_test.cc
   grop/virtual_camera_test.cc
 )
-grop_add_test(grop_pairs_test pairs/protocols_test.cc)
-target_link_libraries(grop_pairs_test PRIVATE grop_pairs)
+grop_add_test(grop_pairs_test pairs/protocols_test.cc pairs/capture_test.cc
+  pairs/capture_formats_test.cc pairs/capture_test_util.cc)
+target_link_libraries(grop_pairs_test PRIVATE grop_pairs grop_renderers opencv_calib3d)
+# `grop make-pairs --protocol capture`: exit codes, default outputs, nothing written on error.
+grop_add_test(grop_capture_cli_test pairs/capture_cli_test.cc pairs/capture_test_util.cc)
+target_link_libraries(grop_capture_cli_test PRIVATE grop_pairs grop_renderers opencv_calib3d)
+add_dependencies(grop_capture_cli_test grop)
 grop_add_test(grop_cli_test grop/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
@@ -84,7 +91,8 @@ target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
 target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
 grop_add_test(grop_runner_test grop/runner_test.cc grop/trivial_methods_test.cc)
 target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
-grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
+grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc
+  grop/cli/one_writer_test.cc grop/cli/one_line_error_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
@@ -152,4 +160,45 @@ if(GROP_BUILD_BENCHMARKS)
                                                   benchmark::benchmark)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
+endif()
+
+# The documentation, checked against the program and the published files so that it cannot
+# rot (tests/docs/; python3 only, no pytest). docs/cli.md's generated blocks are the program's
+# --help texts and docs/methods.md's is what `grop methods` prints (regenerate both with
+# `python3 scripts/cli_reference.py`); the README's quick start
+# prints what the README shows (a few seconds: two procedural objects); the README's results
+# tables, and the docs/ tables marked <!-- figures: -->, are the published leaderboards' figures;
+# relative links in README.md and docs/ resolve;
+# docs/protocols.md's list hashes are the lists' own.
+find_program(GROP_PYTHON3 python3)
+if(GROP_PYTHON3)
+  # The pages describe the whole program: a build without the LibTorch methods (no `grop train`,
+  # fewer methods) prints less, so only a build with them checks the pages.
+  if(GROP_TORCH_METHODS)
+    add_test(NAME grop_docs_cli_reference
+      COMMAND ${GROP_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/cli_reference.py --check
+              --grop $<TARGET_FILE:grop> --doc ${PROJECT_SOURCE_DIR}/docs/cli.md
+              --methods-doc ${PROJECT_SOURCE_DIR}/docs/methods.md)
+    set_tests_properties(grop_docs_cli_reference PROPERTIES LABELS docs TIMEOUT 120)
+  endif()
+  add_test(NAME grop_docs_quickstart
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_quickstart.py
+            --grop $<TARGET_FILE:grop> --readme ${PROJECT_SOURCE_DIR}/README.md)
+  add_test(NAME grop_docs_readme_results
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_readme_results.py
+            ${PROJECT_SOURCE_DIR})
+  add_test(NAME grop_docs_links
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+  add_test(NAME grop_docs_list_hashes
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_list_hashes.py
+            ${PROJECT_SOURCE_DIR})
+  # The paper's figures quoted beside GROP's, against its LaTeX tables in ../shared/seed/
+  # (skipped, 77, without it).
+  add_test(NAME grop_docs_paper_figures
+    COMMAND ${GROP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_paper_figures.py
+            ${PROJECT_SOURCE_DIR})
+  set_tests_properties(grop_docs_paper_figures PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(grop_docs_quickstart grop_docs_readme_results
+                       grop_docs_links grop_docs_list_hashes grop_docs_paper_figures
+                       PROPERTIES LABELS docs TIMEOUT 120)
 endif()
