@@ -21,7 +21,11 @@ bool IsSpace(char c) {
 
 // Where the value of `'key':` starts in the header dict (spaces skipped), or npos.
 size_t HeaderValue(const std::string& header, const std::string& key) {
-  const std::string quoted = "'" + Printable(key) + "'";
+  // Appended, not `"'" + Printable(key)`: GCC 12 at -O3 warns falsely (-Wrestrict, its bug 105329)
+  // about the operator+ of a literal and a temporary string, an error in file-by-file builds.
+  std::string quoted = "'";
+  quoted += Printable(key);
+  quoted += "'";
   size_t at = header.find(quoted);
   if (at == std::string::npos) return at;
   at += quoted.size();
