@@ -92,7 +92,12 @@ std::string Printable(std::string_view value, std::size_t max_bytes) {
 }
 
 std::string Quoted(std::string_view value, std::size_t max_bytes) {
-  return "\"" + Printable(value, max_bytes) + "\"";
+  // Appended, not `"\"" + Printable(...)`: GCC 12 at -O3 warns falsely (-Wrestrict, its bug
+  // 105329) about the operator+ of a one-character literal and a temporary string.
+  std::string out = "\"";
+  out += Printable(value, max_bytes);
+  out += '"';
+  return out;
 }
 
 std::string OneLine(std::string_view message) {
