@@ -67,6 +67,9 @@ std::array<Vec2, 3> Head(const Vec2& tip, const Vec2& dir, double len) {
 
 void Arrow(cv::Mat& img, const Vec2& from, const Vec2& to, const cv::Scalar& colour,
            AxisStyle style, double unit) {
+  // A centre far outside the panel (a foreign list's odd t) draws nothing, and overflows nothing.
+  const double far = 1e6;
+  if (!(from.cwiseAbs().maxCoeff() < far && to.cwiseAbs().maxCoeff() < far)) return;
   const Vec2 d = to - from;
   const double len = d.norm();
   if (!(len >= 0.5)) return;  // an axis along the line of sight: nothing to draw
@@ -153,7 +156,7 @@ void RequireFiles(const std::filesystem::path& root, const PairView& view) {
     const std::filesystem::path p(rel);
     const std::filesystem::path file = p.is_absolute() ? p : root / p;
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(file, ec)) throw IoError(file.string() + what);
+    if (!std::filesystem::is_regular_file(file, ec)) throw IoError(Printable(file.string()) + what);
   };
   check(view.image, ": missing or not a readable image");
   auto bg = view.extra.find("background");
@@ -174,9 +177,9 @@ GalleryTile DrawTile(const Report& r, const GallerySection& sec, int pair_index,
       RequireFiles(root, view);
       return MakeGalleryCrop(root, view, panel, side);
     } catch (const IoError& e) {
-      throw IoError("gallery of \"" + list.name + "\", pair \"" + p.id + "\", " + role +
+      throw IoError("gallery of " + Quoted(list.name) + ", pair " + Quoted(p.id) + ", " + role +
                     " view: " + e.what() + " (the gallery draws the list's images; dataset root " +
-                    root.string() + ")");
+                    Printable(root.string()) + ")");
     }
   };
   ref = crop(p.reference, "reference", kGalleryCropSize);

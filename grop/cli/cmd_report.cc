@@ -77,8 +77,8 @@ Command AddReportCommand(CLI::App& app) {
       "median and worst pairs and the N on which the methods disagree most; needs the lists' "
       "images (docs/gallery.md)");
   sub->add_option("--gallery-size", args->gallery_size,
-                  "Gallery panel side in pixels (the crops are the runner's 256-pixel ones, "
-                  "resized)")
+                  "Gallery panel side in pixels (each panel is the crop the runner gave the "
+                  "method, resized)")
       ->capture_default_str();
   return {sub, [args] { return RunReport(*args); }};
 }
