@@ -5,7 +5,8 @@ project(grop VERSION 0.1.0 LANGUAGES CXX)
 # Module targets (dependencies point one way, core at the bottom, the command line at the top):
 #   grop_core       grop/          geometry, crops, randomness, file formats, evaluation
 #   grop_renderers  renderers/     renderer interface, OSMesa backend, Assimp mesh I/O, procedural objects
-#   grop_cli        grop/cli/      the `grop` program and its subcommands
+#   grop_cli        app/cli/       the `grop` program and its subcommands (app/: the composition,
+#                                  the one folder that includes every other; grop/ includes none)
 #   grop_reports    reports/       leaderboards, paper tables, paired tests, curves, HTML report
 #   grop_baselines  baselines/     feature-matching baselines (sparse, dense) and two-view geometry
 #   grop_nets       nets/          pretrained networks shared by several methods (XFeat, LighterGlue)
@@ -150,6 +151,11 @@ add_custom_target(grop_version_stamp
   COMMENT "Stamping git revision")
 
 include(GNUInstallDirs)
+# Where the LibTorch module is installed, and its path relative to `grop` (grop/torch_module.cc
+# finds it by that path in the build tree and in an install alike; app/CMakeLists.txt builds it).
+set(GROP_TORCH_MODULE_DIR ${CMAKE_INSTALL_LIBDIR}/grop)
+file(RELATIVE_PATH GROP_TORCH_MODULE_RELATIVE_PATH ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_LIBDIR}/grop/grop_torch_methods.so)
 add_subdirectory(grop)
 add_subdirectory(pairs)
 add_subdirectory(methods)
@@ -160,6 +166,8 @@ add_subdirectory(reports)
 add_subdirectory(baselines)
 
 add_subdirectory(renderers)
+# The program's composition last: it includes every layer above.
+add_subdirectory(app)
 
 # The installed CMake package, so that plugins build out of tree (examples/plugin/):
 # find_package(grop) -> grop::grop_core, headers under include/grop/. Also exported from the build
@@ -168,7 +176,7 @@ include(CMakePackageConfigHelpers)
 install(TARGETS grop_core EXPORT gropTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS grop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY grop/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/grop
-        FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+        FILES_MATCHING PATTERN "*.h")
 set(GROP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/grop)
 install(EXPORT gropTargets NAMESPACE grop:: DESTINATION ${GROP_CMAKE_DIR})
 configure_package_config_file(cmake/gropConfig.cmake.in ${CMAKE_BINARY_DIR}/gropConfig.cmake

@@ -228,7 +228,7 @@ StopOnSignals::StopOnSignals() {
   sa.sa_flags = SA_RESTART | SA_RESETHAND;
   ::sigaction(SIGINT, &sa, &saved_[0]);
   ::sigaction(SIGTERM, &sa, &saved_[1]);
-  // grop's main blocks both until a command's guard is up (grop/cli/main.cc): one that came in
+  // grop's main blocks both until a command's guard is up (app/cli/main.cc): one that came in
   // the meantime is delivered here, to the handler above.
   UnblockStopSignals();
 }

@@ -116,11 +116,11 @@ cv::Mat ReadImage(const fs::path& p, int flags, const std::string& file, const s
                   const char* what) {
   if (!IsFile(p))
     throw FormatError(file, where,
-                      std::string(what) + " " + ShownInput(p.string()) + " is missing");
+                      std::string(what) + " " + Printable(p.string()) + " is missing");
   cv::Mat m = cv::imread(p.string(), flags);
   if (m.empty())
     throw FormatError(
-        file, where, std::string(what) + " " + ShownInput(p.string()) + " is not a readable image");
+        file, where, std::string(what) + " " + Printable(p.string()) + " is not a readable image");
   return m;
 }
 
@@ -189,18 +189,18 @@ void CaptureOptions::Check() const {
 }
 
 LoadedCaptureModel LoadCaptureModel(const fs::path& root, const fs::path& model) {
-  if (!IsDir(root)) throw UsageError("--root " + ShownInput(root.string()) + ": no such folder");
+  if (!IsDir(root)) throw UsageError("--root " + Printable(root.string()) + ": no such folder");
   if (!model.empty()) {
     const fs::path p = Under(root, model);
     if (IsDir(p)) {
       if (ColmapKind(p).empty())
-        throw UsageError("--model " + ShownInput(p.string()) +
+        throw UsageError("--model " + Printable(p.string()) +
                          ": holds no COLMAP model (cameras.bin + images.bin or cameras.txt + "
                          "images.txt)");
       return LoadColmap(p);
     }
     if (!IsFile(p))
-      throw UsageError("--model " + ShownInput(p.string()) + ": no such file or folder");
+      throw UsageError("--model " + Printable(p.string()) + ": no such file or folder");
     if (p.filename() == "cameras.txt" || p.filename() == "images.txt" ||
         p.filename() == "cameras.bin" || p.filename() == "images.bin")
       return LoadColmap(p.parent_path());
@@ -213,7 +213,7 @@ LoadedCaptureModel LoadCaptureModel(const fs::path& root, const fs::path& model)
   for (const fs::path& dir :
        {root / "sparse" / "0", root / "sparse", root / "colmap" / "sparse" / "0", root})
     if (!ColmapKind(dir).empty()) return LoadColmap(dir);
-  throw UsageError("--root " + ShownInput(root.string()) +
+  throw UsageError("--root " + Printable(root.string()) +
                    ": no capture found (transforms.json, or a COLMAP model: cameras + images, "
                    ".bin or .txt, in sparse/0/, sparse/, colmap/sparse/0/ or the folder itself)");
 }
@@ -311,7 +311,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       if (!mask.empty() && (lm.model.format == "nerf-transforms" || IsDir(root / "masks"))) {
         if (!IsFile(mask))
           throw FormatError(file, f.where,
-                            "mask " + ShownInput(mask.string()) +
+                            "mask " + Printable(mask.string()) +
                                 " is missing (every frame needs a mask, or use --no-masks)");
         v.mask = mask;
         any_mask = true;
@@ -383,7 +383,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       cv::Mat m = ReadImage(v.mask, cv::IMREAD_GRAYSCALE, file, v.frame->where, "mask");
       if (m.cols != v.camera.width || m.rows != v.camera.height)
         throw FormatError(file, v.frame->where,
-                          "mask " + ShownInput(v.mask.string()) + " is " + std::to_string(m.cols) +
+                          "mask " + Printable(v.mask.string()) + " is " + std::to_string(m.cols) +
                               " x " + std::to_string(m.rows) + ", its image " +
                               std::to_string(v.camera.width) + " x " +
                               std::to_string(v.camera.height));
@@ -460,7 +460,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
       if (!outputs.insert(name.generic_string()).second)
         throw FormatError(file, v->frame->where,
                           "another frame's undistorted image would also be undistorted/" +
-                              ShownInput(name.generic_string()) + "; rename one of the images");
+                              Printable(name.generic_string()) + "; rename one of the images");
       d.image = RelativeTo(cache / "undistorted" / name, root);
       if (!v->mask.empty()) d.mask = RelativeTo(cache / "undistorted-masks" / name, root);
     } else {
@@ -572,7 +572,7 @@ PairList MakeCapturePairs(const CaptureOptions& o) {
           cv::IMREAD_UNCHANGED);
       if (img.empty())
         throw FormatError(file, v->frame->where,
-                          "image " + ShownInput(v->image.string()) + " is not a readable image");
+                          "image " + Printable(v->image.string()) + " is not a readable image");
       std::vector<uchar> png;
       cv::imencode(".png", undistort(img, v->camera, cv::INTER_LINEAR), png);
       const std::string bytes(png.begin(), png.end());

@@ -57,7 +57,7 @@ CaptureCamera CameraFromColmap(const ModelInfo* m, std::string_view model_text, 
                                const std::string& file, const std::string& where) {
   if (!m)
     throw FormatError(file, where,
-                      "unknown camera model \"" + ShownInput(model_text) +
+                      "unknown camera model \"" + Printable(model_text) +
                           "\" (supported: " + kSupportedModels + ")");
   if (!m->supported)
     throw FormatError(file, where,
@@ -113,7 +113,7 @@ void SortAndCheckFrames(CaptureModel& m, const std::string& file) {
   for (size_t i = 1; i < m.frames.size(); ++i)
     if (m.frames[i].name == m.frames[i - 1].name)
       throw FormatError(file, m.frames[i].where,
-                        "image \"" + ShownInput(m.frames[i].name) + "\" is listed twice");
+                        "image \"" + Printable(m.frames[i].name) + "\" is listed twice");
   if (m.frames.empty()) throw FormatError(file, "", "no images");
 }
 
@@ -158,7 +158,7 @@ double ParseDouble(std::string_view s, const std::string& file, const std::strin
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
     throw FormatError(file, where,
-                      std::string(what) + ": \"" + ShownInput(s) + "\" is not a finite number");
+                      std::string(what) + ": \"" + Printable(s) + "\" is not a finite number");
   return v;
 }
 
@@ -168,7 +168,7 @@ int64_t ParseInt(std::string_view s, const std::string& file, const std::string&
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size())
     throw FormatError(file, where,
-                      std::string(what) + ": \"" + ShownInput(s) + "\" is not an integer");
+                      std::string(what) + ": \"" + Printable(s) + "\" is not an integer");
   return v;
 }
 
@@ -219,22 +219,6 @@ const Json* FrameOrTop(const Json& frame, const Json& top, const char* key) {
 }
 
 }  // namespace
-
-std::string ShownInput(std::string_view v) {
-  std::string out;
-  for (const char c : v.substr(0, std::min<size_t>(v.size(), 120))) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u < 0x20 || u == 0x7f) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02x", u);
-      out += b;
-    } else {
-      out += c;
-    }
-  }
-  if (v.size() > 120) out += "...";
-  return out;
-}
 
 bool CaptureCamera::HasDistortion() const {
   return std::any_of(dist.begin(), dist.end(), [](double d) { return d != 0; });
@@ -310,7 +294,7 @@ CaptureModel ParseColmapText(std::string_view cameras, const std::string& camera
       name.remove_suffix(1);
     CaptureFrame f;
     f.name = std::string(name);
-    f.where = "image " + std::to_string(id) + " (" + ShownInput(f.name) + ")";
+    f.where = "image " + std::to_string(id) + " (" + Printable(f.name) + ")";
     const std::string fwhere = where + ": " + f.where;
     double q[4], tv[3];
     for (int i = 0; i < 4; ++i) q[i] = ParseDouble(t[1 + i], images_file, fwhere, "QVEC");
@@ -383,7 +367,7 @@ CaptureModel ParseColmapBinary(std::string_view cameras, const std::string& came
     const uint32_t cam = in.Read<uint32_t>(where);
     CaptureFrame f;
     f.name = in.ReadName(where);
-    f.where = where + " (" + ShownInput(f.name) + ")";
+    f.where = where + " (" + Printable(f.name) + ")";
     const uint64_t npoints = in.Read<uint64_t>(f.where);
     if (npoints > in.Left() / 24)
       throw FormatError(images_file, f.where, "the file ends inside its 2D points (truncated)");
@@ -423,7 +407,7 @@ CaptureModel ParseTransformsJson(std::string_view text, const std::string& file)
     CaptureFrame f;
     f.name = in.String(in.Get(fr, "file_path", path), path + ".file_path");
     if (f.name.empty()) in.Fail(path + ".file_path", "is empty");
-    f.where = path + " (" + ShownInput(f.name) + ")";
+    f.where = path + " (" + Printable(f.name) + ")";
     f.name = std::filesystem::path(f.name).lexically_normal().generic_string();
     if (const Json* mp = in.Find(fr, "mask_path", path))
       f.mask = std::filesystem::path(in.String(*mp, path + ".mask_path"))
@@ -442,7 +426,7 @@ CaptureModel ParseTransformsJson(std::string_view text, const std::string& file)
       model = in.String(*cm, "camera_model");
       if (model != "OPENCV" && model != "PINHOLE" && model != "SIMPLE_PINHOLE")
         throw FormatError(file, f.where,
-                          "camera_model \"" + ShownInput(model) +
+                          "camera_model \"" + Printable(model) +
                               "\" is not supported (supported: OPENCV, PINHOLE, SIMPLE_PINHOLE)");
     }
     number("fl_x", &c.fx);

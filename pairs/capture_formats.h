@@ -85,11 +85,6 @@ struct CaptureModel {
   std::vector<CaptureFrame> frames;  // sorted by name; names unique
 };
 
-// A value from the user's input (an image name, a camera model, a path) as error messages quote
-// it: control characters escaped (\xNN), values over 120 bytes shortened with "...", so that the
-// message stays one line. TODO: grop::Printable (grop/error.h) once it is on main; every quoted
-// value of the capture protocol goes through this one function.
-std::string ShownInput(std::string_view value);
 
 // COLMAP's cameras.txt and images.txt (the comments and blank lines COLMAP writes are skipped;
 // the second line of an image, its 2D points, is not read).

@@ -39,7 +39,7 @@ target_link_libraries(grop_pairs_test PRIVATE grop_pairs grop_renderers opencv_c
 grop_add_test(grop_capture_cli_test pairs/capture_cli_test.cc pairs/capture_test_util.cc)
 target_link_libraries(grop_capture_cli_test PRIVATE grop_pairs grop_renderers opencv_calib3d)
 add_dependencies(grop_capture_cli_test grop)
-grop_add_test(grop_cli_test grop/cli/cli_test.cc)
+grop_add_test(grop_cli_test app/cli/cli_test.cc)
 add_dependencies(grop_cli_test grop)
 
 # The learned methods' configurations and the config.json beside their weights, without
@@ -55,7 +55,7 @@ if(GROP_WITH_TORCH)
     methods/ours_shipped_test.cc baselines/rendered_views.cc grop/learn/data_test.cc
     grop/learn/modes_test.cc grop/learn/pointwise_conv_test.cc grop/learn/tensor_test.cc)
   target_link_libraries(grop_ours_test PRIVATE grop_ours grop_pairs grop_renderers)
-  grop_add_test(grop_learned_baselines_test baselines/learned_test.cc grop/torch_methods_test.cc
+  grop_add_test(grop_learned_baselines_test baselines/learned_test.cc app/torch_methods_test.cc
                 baselines/rendered_views.cc)
   target_link_libraries(grop_learned_baselines_test PRIVATE grop_learned_baselines
                         grop_torch_registry grop_builtin_methods grop_pairs grop_renderers)
@@ -66,7 +66,7 @@ if(GROP_WITH_TORCH)
   target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
   grop_torch_cxx(grop_ours_test grop_learned_baselines_test grop_nets_test grop_xfeat_matching_test)
   if(GROP_TORCH_METHODS)  # needs `grop train`
-    grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
+    grop_add_test(grop_train_cli_test app/cli/train_cli_test.cc)
     target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
     add_dependencies(grop_train_cli_test grop)
     grop_torch_cxx(grop_train_cli_test)
@@ -90,8 +90,8 @@ target_link_libraries(grop_run_fixture PUBLIC grop_test_util)
 target_include_directories(grop_run_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/grop)
 grop_add_test(grop_runner_test grop/runner_test.cc grop/trivial_methods_test.cc)
 target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_methods)
-grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc
-  grop/cli/one_writer_test.cc grop/cli/one_line_error_test.cc)
+grop_add_test(grop_run_cli_test app/cli/run_cli_test.cc app/cli/run_output_test.cc
+  app/cli/one_writer_test.cc app/cli/one_line_error_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)

@@ -108,7 +108,7 @@ std::string WeightsPath(const std::string& method, const Options& o) {
 
 OptionSpec ThreadsOptionSpec() {
   OptionSpec s = OptionSpec::Int("threads", 0, "LibTorch threads (0: every core)", 0, 1024);
-  // The methods' results do not depend on it: tests/grop/torch_methods_test.cc (ours, relpose,
+  // The methods' results do not depend on it: tests/app/torch_methods_test.cc (ours, relpose,
   // regress) and tests/baselines/xfeat_matching_test.cc (xfeat-lg, xfeat-dense).
   s.affects_results = false;
   return s;

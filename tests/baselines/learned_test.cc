@@ -14,7 +14,7 @@
 #include "grop/learn/tensor.h"
 #include "grop/method_registry.h"
 #include "grop/random.h"
-#include "grop/torch_methods.h"
+#include "app/torch_methods.h"
 #include "grop/torch_module.h"
 #include "grop/view_loader.h"
 #include "grop/virtual_camera.h"

@@ -8,7 +8,7 @@
 
 #include <filesystem>
 
-#include "grop/builtin_methods.h"
+#include "app/builtin_methods.h"
 #include "grop/runner.h"
 #include "run_fixture.h"
 #include "test_util.h"

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <thread>
 
-#include "grop/builtin_methods.h"
+#include "app/builtin_methods.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/merge.h"

@@ -1,4 +1,4 @@
-// `grop make-pairs --protocol capture` (grop/cli/cmd_make_pairs.cc, pairs/capture.h): the
+// `grop make-pairs --protocol capture` (app/cli/cmd_make_pairs.cc, pairs/capture.h): the
 // defaults give a list that `grop run` runs, reruns write the same bytes, and bad input is one
 // line with exit 1 (malformed capture) or 2 (usage) and nothing written.
 #include <gtest/gtest.h>

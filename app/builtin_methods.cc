@@ -1,4 +1,4 @@
-#include "grop/builtin_methods.h"
+#include "app/builtin_methods.h"
 
 #include "baselines/register.h"
 #include "grop/exec_method.h"

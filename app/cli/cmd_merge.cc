@@ -2,7 +2,7 @@
 #include <iostream>
 #include <memory>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/merge.h"
 
 namespace grop::cli {

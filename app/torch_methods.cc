@@ -1,4 +1,4 @@
-#include "grop/torch_methods.h"
+#include "app/torch_methods.h"
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/json_fields.h"

@@ -10,7 +10,7 @@
 
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/learn/trainer.h"

@@ -1,6 +1,6 @@
-#include "grop/cli/method_setup.h"
+#include "app/cli/method_setup.h"
 
-#include "grop/builtin_methods.h"
+#include "app/builtin_methods.h"
 #include "grop/plugin_loader.h"
 
 namespace grop::cli {

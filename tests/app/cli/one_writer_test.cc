@@ -2,7 +2,7 @@
 // with --resume, as from a second terminal), two sweeps of one folder, a merge or a report whose
 // output another process holds: the second stops at once with one line naming the output and the
 // holder, exit 2, and writes nothing; a killed holder blocks nobody; shards into their own files
-// run side by side. (`grop train` into one folder: tests/grop/cli/train_cli_test.cc.)
+// run side by side. (`grop train` into one folder: tests/app/cli/train_cli_test.cc.)
 #include <gtest/gtest.h>
 #include <signal.h>
 

@@ -1,8 +1,8 @@
 // The LibTorch module's entry point (torch_module.h): the only symbol it exports.
 #include <string>
 
-#include "grop/cli/commands.h"
-#include "grop/torch_methods.h"
+#include "app/cli/commands.h"
+#include "app/torch_methods.h"
 #include "grop/torch_module.h"
 #include "grop/version.h"
 

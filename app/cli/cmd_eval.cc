@@ -3,7 +3,7 @@
 #include <memory>
 #include <unordered_set>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/eval.h"
 #include "grop/pair_list.h"
 #include "grop/results.h"

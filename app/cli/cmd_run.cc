@@ -6,8 +6,8 @@
 #include <memory>
 #include <thread>
 
-#include "grop/cli/commands.h"
-#include "grop/cli/method_setup.h"
+#include "app/cli/commands.h"
+#include "app/cli/method_setup.h"
 #include "grop/error.h"
 #include "grop/files.h"
 #include "grop/pair_list.h"

@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 
 int main(int argc, char** argv) {
   // The subcommands that run LibTorch models (`train`, and `run`/`sweep` for the learned

@@ -3,7 +3,7 @@
 #include <vector>
 
 #include "grop/allocator.h"
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/error.h"
 #include "grop/torch_module.h"
 #include "grop/version.h"

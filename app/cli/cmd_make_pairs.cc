@@ -3,7 +3,7 @@
 #include <memory>
 #include <sstream>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/datasets.h"
 #include "grop/error.h"
 #include "grop/pair_list.h"
@@ -200,7 +200,7 @@ int RunCapture(const MakePairsArgs& a) {
             << list.dataset.at("model").get<std::string>() << ", " << pr.at("views") << " views, "
             << pr.at("usable_views") << " usable, " << skipped.size() << " skipped";
   for (size_t i = 0; i < skipped.size() && i < 5; ++i)
-    std::cout << (i ? "; " : " (") << pairs::ShownInput(skipped[i].at("image").get<std::string>())
+    std::cout << (i ? "; " : " (") << Printable(skipped[i].at("image").get<std::string>())
               << ": " << skipped[i].at("why").get<std::string>();
   if (!skipped.empty()) std::cout << (skipped.size() > 5 ? "; ...)" : ")");
   std::cout << ", " << pr.at("undistorted_views") << " undistorted; region "

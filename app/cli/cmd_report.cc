@@ -2,8 +2,8 @@
 #include <iostream>
 #include <memory>
 
-#include "grop/cli/commands.h"
-#include "grop/cli/method_setup.h"
+#include "app/cli/commands.h"
+#include "app/cli/method_setup.h"
 #include "reports/inputs.h"
 #include "reports/report.h"
 

@@ -6,7 +6,7 @@
 #include <map>
 #include <memory>
 
-#include "grop/cli/commands.h"
+#include "app/cli/commands.h"
 #include "grop/files.h"
 #include "grop/json_fields.h"
 #include "grop/pair_list.h"

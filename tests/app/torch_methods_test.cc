@@ -1,6 +1,6 @@
-// The LibTorch methods as the runner makes them (grop/torch_methods.h), with their shipped
+// The LibTorch methods as the runner makes them (app/torch_methods.h), with their shipped
 // weights: their answers do not depend on their `threads` option (README, Determinism).
-#include "grop/torch_methods.h"
+#include "app/torch_methods.h"
 
 #include <gtest/gtest.h>
 
