@@ -95,7 +95,9 @@ endif()
 # with it everything compiles as position-independent code. -fno-semantic-interposition keeps
 # the code as fast as the executable's default (PIE): without it GCC may not inline or call
 # directly a global function another library could replace, which nothing here does.
-if(GROP_TORCH_METHODS)
+# The Python module (python/, docs/python.md) is a shared object too.
+option(GROP_PYTHON "Build the Python module (import grop; pybind11, Debian's python3)" ON)
+if(GROP_TORCH_METHODS OR GROP_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_compile_options(-fno-semantic-interposition)
@@ -160,6 +162,9 @@ add_subdirectory(reports)
 add_subdirectory(baselines)
 
 add_subdirectory(renderers)
+if(GROP_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # The installed CMake package, so that plugins build out of tree (examples/plugin/):
 # find_package(grop) -> grop::grop_core, headers under include/grop/. Also exported from the build

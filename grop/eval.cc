@@ -169,6 +169,39 @@ EvalReport Evaluate(const PairList& list, const ResultsFile& results,
   return r;
 }
 
+EvalReport EvaluateResultsFile(const PairList& list, const std::string& results_file,
+                               bool present_only) {
+  std::vector<std::string> warnings;
+  if (auto prov = ReadProvenance(results_file)) {
+    CheckProvenanceMatches(*prov, list, ProvenancePath(results_file).string());
+  } else {
+    warnings.push_back(results_file + ": no provenance file (" +
+                       ProvenancePath(results_file).string() +
+                       ") beside it; accepted without checking which pair list it was made on");
+  }
+  const ResultsFile results = ReadResults(results_file);
+  if (results.truncated_tail_bytes)
+    warnings.push_back(results_file + ": the last line is incomplete (" +
+                       std::to_string(results.truncated_tail_bytes) +
+                       " bytes; a run killed mid-write?) and was ignored");
+  // present_only: the pairs without a row (a run still going, one shard) are left out of the
+  // figures instead of counted as failures (PROTOCOL.md's rule, the default), and the report says
+  // so: such figures are not a list's result and not comparable with a complete run's.
+  PairList scored = list;
+  if (present_only) {
+    std::unordered_set<std::string> present;
+    for (const auto& r : results.rows) present.insert(r.pair_id);
+    std::erase_if(scored.pairs, [&](const Pair& p) { return !present.count(p.id); });
+    scored.Reindex();
+    warnings.push_back("--present-only: scored the " + std::to_string(scored.pairs.size()) +
+                       " of " + std::to_string(list.pairs.size()) +
+                       " pairs that have a row; the others are left out, not counted as failures");
+  }
+  EvalReport report = Evaluate(scored, results, results_file);
+  report.warnings = warnings;
+  return report;
+}
+
 void CheckProvenanceMatches(const Json& provenance, const PairList& list,
                             const std::string& provenance_file) {
   JsonIn in(provenance_file);

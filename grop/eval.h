@@ -61,6 +61,14 @@ struct EvalReport {
 EvalReport Evaluate(const PairList& list, const ResultsFile& results,
                     const std::string& results_file);
 
+// `grop eval`'s scoring of a results file: its provenance (beside it) checked against `list`
+// (CheckProvenanceMatches; a missing one is a warning), its rows read (a torn last line is a
+// warning), then Evaluate. present_only scores only the pairs that have a row (a partial run, a
+// shard), with a warning saying so; by default a missing pair is a failure. The warnings are in
+// the report's `warnings`, without the "grop: warning: " the command line puts before them.
+EvalReport EvaluateResultsFile(const PairList& list, const std::string& results_file,
+                               bool present_only = false);
+
 // Refuses (FormatError) provenance that names a different pair list hash than `list`'s, with
 // both hashes in the message.
 void CheckProvenanceMatches(const Json& provenance, const PairList& list,

@@ -58,7 +58,9 @@ void TuneAllocatorForImages() {
 
 using Clock = std::chrono::steady_clock;
 
-ResultRow RunOne(Method& method, const PairInput& in, double time_limit_s) {
+}  // namespace
+
+ResultRow PredictRow(Method& method, const PairInput& in, double time_limit_s) {
   ResultRow row;
   row.pair_id = in.pair_id;
   row.status = Status::kError;
@@ -108,6 +110,8 @@ ResultRow RunOne(Method& method, const PairInput& in, double time_limit_s) {
   row.message = p.message;
   return row;
 }
+
+namespace {
 
 Json SessionJson(const RunOptions& o, int threads, const std::string& start) {
   Json info = BuildAndMachineInfo();
@@ -273,6 +277,29 @@ void ParseShard(const std::string& text, int* index, int* count) {
   if (*count < 1 || *index < 0 || *index >= *count) bad();
 }
 
+Json RunProvenance(const PairList& list, const RunMethod& method, int shard_index,
+                   int shard_count) {
+  Json prov = {
+      {"format", kProvenanceFormat},
+      {"version", kProvenanceVersion},
+      {"method",
+       {{"name", method.info.name},
+        {"options", method.options.Values()},
+        {"speed_only_options", SpeedOnlyOptions(method.options.Specs())},
+        {"source", method.source}}},
+      {"pairs",
+       {{"name", list.name},
+        {"sha256", list.sha256},
+        {"count", list.pairs.size()},
+        {"path", list.source.empty()
+                     ? std::string()
+                     : std::filesystem::absolute(list.source).lexically_normal().string()}}},
+      {"shard", {{"index", shard_index}, {"count", shard_count}}}};
+  if (!method.source_sha256.empty()) prov["method"]["source_sha256"] = method.source_sha256;
+  if (const Json inputs = InputFiles(method); !inputs.is_null()) prov["method"]["inputs"] = inputs;
+  return prov;
+}
+
 RunMethod RunMethodFromRegistry(const MethodRegistry& registry, const std::string& name,
                                 const Options& options) {
   const MethodEntry& e = registry.Get(name);
@@ -309,24 +336,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   const auto prov_path = ProvenancePath(o.out);
 
   // What this run is, for provenance and for checking a resumed file.
-  Json prov = {
-      {"format", kProvenanceFormat},
-      {"version", kProvenanceVersion},
-      {"method",
-       {{"name", method.info.name},
-        {"options", method.options.Values()},
-        {"speed_only_options", SpeedOnlyOptions(method.options.Specs())},
-        {"source", method.source}}},
-      {"pairs",
-       {{"name", list.name},
-        {"sha256", list.sha256},
-        {"count", list.pairs.size()},
-        {"path", list.source.empty()
-                     ? std::string()
-                     : std::filesystem::absolute(list.source).lexically_normal().string()}}},
-      {"shard", {{"index", o.shard_index}, {"count", o.shard_count}}}};
-  if (!method.source_sha256.empty()) prov["method"]["source_sha256"] = method.source_sha256;
-  if (const Json inputs = InputFiles(method); !inputs.is_null()) prov["method"]["inputs"] = inputs;
+  Json prov = RunProvenance(list, method, o.shard_index, o.shard_count);
 
   // The selection and what is already done.
   const std::vector<size_t> selected = SelectPairs(list, o.shard_index, o.shard_count, o.limit);
@@ -457,7 +467,7 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
         const bool full = method.info.wants_full_images;
         in.reference = MakeViewInput(root, pair.reference, crop_size, full);
         in.query = MakeViewInput(root, pair.query, crop_size, full);
-        row = RunOne(m, in, o.time_limit_s);
+        row = PredictRow(m, in, o.time_limit_s);
       } catch (const RunInterrupted&) {
         break;  // a stop was requested mid-pair: no row, --resume runs it again
       } catch (const std::exception& e) {

@@ -76,6 +76,19 @@ struct RunMethod {
 RunMethod RunMethodFromRegistry(const MethodRegistry& registry, const std::string& name,
                                 const Options& options);
 
+// One pair through a method as the runner takes it (Isolation, above): the method's time, and an
+// `error` row for an exception, a status `error`, an R that is not finite or not a rotation, or
+// a pair over time_limit_s (0 = none). MethodFatalError and RunInterrupted pass through. For
+// callers that run a method on one pair outside a run (the Python module, python/).
+ResultRow PredictRow(Method& method, const PairInput& in, double time_limit_s);
+
+// The provenance's description of a run of `method` on `list`, shard I of N: format, method
+// (name, options, speed_only_options, source, inputs), pairs (name, sha256, count, path) and
+// shard. RunPairs adds the sessions, status, times and machine; so must another writer of
+// results files (the Python module's ResultsWriter) for `grop eval`, `report` and `merge` to take
+// them like a run's.
+Json RunProvenance(const PairList& list, const RunMethod& method, int shard_index, int shard_count);
+
 struct RunSummary {
   size_t selected = 0;                     // pairs in the shard after the limit
   size_t already_done = 0;                 // found in the results file on resume

@@ -152,3 +152,23 @@ if(GROP_BUILD_BENCHMARKS)
   add_executable(grop_render_bench renderers/render_bench.cc)
   target_link_libraries(grop_render_bench PRIVATE grop_renderers grop_test_util benchmark::benchmark)
 endif()
+
+# The Python module's tests (python/, docs/python.md): one CTest test per tests/python/test_*.py,
+# run by pytest through run_pytest.py, which turns "collected nothing" into a failure, or into a
+# skip (77) when the file skipped itself (test_dataset.py without torch).
+if(GROP_PYTHON)
+  file(GLOB grop_python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  if(NOT grop_python_tests)
+    message(FATAL_ERROR "no tests/python/test_*.py: the Python module would go untested")
+  endif()
+  foreach(t IN LISTS grop_python_tests)
+    get_filename_component(n ${t} NAME_WE)
+    add_test(NAME grop_python.${n}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/run_pytest.py ${t})
+    set_tests_properties(grop_python.${n} PROPERTIES
+      SKIP_RETURN_CODE 77
+      LABELS python
+      TIMEOUT 300
+      ENVIRONMENT "PYTHONPATH=${GROP_PYTHON_DIR};GROP_BINARY=$<TARGET_FILE:grop>;GROP_BUILD_DIR=${CMAKE_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

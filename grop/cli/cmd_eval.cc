@@ -1,7 +1,6 @@
 // grop eval --pairs P --results R [--json] [--present-only]
 #include <iostream>
 #include <memory>
-#include <unordered_set>
 
 #include "grop/cli/commands.h"
 #include "grop/eval.h"
@@ -19,34 +18,8 @@ struct EvalArgs {
 
 int RunEval(const EvalArgs& a) {
   const PairList list = ReadPairList(a.pairs);
-  std::vector<std::string> warnings;
-  if (auto prov = ReadProvenance(a.results)) {
-    CheckProvenanceMatches(*prov, list, ProvenancePath(a.results).string());
-  } else {
-    warnings.push_back(a.results + ": no provenance file (" + ProvenancePath(a.results).string() +
-                       ") beside it; accepted without checking which pair list it was made on");
-  }
-  const ResultsFile results = ReadResults(a.results);
-  if (results.truncated_tail_bytes)
-    warnings.push_back(a.results + ": the last line is incomplete (" +
-                       std::to_string(results.truncated_tail_bytes) +
-                       " bytes; a run killed mid-write?) and was ignored");
-  // --present-only: the pairs without a row (a run still going, one shard) are left out of the
-  // figures instead of counted as failures (PROTOCOL.md's rule, the default), and the report says
-  // so: such figures are not a list's result and not comparable with a complete run's.
-  PairList scored = list;
-  if (a.present_only) {
-    std::unordered_set<std::string> present;
-    for (const auto& r : results.rows) present.insert(r.pair_id);
-    std::erase_if(scored.pairs, [&](const Pair& p) { return !present.count(p.id); });
-    scored.Reindex();
-    warnings.push_back("--present-only: scored the " + std::to_string(scored.pairs.size()) +
-                       " of " + std::to_string(list.pairs.size()) +
-                       " pairs that have a row; the others are left out, not counted as failures");
-  }
-  EvalReport report = Evaluate(scored, results, a.results);
-  report.warnings = warnings;
-  for (const auto& w : warnings) std::cerr << "grop: warning: " << w << "\n";
+  const EvalReport report = EvaluateResultsFile(list, a.results, a.present_only);
+  for (const auto& w : report.warnings) std::cerr << "grop: warning: " << w << "\n";
   if (a.json)
     // Replacing invalid UTF-8 (a foreign tool's or a plugin's message in the results CSV), which
     // JSON cannot hold, rather than failing on it.

@@ -1,0 +1,45 @@
+"""grop.PairDataset: the crops as a PyTorch dataset (skipped where torch is not installed)."""
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+import grop  # noqa: E402
+
+
+def test_items_are_the_samples(pairs_path):
+    pairs = grop.load_pairs(pairs_path)
+    ds = grop.PairDataset(pairs, crop_size=128, masks=True)
+    assert len(ds) == len(pairs) and "py-test" in repr(ds)
+    for i in (0, 2, 5):
+        item, s = ds[i], pairs.sample(i, crop_size=128, masks=True)
+        assert item["pair_id"] == s.pair_id and item["object"] == s.object and item["index"] == i
+        for role in ("reference", "query"):
+            v, t = getattr(s, role), item[role]
+            assert t["crop"].dtype == torch.uint8 and tuple(t["crop"].shape) == (3, 128, 128)
+            np.testing.assert_array_equal(t["crop"].permute(1, 2, 0).numpy(), v.crop)
+            np.testing.assert_array_equal(t["K_crop"].numpy(), v.K_crop)
+            assert tuple(t["bbox"].tolist()) == v.bbox.xywh
+            assert ("mask" in t) == (v.mask is not None)
+        np.testing.assert_array_equal(item["R_gt"].numpy(), s.R_gt)
+
+
+def test_a_dataloader_with_workers_batches_them(pairs_path):
+    pairs = grop.load_pairs(pairs_path)
+    ds = grop.PairDataset(pairs_path, channels_first=False)
+    loader = torch.utils.data.DataLoader(ds, batch_size=4, num_workers=2)
+    seen = []
+    for batch in loader:
+        assert batch["reference"]["crop"].shape[1:] == (256, 256, 3)
+        assert batch["R_gt"].dtype == torch.float64 and batch["R_gt"].shape[1:] == (3, 3)
+        for k, pid in enumerate(batch["pair_id"]):
+            s = pairs.sample(pid)
+            np.testing.assert_array_equal(batch["query"]["crop"][k].numpy(), s.query.crop)
+            seen.append(pid)
+    assert seen == [p.id for p in pairs]
+
+
+def test_transform(pairs_path):
+    ds = grop.PairDataset(pairs_path, transform=lambda item: item["reference"]["crop"].float() / 255)
+    x = ds[0]
+    assert x.dtype == torch.float32 and float(x.max()) <= 1.0
