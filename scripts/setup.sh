@@ -30,10 +30,11 @@ packages=(
   slurm-wlm munge
   # scripts/fuzz.sh: clang 14 and its compiler-rt (libFuzzer's -fsanitize=fuzzer, ASan, UBSan).
   clang-14 libclang-rt-14-dev
-  # The Python module `import grop` (python/, docs/python.md): pybind11 to build it, NumPy for
-  # its arrays, pytest for its tests; PyTorch only for grop.PairDataset and its test (the module
-  # itself does not need it).
-  pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-torch
+  # The Python module `import grop` (python/, docs/python.md): pybind11 and Python's headers to
+  # build it, NumPy for its arrays, pytest for its tests, venv for the test that installs it into
+  # a virtual environment; PyTorch only for grop.PairDataset and its test (the module itself
+  # does not need it).
+  pybind11-dev python3-pybind11 python3-dev python3-numpy python3-pytest python3-torch python3-venv
 )
 
 # shellcheck source=lib/apt_install.sh
