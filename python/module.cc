@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -240,6 +241,8 @@ struct PyMethod {
   MethodInfo info;
   std::unique_ptr<Method> instance;  // made on first use
   bool begun = false;
+  // A Method instance takes one pair at a time (method.h); Python threads may share a PyMethod.
+  std::mutex mu;
   int crop_size = 256;
 };
 
@@ -287,6 +290,7 @@ ResultRow Predict(PyMethod& m, const Sample& s, double time_limit_s) {
                      "' wants the full images; load the sample with full_images=True (or "
                      "pairs.sample(key, method=...))");
   py::gil_scoped_release release;
+  std::lock_guard lock(m.mu);
   if (!m.instance) m.instance = m.registry->Create(m.name, m.options);
   if (!m.begun) {
     RunContext ctx;

@@ -6,7 +6,8 @@ Each item is a dict of tensors that torch's default collate batches::
      "R_gt": float64 [3, 3], "angle_deg": float64 [],
      "reference": {"crop": uint8 [3, H, W] (or [H, W, 3] with channels_first=False),
                    "K_crop": float64 [3, 3], "K": float64 [3, 3], "bbox": float64 [4],
-                   "mask": bool [H, W] (masks=True, views that have one)},
+                   "mask": bool [H, W], "has_mask": bool [] (masks=True; a view without a
+                   mask has an all-False one and has_mask False)},
      "query": {... the same}}
 
 The crops are GROP's (grop.PairList.sample): the bytes a method receives, not a re-implementation.
@@ -53,8 +54,11 @@ class PairDataset(Dataset):
                "bbox": torch.tensor(v.bbox.xywh, dtype=torch.float64)}
         if self.full_images:
             out["image"] = self._image(v.image)
-        if self.masks and v.mask is not None:
-            out["mask"] = torch.from_numpy(v.mask)
+        if self.masks:  # always both keys, so that batches of mixed views collate
+            has = v.mask is not None
+            out["mask"] = (torch.from_numpy(v.mask) if has else
+                           torch.zeros(v.crop.shape[:2], dtype=torch.bool))
+            out["has_mask"] = torch.tensor(has)
         return out
 
     def __getitem__(self, index):

@@ -20,17 +20,22 @@ def test_items_are_the_samples(pairs_path):
             np.testing.assert_array_equal(t["crop"].permute(1, 2, 0).numpy(), v.crop)
             np.testing.assert_array_equal(t["K_crop"].numpy(), v.K_crop)
             assert tuple(t["bbox"].tolist()) == v.bbox.xywh
-            assert ("mask" in t) == (v.mask is not None)
+            assert bool(t["has_mask"]) == (v.mask is not None)
+            if v.mask is not None:
+                np.testing.assert_array_equal(t["mask"].numpy(), v.mask)
+            else:
+                assert not t["mask"].any()
         np.testing.assert_array_equal(item["R_gt"].numpy(), s.R_gt)
 
 
 def test_a_dataloader_with_workers_batches_them(pairs_path):
     pairs = grop.load_pairs(pairs_path)
-    ds = grop.PairDataset(pairs_path, channels_first=False)
+    ds = grop.PairDataset(pairs_path, channels_first=False, masks=True)
     loader = torch.utils.data.DataLoader(ds, batch_size=4, num_workers=2)
     seen = []
     for batch in loader:
         assert batch["reference"]["crop"].shape[1:] == (256, 256, 3)
+        assert batch["reference"]["mask"].shape[1:] == (256, 256)
         assert batch["R_gt"].dtype == torch.float64 and batch["R_gt"].shape[1:] == (3, 3)
         for k, pid in enumerate(batch["pair_id"]):
             s = pairs.sample(pid)
