@@ -65,8 +65,10 @@ def test_full_images_and_masks(pairs_path):
                 assert v.mask is None
                 continue
             assert v.mask.dtype == np.bool_ and v.mask.shape == v.crop.shape[:2]
-            # Padding (outside the box or the image) is never the object.
-            assert not v.mask[v.crop.sum(axis=2) == 0].all() or not v.mask.any()
+            # The mask lies on the object's pixels, never on the zero padding outside the box or
+            # the image (the objects are coloured disks: hardly a pixel of them is black).
+            if v.mask.any():
+                assert (v.crop[v.mask].max(axis=1) > 0).mean() > 0.98, (pair.id, role)
             if kind == 1:
                 # Composited over black: the object's pixels are the non-black ones, give or
                 # take the blurred edge of the alpha.

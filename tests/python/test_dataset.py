@@ -48,3 +48,15 @@ def test_transform(pairs_path):
     ds = grop.PairDataset(pairs_path, transform=lambda item: item["reference"]["crop"].float() / 255)
     x = ds[0]
     assert x.dtype == torch.float32 and float(x.max()) <= 1.0
+
+
+def test_grops_libtorch_methods_run_beside_torch(pairs_path):
+    """torch (python3-torch) and GROP's LibTorch module share Debian's LibTorch in one process."""
+    import os
+    import grop._location
+    if not grop._location.TORCH_MODULE or not os.path.exists(grop._location.TORCH_MODULE):
+        pytest.skip("built without the LibTorch methods")
+    m = grop.Method("regress", threads=1)
+    p = m(grop.load_pairs(pairs_path), 0)
+    assert p.status == "ok" and p.R.shape == (3, 3)
+    assert torch.ones(2).sum().item() == 2.0

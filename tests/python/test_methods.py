@@ -75,3 +75,22 @@ def test_run_is_grop_run(cli, pairs_path, tmp_path):
     assert py_prov["status"] == "complete"
     with pytest.raises(grop.UsageError, match="already exists"):
         grop.run("random", pairs_path, tmp_path / "py.csv")
+
+
+def test_a_libtorch_method_predicts_as_grop_run(cli, pairs_path, tmp_path):
+    """The LibTorch methods come from GROP's LibTorch module, which the package points
+    GROP_TORCH_MODULE at (grop/_location.py)."""
+    import grop._location
+    import os
+    if not grop._location.TORCH_MODULE or not os.path.exists(grop._location.TORCH_MODULE):
+        pytest.skip("built without the LibTorch methods")
+    cli("run", "--method", "regress", "--set", "threads=1", "--pairs", pairs_path, "--out",
+        tmp_path / "cli.csv", "--limit", "2", check=True)
+    by_cli = grop.read_results(tmp_path / "cli.csv")
+    m = grop.Method("regress", threads=1)
+    pairs = grop.load_pairs(pairs_path)
+    for row in by_cli:
+        p = m(pairs, row.pair_id)
+        assert (p.status, p.message) == (row.status, row.message)
+        np.testing.assert_array_equal(p.R, row.R)
+        assert p.score == row.score or (p.score is None and row.score is None)

@@ -122,11 +122,8 @@ def test_report_and_merge_take_python_results(cli, pairs_path, tmp_path):
     code, _, err = cli("report", "--results", tmp_path / "all.csv", "--out", tmp_path / "rep",
                        "--no-plots", "--bootstrap", "50")
     assert code == 0, err
-    board = open(tmp_path / "rep" / "leaderboard.csv").read() \
-        if os.path.exists(tmp_path / "rep" / "leaderboard.csv") else \
-        "".join(open(os.path.join(tmp_path / "rep", f)).read()
-                for f in os.listdir(tmp_path / "rep") if f.endswith(".csv"))
-    assert "mine" in board
+    board = open(tmp_path / "rep" / "leaderboard.csv").read()
+    assert "mine" in board and "py-test" in board
 
 
 def _csv_with(pairs, rows, path):
