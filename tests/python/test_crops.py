@@ -17,6 +17,16 @@ from gropdata import read_png
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
+def dilate(mask, r):
+    out = mask.copy()
+    for axis in (0, 1):
+        grown = out.copy()
+        for d in range(1, r + 1):
+            grown |= np.roll(out, d, axis) | np.roll(out, -d, axis)
+        out = grown
+    return out
+
+
 def runner_crops(cli, pairs_path, out_dir, *sets):
     dump = os.path.join(str(out_dir), "crops")
     cmd = "%s %s %s" % (sys.executable, os.path.join(HERE, "dump_crops.py"), dump)
@@ -70,12 +80,12 @@ def test_full_images_and_masks(pairs_path):
             if v.mask.any():
                 assert (v.crop[v.mask].max(axis=1) > 0).mean() > 0.98, (pair.id, role)
             if kind == 1:
-                # Composited over black: the object's pixels are the non-black ones, give or
-                # take the blurred edge of the alpha.
+                # Composited over black: the object's pixels are the non-black ones, but for
+                # the edge of the alpha, blurred by a 3x3 Gaussian (1 source pixel) and then
+                # scaled by the crop.
                 lit = v.crop.max(axis=2) > 0
-                if lit.sum() > 100:
-                    iou = (lit & v.mask).sum() / (lit | v.mask).sum()
-                    assert iou > 0.9, (pair.id, role, iou)
+                r = int(np.ceil(2 * s.crop_size / max(v.bbox.w, v.bbox.h))) + 1
+                assert not (lit & ~dilate(v.mask, r)).any(), (pair.id, role)
 
 
 def test_a_missing_image_is_the_runners_error(pairs_path, cli, tmp_path):

@@ -99,7 +99,7 @@ def test_a_foreign_results_file_scores_as_grop_eval_scores_it(cli, pairs_path, t
     assert by_cli["warnings"] and by_cli["failures"] >= 3
     assert grop.evaluate(pairs, out).to_dict() == by_cli
     back = grop.read_results(out)
-    assert back[0].R is None and "rotation" in back[0].R_problem
+    assert back[0].R is None and "orthonormal" in back[0].R_problem
 
 
 def test_report_and_merge_take_python_results(cli, pairs_path, tmp_path):
