@@ -170,7 +170,8 @@ class Method:
 
     name = property(lambda self: self._m.name)
     info = property(lambda self: self._m.info, doc="its :class:`MethodInfo`")
-    options = property(lambda self: self._m.options, doc="every option's value, as provenance records them")
+    options = property(lambda self: self._m.options,
+                       doc="every option's value, as provenance records them")
     crop_size = property(lambda self: self._m.crop_size, doc="the crop side it takes")
 
     def predict(self, sample, time_limit_s=0.0):

@@ -51,3 +51,10 @@ def cli(grop_binary):
 def pairs_path(tmp_path_factory, grop_binary):
     """A 12-pair list of every kind of view (gropdata.make_list), per-object averaging."""
     return gropdata.make_list(str(tmp_path_factory.mktemp("list")), grop_binary, n=12)
+
+
+@pytest.fixture(scope="session")
+def pooled_path(tmp_path_factory, grop_binary):
+    """The same kinds of pairs, 10 of them, pooled averaging."""
+    return gropdata.make_list(str(tmp_path_factory.mktemp("pooled")), grop_binary, n=10, seed=4,
+                              name="py-pooled", averaging="pooled")

@@ -28,7 +28,8 @@ def write_png(path, a):
                 struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
     os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour, 0, 0, 0))
+        f.write(b"\x89PNG\r\n\x1a\n"
+                + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour, 0, 0, 0))
                 + chunk(b"IDAT", zlib.compress(raw, 1)) + chunk(b"IEND", b""))
 
 
@@ -146,7 +147,8 @@ def make_list(directory, grop_binary, n=12, seed=0, name="py-test", averaging="p
             if kind == 2:
                 view["background"] = {"color": [int(v) for v in rng.integers(0, 256, size=3)]}
                 mask = "%s/%05d.%s_mask.png" % (obj, i, role)
-                write_png(os.path.join(directory, mask), (img[:, :, 3] > 200).astype(np.uint8) * 255)
+                write_png(os.path.join(directory, mask),
+                          (img[:, :, 3] > 200).astype(np.uint8) * 255)
                 view["mask"] = mask
             views.append(view)
             Rs.append(R)

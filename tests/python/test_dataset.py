@@ -45,7 +45,8 @@ def test_a_dataloader_with_workers_batches_them(pairs_path):
 
 
 def test_transform(pairs_path):
-    ds = grop.PairDataset(pairs_path, transform=lambda item: item["reference"]["crop"].float() / 255)
+    ds = grop.PairDataset(pairs_path,
+                          transform=lambda item: item["reference"]["crop"].float() / 255)
     x = ds[0]
     assert x.dtype == torch.float32 and float(x.max()) <= 1.0
 

@@ -19,7 +19,8 @@ def test_the_example_scores_as_grop_eval(cli, pairs_path, tmp_path):
     assert figures["n"] == 12 and figures["missing"] == 0
     # Its table is grop eval's table.
     p = subprocess.run([sys.executable, os.path.join(REPO, "examples", "python_score.py"),
-                        "--pairs", pairs_path, "--out", str(tmp_path / "again.csv"), "--limit", "5"],
+                        "--pairs", pairs_path, "--out", str(tmp_path / "again.csv"),
+                        "--limit", "5"],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     _, table, _ = cli("eval", "--pairs", pairs_path, "--results", tmp_path / "again.csv")

@@ -24,7 +24,8 @@ def answers(pairs, seed=1):
         if i % 5 == 4:
             continue  # missing
         if i % 6 == 1:
-            out.append(grop.Prediction(p.id, status="error", message="could not decide", time_s=0.5))
+            out.append(grop.Prediction(p.id, status="error", message="could not decide",
+                                       time_s=0.5))
             continue
         R = p.R_gt @ rot_y(rng.normal(0, 25))
         status = "fallback" if i % 4 == 2 else "ok"
@@ -38,7 +39,9 @@ def cli_eval(cli, pairs_path, results, *flags):
     return cli.json("eval", "--pairs", pairs_path, "--results", results, "--json", *flags)
 
 
-def test_written_results_score_as_grop_eval_scores_them(cli, pairs_path, tmp_path):
+@pytest.mark.parametrize("which", ["pairs_path", "pooled_path"])
+def test_written_results_score_as_grop_eval_scores_them(cli, request, tmp_path, which):
+    pairs_path = request.getfixturevalue(which)  # per-object and pooled averaging
     pairs = grop.load_pairs(pairs_path)
     preds = answers(pairs)
     out = tmp_path / "mine.csv"
@@ -50,7 +53,9 @@ def test_written_results_score_as_grop_eval_scores_them(cli, pairs_path, tmp_pat
     assert w.closed
     prov = json.load(open(tmp_path / "mine.json"))
     assert prov["status"] == "complete" and prov["pairs"]["sha256"] == pairs.sha256
-    assert prov["method"]["name"] == "mine" and prov["method"]["options"] == {"lr": 0.001, "depth": 3}
+    assert pairs.averaging == ("pooled" if which == "pooled_path" else "per-object")
+    assert prov["method"]["name"] == "mine"
+    assert prov["method"]["options"] == {"lr": 0.001, "depth": 3}
     assert prov["method"]["source"] == "python"
 
     by_cli = cli_eval(cli, pairs_path, out)
