@@ -6,8 +6,14 @@ Exit codes: pytest's, except that a file which runs nothing never passes silentl
     level, on a machine without it), or every test it has skipped: 77, which CTest reports as
     skipped (SKIP_RETURN_CODE), with pytest's reason printed;
   - nothing collected otherwise (no test functions, a renamed file, a wrong path): 1, a failure.
+
+Each run has its own --basetemp (removed after): pytest's default numbered folders are shared by
+the runs of a user, and `ctest -j` runs several at once, each pruning the others' old ones.
 """
+import os
+import shutil
 import sys
+import tempfile
 
 try:
     import pytest
@@ -42,7 +48,12 @@ class Outcomes:
 
 def main(args):
     o = Outcomes()
-    rc = pytest.main(["-p", "no:cacheprovider", "-q", "-rs"] + args, plugins=[o])
+    base = tempfile.mkdtemp(prefix="grop-pytest-")
+    try:
+        rc = pytest.main(["-p", "no:cacheprovider", "-q", "-rs",
+                          "--basetemp=" + os.path.join(base, "t")] + args, plugins=[o])
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
     if rc == pytest.ExitCode.NO_TESTS_COLLECTED:
         if o.module_skips:
             print("run_pytest.py: skipped: " + "; ".join(o.module_skips))
