@@ -8,7 +8,7 @@ MakeViewInput calls per pair, run on the same list through GROP_BENCH_PAIRS. The
 ROUNDS times each, so that a change in the machine's load hits both; each side's figure is its
 median round, in pairs per second.
 
-Usage: PYTHONPATH=build/python python3 python/bench_crops.py LIST.json
+Usage: PYTHONPATH=build/python python3 tests/python/bench_crops.py LIST.json
            [--cpp build/tests/grop_runner_bench] [--rounds 5]
   LIST: for the synthetic 200-pair list of the runner benchmark, write it first with
   GROP_BENCH_DIR=DIR build/tests/grop_runner_bench --benchmark_filter=BM_LoadCrops (DIR/pairs.json).
@@ -24,12 +24,13 @@ import grop
 
 
 def python_round(pairs):
-    t0 = time.perf_counter()
+    """(pairs per second of wall time, pairs per second of this process's CPU time)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     n = 0
     for s in pairs.samples():
         s.reference.crop.shape, s.query.crop.shape  # the arrays a user's code reads
         n += 1
-    return n / (time.perf_counter() - t0)
+    return n / (time.perf_counter() - t0), n / (time.process_time() - c0)
 
 
 def cpp_round(binary, list_path):
@@ -38,7 +39,9 @@ def cpp_round(binary, list_path):
                           "--benchmark_min_time=0.01"], env=env, capture_output=True, text=True,
                          check=True).stdout
     (b,) = [b for b in json.loads(out)["benchmarks"] if b["name"].startswith("BM_LoadCrops")]
-    return b["items_per_second"]
+    assert b["time_unit"] == "ms"
+    pairs = b["items_per_second"] * b["real_time"] / 1000  # per iteration (one pass of the list)
+    return b["items_per_second"], pairs / (b["cpu_time"] / 1000)
 
 
 def main():
@@ -55,12 +58,18 @@ def main():
             cpp.append(cpp_round(args.cpp, args.list))
         py.append(python_round(pairs))
     print("list: %s (%d pairs), %s" % (pairs.name, len(pairs), grop.version()))
-    print("python grop.PairList.samples(): %.1f pairs/s (median of %d rounds: %s)"
-          % (statistics.median(py), len(py), ", ".join("%.1f" % v for v in py)))
+
+    def line(name, rounds):
+        wall, cpu = [r[0] for r in rounds], [r[1] for r in rounds]
+        print("%s: %.1f pairs/s wall, %.1f pairs per CPU second (medians of %d rounds; wall: %s)"
+              % (name, statistics.median(wall), statistics.median(cpu), len(rounds),
+                 ", ".join("%.1f" % v for v in wall)))
+    line("python grop.PairList.samples()", py)
     if cpp:
-        print("C++ BM_LoadCrops (MakeViewInput): %.1f pairs/s (median of %d rounds: %s)"
-              % (statistics.median(cpp), len(cpp), ", ".join("%.1f" % v for v in cpp)))
-        print("python / C++: %.1f%%" % (100 * statistics.median(py) / statistics.median(cpp)))
+        line("C++ BM_LoadCrops (MakeViewInput)", cpp)
+        for k, what in ((0, "wall"), (1, "CPU")):
+            print("python / C++ (%s): %.1f%%" % (what, 100 * statistics.median(r[k] for r in py)
+                                                 / statistics.median(r[k] for r in cpp)))
 
 
 if __name__ == "__main__":
