@@ -95,8 +95,16 @@ endif()
 # with it everything compiles as position-independent code. -fno-semantic-interposition keeps
 # the code as fast as the executable's default (PIE): without it GCC may not inline or call
 # directly a global function another library could replace, which nothing here does.
-# The Python module (python/, docs/python.md) is a shared object too.
-option(GROP_PYTHON "Build the Python module (import grop; pybind11, Debian's python3)" ON)
+# The Python module (python/, docs/python.md) is a shared object too. Off by default under the
+# sanitizers (scripts/test_asan.sh, fuzz.sh): an instrumented module cannot be loaded into an
+# uninstrumented python3 (the sanitizer runtime must come first in the process).
+if(GROP_SANITIZE STREQUAL "")
+  set(grop_python_default ON)
+else()
+  set(grop_python_default OFF)
+endif()
+option(GROP_PYTHON "Build the Python module (import grop; pybind11, Debian's python3)"
+       ${grop_python_default})
 if(GROP_TORCH_METHODS OR GROP_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

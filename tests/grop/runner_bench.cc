@@ -5,10 +5,11 @@
 //
 // Data: 200 pairs of a synthetic list with 640x480 PNG images (as LINEMOD's), written once.
 //
-// BM_LoadCrops is the C++ side of the Python module's loader benchmark (tests/python/bench_crops.py,
-// docs/python.md): every pair's two crops through MakeViewInput, one thread, as the runner makes
-// a method's input. GROP_BENCH_PAIRS=LIST.json loads that list instead of the synthetic one, and
-// GROP_BENCH_DIR=DIR writes the synthetic one to DIR (kept), so that both sides time one list.
+// BM_LoadCrops is the C++ side of the Python module's loader benchmark
+// (tests/python/bench_crops.py, docs/python.md): every pair's two crops through MakeViewInput, one
+// thread, as the runner makes a method's input. GROP_BENCH_PAIRS=LIST.json loads that list
+// instead of the synthetic one, and GROP_BENCH_DIR=DIR writes the synthetic one to DIR (kept), so
+// that both sides time one list.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
