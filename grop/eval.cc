@@ -184,6 +184,15 @@ EvalReport EvaluateResultsFile(const PairList& list, const std::string& results_
     warnings.push_back(results_file + ": the last line is incomplete (" +
                        std::to_string(results.truncated_tail_bytes) +
                        " bytes; a run killed mid-write?) and was ignored");
+  EvalReport report = EvaluatePresent(list, results, results_file, present_only);
+  warnings.insert(warnings.end(), report.warnings.begin(), report.warnings.end());
+  report.warnings = warnings;
+  return report;
+}
+
+EvalReport EvaluatePresent(const PairList& list, const ResultsFile& results,
+                           const std::string& results_file, bool present_only) {
+  std::vector<std::string> warnings;
   // present_only: the pairs without a row (a run still going, one shard) are left out of the
   // figures instead of counted as failures (PROTOCOL.md's rule, the default), and the report says
   // so: such figures are not a list's result and not comparable with a complete run's.

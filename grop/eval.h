@@ -68,6 +68,10 @@ EvalReport Evaluate(const PairList& list, const ResultsFile& results,
 // the report's `warnings`, without the "grop: warning: " the command line puts before them.
 EvalReport EvaluateResultsFile(const PairList& list, const std::string& results_file,
                                bool present_only = false);
+// Its last step, for rows read already (the Python module scores predictions in memory so):
+// Evaluate, of only the pairs that have a row when present_only, with its warning.
+EvalReport EvaluatePresent(const PairList& list, const ResultsFile& results,
+                           const std::string& results_file, bool present_only);
 
 // Refuses (FormatError) provenance that names a different pair list hash than `list`'s, with
 // both hashes in the message.

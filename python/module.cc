@@ -922,21 +922,7 @@ PYBIND11_MODULE(_grop, m) {
         std::string text = std::string(kResultsHeader) + "\n";
         for (const ResultRow& r : rows) text += FormatResultRow(r);
         const ResultsFile f = ParseResults(text, name);
-        PairList scored = l->list;
-        std::vector<std::string> warnings;
-        if (present_only) {
-          std::set<std::string> present;
-          for (const auto& r : f.rows) present.insert(r.pair_id);
-          std::erase_if(scored.pairs, [&](const Pair& p) { return !present.count(p.id); });
-          scored.Reindex();
-          warnings.push_back("--present-only: scored the " + std::to_string(scored.pairs.size()) +
-                             " of " + std::to_string(l->list.pairs.size()) +
-                             " pairs that have a row; the others are left out, not counted as "
-                             "failures");
-        }
-        EvalReport r = Evaluate(scored, f, name);
-        r.warnings = warnings;
-        return r;
+        return EvaluatePresent(l->list, f, name, present_only);
       },
       py::arg("pairs"), py::arg("rows"), py::arg("present_only"), py::arg("name"));
 }
