@@ -80,7 +80,8 @@ class PairList:
         """Reads ``path``; a list whose stored sha256 or count does not match its pairs, or with
         any malformed field (a rotation that is not one), raises :class:`FormatError`."""
         self._path = _os.fspath(path)
-        self._list = _grop._PairList.load(self._path)
+        self._list = _grop._PairList.load(self._path)  # errors name the path as given
+        self._abspath = _os.path.abspath(self._path)
 
     # The list as read: name, hash, header fields.
     name = property(lambda self: self._list.name, doc="the list's name")
@@ -134,7 +135,7 @@ class PairList:
 
     def __reduce__(self):
         # Pickles as its path (DataLoader workers started with spawn read the list again).
-        return (PairList, (self._path,))
+        return (PairList, (self._abspath,))
 
     def __repr__(self):
         return "PairList(%r, pairs=%d, objects=%d, averaging=%r, sha256=%r)" % (

@@ -61,3 +61,12 @@ def test_grops_libtorch_methods_run_beside_torch(pairs_path):
     p = m(grop.load_pairs(pairs_path), 0)
     assert p.status == "ok" and p.R.shape == (3, 3)
     assert torch.ones(2).sum().item() == 2.0
+
+
+def test_workers_started_by_spawn_read_the_list_again(pairs_path):
+    """A dataset pickles (its list as the list's path), so spawned workers work too."""
+    ds = grop.PairDataset(grop.load_pairs(pairs_path), crop_size=64)
+    loader = torch.utils.data.DataLoader(ds, batch_size=6, num_workers=1,
+                                         multiprocessing_context="spawn")
+    ids = [pid for batch in loader for pid in batch["pair_id"]]
+    assert ids == [p.id for p in grop.load_pairs(pairs_path)]
