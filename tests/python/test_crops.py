@@ -101,6 +101,11 @@ def test_a_missing_image_is_the_runners_error(pairs_path, cli, tmp_path):
         pairs.sample(1)
     assert str(e.value) == err
     assert isinstance(e.value, OSError)
+    # grop.run stops as grop run does, keeping the rows before it.
+    with pytest.raises(grop.Error) as e:
+        grop.run("identity", pairs, tmp_path / "py.csv")
+    assert str(e.value) == err
+    assert [r.pair_id for r in grop.read_results(tmp_path / "py.csv")] == [pairs[0].id]
     pairs.sample(0)  # the others still load
 
 
