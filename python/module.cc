@@ -552,6 +552,10 @@ PYBIND11_MODULE(_grop, m) {
       PyErr_SetString(error.ptr(), e.what());
     } catch (const std::filesystem::filesystem_error& e) {
       PyErr_SetString(io_error, e.what());
+    } catch (const py::builtin_exception&) {
+      throw;  // py::index_error, py::key_error, ...: pybind11's own translation
+    } catch (const py::error_already_set&) {
+      throw;
     } catch (const std::runtime_error& e) {
       // What stops a run (an image that cannot be read, a failed write), the LibTorch module
       // missing: grop.Error, with the message `grop` prints.
