@@ -108,7 +108,8 @@ std::string BoxRepr(const Box& b) {
   return s.str();
 }
 
-std::string Quoted(const std::string& s) {
+// A string as Python's repr() writes it, for the objects' __repr__.
+std::string PyRepr(const std::string& s) {
   return py::repr(py::str(s)).cast<std::string>();
 }
 
@@ -458,7 +459,7 @@ class ResultsWriter {
   const fs::path& Path() const { return path_; }
   bool Closed() const { return !appender_; }
   std::string Repr() const {
-    return "ResultsWriter(" + Quoted(path_.string()) + ", method=" + Quoted(method_.info.name) +
+    return "ResultsWriter(" + PyRepr(path_.string()) + ", method=" + PyRepr(method_.info.name) +
            ", rows=" + std::to_string(done_.size()) + (appender_ ? "" : ", closed") + ")";
   }
 
@@ -605,7 +606,7 @@ PYBIND11_MODULE(_grop, m) {
           "extra", [](const PairView& v) { return JsonToPy(v.extra); },
           "the view's other fields (mask, background, ...) as a dict")
       .def("__repr__", [](const PairView& v) {
-        return "PairView(image=" + Quoted(v.image) + ", bbox=" + BoxRepr(v.bbox) +
+        return "PairView(image=" + PyRepr(v.image) + ", bbox=" + BoxRepr(v.bbox) +
                ", inplane_deg=" + py::repr(py::float_(v.inplane_deg)).cast<std::string>() + ")";
       });
 
@@ -621,7 +622,7 @@ PYBIND11_MODULE(_grop, m) {
       .def_readonly("angle_deg", &Pair::angle_deg, "the rotation angle of R_gt, degrees")
       .def_property_readonly("extra", [](const Pair& p) { return JsonToPy(p.extra); })
       .def("__repr__", [](const Pair& p) {
-        return "Pair(id=" + Quoted(p.id) + ", object=" + Quoted(p.object) +
+        return "Pair(id=" + PyRepr(p.id) + ", object=" + PyRepr(p.object) +
                ", angle_deg=" + py::repr(py::float_(p.angle_deg)).cast<std::string>() + ")";
       });
 
@@ -681,8 +682,8 @@ PYBIND11_MODULE(_grop, m) {
       .def_readonly("reference", &Sample::reference)
       .def_readonly("query", &Sample::query)
       .def("__repr__", [](const Sample& s) {
-        return "Sample(pair_id=" + Quoted(s.input.pair_id) +
-               ", object=" + Quoted(s.list->list.pairs[s.index].object) +
+        return "Sample(pair_id=" + PyRepr(s.input.pair_id) +
+               ", object=" + PyRepr(s.list->list.pairs[s.index].object) +
                ", crop_size=" + std::to_string(s.options.crop_size) + ")";
       });
 
@@ -749,12 +750,12 @@ PYBIND11_MODULE(_grop, m) {
       .def("to_csv", &FormatResultRow, "The row as a line of a results file.")
       .def("__repr__", [](const ResultRow& r) {
         std::string s =
-            "Prediction(pair_id=" + Quoted(r.pair_id) + ", status=" + Quoted(StatusName(r.status));
+            "Prediction(pair_id=" + PyRepr(r.pair_id) + ", status=" + PyRepr(StatusName(r.status));
         if (!std::isnan(r.score))
           s += ", score=" + py::repr(py::float_(r.score)).cast<std::string>();
         if (!std::isnan(r.time_s))
           s += ", time_s=" + py::repr(py::float_(r.time_s)).cast<std::string>();
-        if (!r.message.empty()) s += ", message=" + Quoted(r.message);
+        if (!r.message.empty()) s += ", message=" + PyRepr(r.message);
         return s + ")";
       });
 
@@ -780,7 +781,7 @@ PYBIND11_MODULE(_grop, m) {
             return out;
           },
           "the declared options, as `grop methods --json` lists them")
-      .def("__repr__", [](const MethodInfo& i) { return "MethodInfo(" + Quoted(i.name) + ")"; });
+      .def("__repr__", [](const MethodInfo& i) { return "MethodInfo(" + PyRepr(i.name) + ")"; });
   m.def("method_names", [] { return Registry()->Names(); });
   m.def("method_info", [](const std::string& name) { return Registry()->Info(name); });
 
@@ -891,9 +892,9 @@ PYBIND11_MODULE(_grop, m) {
       .def_readonly("problem", &PairOutcome::problem)
       .def_property_readonly("time_s", [](const PairOutcome& o) { return OptDouble(o.time_s); })
       .def("__repr__", [](const PairOutcome& o) {
-        return "PairOutcome(pair_id=" + Quoted(o.pair_id) +
+        return "PairOutcome(pair_id=" + PyRepr(o.pair_id) +
                ", err_deg=" + py::repr(py::float_(o.err_deg)).cast<std::string>() +
-               (o.failure ? ", failure=" + Quoted(o.problem) : std::string()) +
+               (o.failure ? ", failure=" + PyRepr(o.problem) : std::string()) +
                (o.fallback ? ", fallback" : "") + ")";
       });
   py::class_<EvalReport>(m, "EvalReport",
@@ -917,7 +918,7 @@ PYBIND11_MODULE(_grop, m) {
         char buf[256];
         std::snprintf(buf, sizeof buf, "n=%d, failures=%d, acc15_pct=%.2f, acc30_pct=%.2f",
                       r.overall.n, r.overall.failures, r.overall.acc15_pct, r.overall.acc30_pct);
-        return "EvalReport(" + Quoted(r.pairs_name) + ", " + buf + ")";
+        return "EvalReport(" + PyRepr(r.pairs_name) + ", " + buf + ")";
       });
   m.def(
       "evaluate_file",

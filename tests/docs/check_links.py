@@ -16,7 +16,7 @@ import sys
 
 README_MAX_LINES, README_MAX_BYTES = 300, 25 * 1024
 # Pages written on other branches at the same time; linked by name before they land.
-PENDING = {"docs/python.md", "docs/captures.md"}
+PENDING = set()  # pages linked before they land (none now)
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 
 
