@@ -70,9 +70,17 @@ Vec2 CropTransform::ToImage(const Vec2& p) const {
 }
 
 cv::Mat CropImage(const cv::Mat& image, const CropTransform& t) {
+  return CropImageWith(image, t, false);
+}
+
+cv::Mat CropImageNearest(const cv::Mat& image, const CropTransform& t) {
+  return CropImageWith(image, t, true);
+}
+
+cv::Mat CropImageWith(const cv::Mat& image, const CropTransform& t, bool nearest) {
   if (image.empty()) throw std::invalid_argument("cannot crop an empty image");
   cv::Mat src = image;
-  if (t.scale < 0.5) {
+  if (!nearest && t.scale < 0.5) {
     // Anti-aliasing: blur only the region that is sampled (plus a margin) to stay cheap.
     const double sigma = (1.0 / t.scale - 1.0) / 2.0;
     const int margin = static_cast<int>(std::ceil(3 * sigma)) + 2;
@@ -87,7 +95,8 @@ cv::Mat CropImage(const cv::Mat& image, const CropTransform& t) {
   }
   cv::Mat affine = (cv::Mat_<double>(2, 3) << t.A(0, 0), 0, t.A(0, 2), 0, t.A(1, 1), t.A(1, 2));
   cv::Mat out;
-  cv::warpAffine(src, out, affine, cv::Size(t.size, t.size), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+  cv::warpAffine(src, out, affine, cv::Size(t.size, t.size),
+                 nearest ? cv::INTER_NEAREST : cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                  cv::Scalar::all(0));
   // Zero the padding: crop pixels whose centres fall outside the content box. The image beyond
   // the box is not part of the crop, even where it exists.

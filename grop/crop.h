@@ -69,5 +69,11 @@ struct CropTransform {
 // as scikit-image's anti-aliasing) so that fine texture does not alias. Throws
 // std::invalid_argument for an empty box or image.
 cv::Mat CropImage(const cv::Mat& image, const CropTransform& t);
+// The same crop sampled at the nearest source pixel, without the low-pass filter: for depth and
+// masks, whose values must not be blended across a silhouette. Crop pixel (i, j) takes the source
+// pixel nearest to A^-1 (i, j), so a crop pixel's value is the depth of a real source pixel and
+// K_crop projects it.
+cv::Mat CropImageNearest(const cv::Mat& image, const CropTransform& t);
+cv::Mat CropImageWith(const cv::Mat& image, const CropTransform& t, bool nearest);
 
 }  // namespace grop

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "grop/error.h"
+#include "grop/files.h"
 #include "grop/results.h"
 #include "grop/runner.h"
 
@@ -365,6 +366,7 @@ class ExecMethod : public Method {
         timeout_s_(o.Double("timeout_s")),
         startup_timeout_s_(o.Double("startup_timeout_s")),
         keep_crops_(o.Bool("keep_crops")),
+        send_depth_(o.Bool("depth")),
         max_crashes_(o.Int("max_consecutive_crashes")) {
     static std::once_flag once;
     std::call_once(once, [] { std::signal(SIGPIPE, SIG_IGN); });
@@ -408,26 +410,67 @@ class ExecMethod : public Method {
     const std::string ref = stem + ".reference.png", qry = stem + ".query.png";
     WriteCrop(ref, pair.reference.crop);
     WriteCrop(qry, pair.query.crop);
+    std::vector<std::string> written = {ref, qry};
     Json req = {{"protocol", kExecProtocolVersion},
                 {"pair_id", pair.pair_id},
-                {"reference", ViewJson(ref, pair.reference)},
-                {"query", ViewJson(qry, pair.query)},
+                {"reference", ViewJson(ref, pair.reference, stem + ".reference", &written)},
+                {"query", ViewJson(qry, pair.query, stem + ".query", &written)},
                 {"time_limit_s", timeout_s_}};
     Prediction p = Exchange(pair.pair_id, req.dump() + "\n");
     if (!keep_crops_) {
       std::error_code ec;
-      std::filesystem::remove(ref, ec);
-      std::filesystem::remove(qry, ec);
+      for (const auto& f : written) std::filesystem::remove(f, ec);
     }
     return p;
   }
 
  private:
-  static Json ViewJson(const std::string& path, const ViewInput& v) {
-    return {{"crop", path},
-            {"width", v.crop.cols},
-            {"height", v.crop.rows},
-            {"K_crop", JsonFromMat3(v.K_crop)}};
+  // With the `depth` option (protocol 1, optional fields; docs/depth.md): `depth` names a .npy
+  // file (float32 little-endian, shape [height, width], camera z in metres, 0 = none) when the
+  // view has depth, else null; `mask` a PNG (255 = object) when the view has a mask, else null.
+  Json ViewJson(const std::string& path, const ViewInput& v, const std::string& stem,
+                std::vector<std::string>* written) {
+    Json j = {{"crop", path},
+              {"width", v.crop.cols},
+              {"height", v.crop.rows},
+              {"K_crop", JsonFromMat3(v.K_crop)}};
+    if (!send_depth_) return j;
+    j["depth"] = nullptr;
+    j["mask"] = nullptr;
+    if (!v.depth.empty()) {
+      const std::string f = stem + ".depth.npy";
+      WriteDepthNpy(f, v.depth);
+      written->push_back(f);
+      j["depth"] = f;
+    }
+    if (!v.mask.empty()) {
+      const std::string f = stem + ".mask.png";
+      if (!cv::imwrite(f, v.mask, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+        throw MethodFatalError("exec: cannot write mask " + f);
+      written->push_back(f);
+      j["mask"] = f;
+    }
+    return j;
+  }
+
+  // NumPy's .npy version 1.0: magic, header length, a Python dict padded to 64 bytes, the data.
+  static void WriteDepthNpy(const std::string& path, const cv::Mat& depth) {
+    CV_Assert(depth.type() == CV_32FC1);
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                         std::to_string(depth.rows) + ", " + std::to_string(depth.cols) + "), }";
+    while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    std::string bytes = std::string("\x93NUMPY\x01\x00", 8);
+    bytes += static_cast<char>(header.size() & 0xff);
+    bytes += static_cast<char>(header.size() >> 8);
+    bytes += header;
+    const cv::Mat c = depth.isContinuous() ? depth : depth.clone();
+    bytes.append(reinterpret_cast<const char*>(c.data), c.total() * sizeof(float));
+    try {
+      WriteFileAtomic(path, bytes);
+    } catch (const std::exception& e) {
+      throw MethodFatalError(std::string("exec: cannot write depth ") + path + ": " + e.what());
+    }
   }
 
   void WriteCrop(const std::string& path, const cv::Mat& rgb) {
@@ -561,6 +604,7 @@ class ExecMethod : public Method {
   std::vector<std::string> argv_;
   double timeout_s_, startup_timeout_s_;
   bool keep_crops_;
+  bool send_depth_;
   int64_t max_crashes_, consecutive_crashes_ = 0;
   int worker_ = 0;
   std::filesystem::path dir_, log_path_;
@@ -613,6 +657,9 @@ void RegisterExecMethod(MethodRegistry& registry) {
                          0),
       OptionSpec::Int("crop_size", 256, "crop side, pixels", 8, 4096),
       OptionSpec::Bool("keep_crops", false, "keep the crop PNGs in the temporary folder"),
+      OptionSpec::Bool("depth", false,
+                       "send each view's depth crop (.npy, float32 metres) and mask crop (PNG) "
+                       "where the list has them (docs/depth.md)"),
       OptionSpec::Int("max_consecutive_crashes", 5,
                       "stop the run when the process dies on this many pairs in a row (0 = never)",
                       0),
@@ -621,6 +668,7 @@ void RegisterExecMethod(MethodRegistry& registry) {
                          "split like cmd: the provenance records each one's sha256 and "
                          "--resume refuses other contents")};
   info.crop_size_option = "crop_size";
+  info.depth_option = "depth";
   // Each file under the name it was given: the runner hashes it (MethodInfo::input_files).
   info.input_files = [](const Options& o) {
     std::vector<std::pair<std::string, std::string>> files;

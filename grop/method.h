@@ -2,9 +2,10 @@
 //
 // A method receives a pair: the two crops as PROTOCOL.md makes them (crop.h; 256 x 256 RGB by
 // default) with each crop's intrinsics, and, only when it asks for them, the full images, boxes
-// and full-image intrinsics. It never receives the ground truth or the masks. It returns the
-// relative rotation R = R_query * R_reference^T ("query from reference", rotation.h), a score and
-// a status.
+// and full-image intrinsics; only when it asks (MethodInfo::wants_depth, wants_masks), each view's
+// depth crop and object-mask crop (docs/depth.md). It never receives the ground truth. It returns
+// the relative rotation R = R_query * R_reference^T ("query from reference", rotation.h), a score
+// and a status.
 //
 // Threading: the runner creates one Method instance per worker thread, and calls Predict on an
 // instance from one thread at a time, so a method needs no locking of its own state. A method
@@ -39,6 +40,15 @@ struct ViewInput {
   cv::Mat image;              // the full image, CV_8UC3, RGB (after the list's in-plane rotation)
   Box bbox;                   // the cropped box in the full image (edge coordinates)
   Mat3 K = Mat3::Identity();  // full-image intrinsics
+  // Filled only when MethodInfo::wants_depth and the list names the view's depth (else empty):
+  // size x size CV_32FC1, camera z in metres (not the distance along the ray), 0 = no surface or
+  // padding; the same box, in-plane rotation and resize as `crop`, sampled at the nearest source
+  // pixel, so K_crop projects it (a crop pixel (u, v) with depth z is the camera-frame point
+  // z * K_crop^-1 (u, v, 1)).
+  cv::Mat depth;
+  // Filled only when MethodInfo::wants_masks and the view names a mask (else empty): size x size
+  // CV_8UC1, 255 = object, cropped as `depth`.
+  cv::Mat mask;
 };
 
 struct PairInput {
@@ -116,6 +126,15 @@ struct MethodInfo {
   std::vector<OptionSpec> options;
   bool internally_parallel = false;  // see the threading note above
   bool wants_full_images = false;
+  // The depth crops (ViewInput::depth): read and cropped only for a method that sets it, so that
+  // the others pay nothing. A pair whose list names no depth still reaches the method, with
+  // `depth` empty (the method decides: ZSP falls back).
+  bool wants_depth = false;
+  // The object-mask crops (ViewInput::mask), from the views' `mask` files where the list has them.
+  bool wants_masks = false;
+  // A bool option that turns both on per run ("" = none): `exec`'s `depth`, so that an external
+  // process is sent depth only when it asks (WantsDepth, method_registry.h).
+  std::string depth_option;
   // The crop side the method wants, as an option name to read it from ("" = 256 fixed).
   std::string crop_size_option;
   // Files its results depend on beyond its options, resolved from them: {name, path} (a learned

@@ -67,6 +67,12 @@ void MethodRegistry::Add(MethodInfo info, MethodFactory factory, const std::stri
       found |= s.name == info.crop_size_option && s.type == OptionSpec::Type::kInt;
     if (!found) bad("crop_size_option '" + info.crop_size_option + "' is not an integer option");
   }
+  if (!info.depth_option.empty()) {
+    bool found = false;
+    for (const auto& s : info.options)
+      found |= s.name == info.depth_option && s.type == OptionSpec::Type::kBool;
+    if (!found) bad("depth_option '" + info.depth_option + "' is not a bool option");
+  }
   MethodEntry e;
   e.info = std::move(info);
   e.factory = std::move(factory);
@@ -188,6 +194,14 @@ int CropSizeFor(const MethodInfo& info, const Options& options) {
     throw UsageError("method '" + info.name + "', option '" + info.crop_size_option +
                      "': crop size " + std::to_string(v) + " is outside [8, 8192]");
   return static_cast<int>(v);
+}
+
+bool WantsDepth(const MethodInfo& info, const Options& options) {
+  return info.wants_depth || (!info.depth_option.empty() && options.Bool(info.depth_option));
+}
+
+bool WantsMasks(const MethodInfo& info, const Options& options) {
+  return info.wants_masks || (!info.depth_option.empty() && options.Bool(info.depth_option));
 }
 
 const char* OptionTypeName(OptionSpec::Type type) {

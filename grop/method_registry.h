@@ -101,6 +101,10 @@ class MethodRegistry {
 // The crop side a method wants with these options: the int option named by crop_size_option, or
 // 256.
 int CropSizeFor(const MethodInfo& info, const Options& options);
+// Whether the runner reads depth crops (masks) for a method with these options: wants_depth
+// (wants_masks), or the bool option named by depth_option set to true.
+bool WantsDepth(const MethodInfo& info, const Options& options);
+bool WantsMasks(const MethodInfo& info, const Options& options);
 
 // Options as a JSON object for `grop methods --json` and docs: {name, type, default, help,
 // choices?, min?, max?}.

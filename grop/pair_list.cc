@@ -24,6 +24,10 @@ Json ViewToJson(const PairView& v) {
   j["R"] = JsonFromMat3(v.R);
   j["bbox"] = {v.bbox.x, v.bbox.y, v.bbox.w, v.bbox.h};
   j["inplane_deg"] = v.inplane_deg;
+  if (!v.depth.empty()) {  // only then: lists without depth keep their bytes and hashes
+    j["depth"] = v.depth;
+    j["depth_scale"] = v.depth_scale;
+  }
   return j;
 }
 
@@ -58,8 +62,24 @@ PairView ParseView(const JsonIn& in, const Json& j, const std::string& path) {
   if (!(v.bbox.w > 0 && v.bbox.h > 0)) in.Fail(path + ".bbox", "width and height must be > 0");
   if (const Json* ip = in.Find(j, "inplane_deg", path))
     v.inplane_deg = in.Number(*ip, path + ".inplane_deg");
+  const Json* depth = in.Find(j, "depth", path);
+  const Json* depth_scale = in.Find(j, "depth_scale", path);
+  if (depth) {
+    v.depth = in.String(*depth, path + ".depth");
+    if (v.depth.empty()) in.Fail(path + ".depth", "empty path");
+    if (!depth_scale)
+      in.Fail(path + ".depth_scale",
+              "missing: a view naming a depth image must give its scale "
+              "(millimetres per PNG step)");
+    v.depth_scale = in.Number(*depth_scale, path + ".depth_scale");
+    if (!(v.depth_scale >= kMinDepthScaleMm && v.depth_scale <= kMaxDepthScaleMm))
+      in.Fail(path + ".depth_scale", "must be in [1e-06, 1000] millimetres per PNG step");
+  } else if (depth_scale) {
+    in.Fail(path + ".depth_scale", "given without a depth image (\"depth\")");
+  }
   for (auto it = j.begin(); it != j.end(); ++it) {
-    static const std::set<std::string> known = {"image", "K", "R", "bbox", "inplane_deg"};
+    static const std::set<std::string> known = {"image",       "K",     "R",          "bbox",
+                                                "inplane_deg", "depth", "depth_scale"};
     if (!known.count(it.key())) v.extra[it.key()] = it.value();
   }
   return v;

@@ -10,6 +10,11 @@
 //   already), inplane_deg (in-plane rotation applied to that image, degrees: the image was turned
 //   about its centre so that camera-frame points moved by RotZ(inplane), i.e. from +x towards +y,
 //   which is clockwise on screen with y down; R includes it).
+// Optional depth (docs/depth.md): `depth` (a 16-bit single-channel PNG of the view's image size,
+//   relative to the dataset root) with `depth_scale` (BOP's convention: millimetres per PNG step,
+//   so camera z in mm = value * depth_scale; 0 = no surface). Both or neither; a list without
+//   them reads, writes and hashes exactly as before. The header's `protocol.depth` says where the
+//   depth came from (`renderer`, `sensor`, `model`), so that a reader knows whose depth it is.
 // R_gt = R_query * R_reference^T ("query from reference"); angle_deg = its rotation angle.
 // Unknown fields of a pair or view are kept as they are (`extra`): loaders use them (mask paths,
 // backgrounds) and round trips preserve them.
@@ -34,6 +39,9 @@ namespace grop {
 
 inline constexpr const char* kPairsFormat = "grop-pairs";
 inline constexpr int kPairsVersion = 1;
+// The depth scales a view may give, millimetres per PNG step (BOP ships 1, 0.1 and 0.05).
+inline constexpr double kMinDepthScaleMm = 1e-6;
+inline constexpr double kMaxDepthScaleMm = 1e3;
 
 struct PairView {
   std::string image;
@@ -41,6 +49,8 @@ struct PairView {
   Mat3 R = Mat3::Identity();  // R_cam_from_obj
   Box bbox;
   double inplane_deg = 0.0;
+  std::string depth;         // depth PNG relative to the dataset root, "" = none
+  double depth_scale = 0.0;  // millimetres per depth PNG step (> 0 when `depth` is set)
   Json extra = Json::object();
 };
 

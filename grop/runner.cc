@@ -302,6 +302,8 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   const auto wall0 = Clock::now();
   RunSummary summary;
   const int crop_size = CropSizeFor(method.info, method.options);
+  const bool wants_depth = WantsDepth(method.info, method.options);
+  const bool wants_masks = WantsMasks(method.info, method.options);
   const int workers = method.info.internally_parallel ? 1 : o.threads;
   // One pair per worker already fills the cores: OpenCV's own thread pool inside each pair
   // (SIFT, warps) would oversubscribe them. Internally parallel methods keep it.
@@ -454,9 +456,13 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
       try {
         PairInput in;
         in.pair_id = pair.id;
-        const bool full = method.info.wants_full_images;
-        in.reference = MakeViewInput(root, pair.reference, crop_size, full);
-        in.query = MakeViewInput(root, pair.query, crop_size, full);
+        ViewInputOptions vo;
+        vo.crop_size = crop_size;
+        vo.full_image = method.info.wants_full_images;
+        vo.depth = wants_depth;
+        vo.mask = wants_masks;
+        in.reference = MakeViewInput(root, pair.reference, vo);
+        in.query = MakeViewInput(root, pair.query, vo);
         row = RunOne(m, in, o.time_limit_s);
       } catch (const RunInterrupted&) {
         break;  // a stop was requested mid-pair: no row, --resume runs it again

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "grop/error.h"
+#include "grop/files.h"
 
 namespace grop {
 
@@ -95,13 +96,92 @@ cv::Mat RotateInplane(const cv::Mat& image, const Mat3& K, double deg, int inter
   return out;
 }
 
+cv::Mat DecodeDepthPng(const std::string& bytes, double depth_scale_mm, cv::Size expected,
+                       const std::string& file) {
+  if (!(depth_scale_mm >= kMinDepthScaleMm && depth_scale_mm <= kMaxDepthScaleMm))
+    throw FormatError(file, "",
+                      "depth_scale " + std::to_string(depth_scale_mm) +
+                          " is outside [1e-06, 1000] millimetres per PNG step");
+  cv::Mat raw;
+  if (!bytes.empty()) {
+    try {
+      const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+      raw = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      raw.release();
+    }
+  }
+  if (raw.empty()) throw FormatError(file, "", "not a readable depth image");
+  if (raw.type() != CV_16UC1)
+    throw FormatError(file, "",
+                      "a depth image must be 16-bit single-channel (BOP's convention), got " +
+                          std::to_string(8 << (raw.depth() / 2)) + "-bit with " +
+                          std::to_string(raw.channels()) + " channel(s)");
+  if (expected.area() > 0 && raw.size() != expected)
+    throw FormatError(file, "",
+                      "depth image is " + std::to_string(raw.cols) + "x" +
+                          std::to_string(raw.rows) + ", its RGB image " +
+                          std::to_string(expected.width) + "x" + std::to_string(expected.height));
+  cv::Mat metres;
+  raw.convertTo(metres, CV_32F, depth_scale_mm / 1000.0);
+  return metres;
+}
+
+cv::Mat LoadViewDepth(const std::filesystem::path& root, const PairView& view,
+                      cv::Size image_size) {
+  if (view.depth.empty()) return {};
+  const auto file = Resolve(root, view.depth);
+  std::string bytes;
+  try {
+    bytes = ReadFile(file);
+  } catch (const std::exception&) {
+    throw IoError(file.string() + ": depth image missing or unreadable");
+  }
+  cv::Mat depth = DecodeDepthPng(bytes, view.depth_scale, image_size, file.string());
+  if (view.inplane_deg != 0)
+    depth = RotateInplane(depth, view.K, view.inplane_deg, cv::INTER_NEAREST);
+  return depth;
+}
+
+cv::Mat LoadViewMask(const std::filesystem::path& root, const PairView& view, cv::Size image_size) {
+  const auto it = view.extra.find("mask");
+  if (it == view.extra.end() || !it->is_string() || it->get<std::string>().empty()) return {};
+  const auto file = Resolve(root, it->get<std::string>());
+  cv::Mat m = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  if (m.empty()) throw IoError(file.string() + ": mask missing or unreadable");
+  if (m.size() != image_size)
+    throw FormatError(file.string(), "",
+                      "mask is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
+                          ", its RGB image " + std::to_string(image_size.width) + "x" +
+                          std::to_string(image_size.height));
+  cv::threshold(m, m, 0, 255, cv::THRESH_BINARY);
+  if (view.inplane_deg != 0) m = RotateInplane(m, view.K, view.inplane_deg, cv::INTER_NEAREST);
+  return m;
+}
+
 ViewInput MakeViewInput(const std::filesystem::path& root, const PairView& view, int crop_size,
                         bool with_full_image) {
+  ViewInputOptions o;
+  o.crop_size = crop_size;
+  o.full_image = with_full_image;
+  return MakeViewInput(root, view, o);
+}
+
+ViewInput MakeViewInput(const std::filesystem::path& root, const PairView& view,
+                        const ViewInputOptions& options) {
+  const int crop_size = options.crop_size;
+  const bool with_full_image = options.full_image;
   ViewInput in;
   cv::Mat image = LoadViewImage(root, view);
   const CropTransform t = CropTransform::FromBox(view.bbox, crop_size);
   in.crop = CropImage(image, t);
   in.K_crop = t.CropK(view.K);
+  if (options.depth && !view.depth.empty())
+    in.depth = CropImageNearest(LoadViewDepth(root, view, image.size()), t);
+  if (options.mask) {
+    const cv::Mat mask = LoadViewMask(root, view, image.size());
+    if (!mask.empty()) in.mask = CropImageNearest(mask, t);
+  }
   if (with_full_image) {
     in.image = image;
     in.bbox = view.bbox;

@@ -33,7 +33,33 @@ cv::Mat LoadViewImage(const std::filesystem::path& root, const PairView& view);
 // Rotates an image about K's principal point so that camera-frame points move by RotZ(deg).
 cv::Mat RotateInplane(const cv::Mat& image, const Mat3& K, double deg, int interpolation);
 
-// All four steps: the method's input for one view.
+// The depth image of a view (docs/depth.md): `dataset root / view.depth`, a 16-bit single-channel
+// PNG of `image_size` whose value times view.depth_scale is camera z in millimetres (0 = none),
+// as CV_32FC1 metres, in-plane rotated like the image (nearest). Throws IoError naming the file
+// when it is missing or unreadable, FormatError naming it when it is not 16-bit single-channel
+// or not the RGB image's size. Empty when the view names no depth.
+cv::Mat LoadViewDepth(const std::filesystem::path& root, const PairView& view, cv::Size image_size);
+
+// The decoding step of LoadViewDepth on a file's bytes (the fuzz target's entry): `file` names it
+// in errors; `expected` (0 x 0: any) is the RGB image's size.
+cv::Mat DecodeDepthPng(const std::string& bytes, double depth_scale_mm, cv::Size expected,
+                       const std::string& file);
+
+// The object mask of a view, CV_8UC1 (255 = object), in-plane rotated like the image (nearest),
+// from view.extra["mask"] (a path relative to the root). Empty when the view names none. Throws
+// IoError / FormatError naming the file as LoadViewDepth does.
+cv::Mat LoadViewMask(const std::filesystem::path& root, const PairView& view, cv::Size image_size);
+
+struct ViewInputOptions {
+  int crop_size = 256;
+  bool full_image = false;  // MethodInfo::wants_full_images
+  bool depth = false;       // MethodInfo::wants_depth
+  bool mask = false;        // MethodInfo::wants_masks
+};
+
+// All four steps: the method's input for one view (and its depth and mask crops when asked).
+ViewInput MakeViewInput(const std::filesystem::path& root, const PairView& view,
+                        const ViewInputOptions& options);
 ViewInput MakeViewInput(const std::filesystem::path& root, const PairView& view, int crop_size,
                         bool with_full_image);
 

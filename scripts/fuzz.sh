@@ -31,7 +31,7 @@ seconds=${1:-30}
 bash scripts/setup.sh
 BUILD_DIR=${BUILD_DIR:-build-fuzz}
 jobs=${FUZZ_JOBS:-$(nproc)}
-all=(pair_list results provenance sweep_spec options bop views npy weights_config exec_answer mesh)
+all=(pair_list pair_list_depth depth results provenance sweep_spec options bop views npy weights_config exec_answer mesh)
 read -r -a names <<<"${FUZZERS:-${all[*]}}"
 read -r -a tests <<<"${SANITIZED_TESTS:-}"
 targets=()

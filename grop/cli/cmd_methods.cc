@@ -24,6 +24,9 @@ int RunMethods(const MethodsArgs& a) {
                 {"description", e->info.description},
                 {"internally_parallel", e->info.internally_parallel},
                 {"wants_full_images", e->info.wants_full_images},
+                {"wants_depth", e->info.wants_depth},
+                {"wants_masks", e->info.wants_masks},
+                {"depth_option", e->info.depth_option},
                 {"source", e->source},
                 {"options", Json::array()}};
       for (const auto& s : e->info.options) m["options"].push_back(OptionSpecToJson(s));

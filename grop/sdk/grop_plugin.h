@@ -36,7 +36,10 @@
 
 // 2 since December 21: MethodInfo gained input_files and OptionSpec affects_results, which
 // change both structs' layouts (a plugin built against version 1 would register garbage).
-#define GROP_PLUGIN_ABI_VERSION 2
+// 3 since December 25: ViewInput gained `depth` and `mask`, MethodInfo `wants_depth`,
+// `wants_masks` and `depth_option` (docs/depth.md): a plugin that sets wants_depth gets each
+// view's depth crop in metres with the crop's intrinsics.
+#define GROP_PLUGIN_ABI_VERSION 3
 
 // The toolchain facts that must match between grop and a plugin.
 #if defined(__GLIBCXX__)

@@ -14,6 +14,8 @@ function(grop_add_fuzzer name)
 endfunction()
 
 grop_add_fuzzer(fuzz_pair_list)
+grop_add_fuzzer(fuzz_pair_list_depth)
+grop_add_fuzzer(fuzz_depth)
 grop_add_fuzzer(fuzz_results)
 grop_add_fuzzer(fuzz_npy)
 grop_add_fuzzer(fuzz_options ${PROJECT_SOURCE_DIR}/grop/exec_method.cc)
