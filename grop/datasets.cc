@@ -149,6 +149,10 @@ std::vector<BopImage> ParseBopScene(const BopSceneText& s) {
     image.id = im;
     const Json& kj = kin.Get(scam, key, "");
     image.K = kin.Mat3At(kin.Get(kj, "cam_K", key), key + ".cam_K");
+    if (const Json* ds = kin.Find(kj, "depth_scale", key)) {
+      image.depth_scale = kin.Number(*ds, key + ".depth_scale");
+      if (!(image.depth_scale > 0)) kin.Fail(key + ".depth_scale", "must be > 0 (mm per step)");
+    }
     const Json& insts = gin.Array(gin.Get(gt, key, ""), key);
     const Json& infos = iin.Array(iin.Get(ginfo, key, ""), key);
     if (infos.size() != insts.size())
@@ -240,6 +244,14 @@ Dataset LoadBop(const BopLoadOptions& o) {
         const fs::path mask =
             sd / "mask_visib" / (Pad6(im) + "_" + Pad6(static_cast<int>(g)) + ".png");
         if (IsFile(mask)) v.mask = fs::relative(mask, o.root).string();
+        const fs::path depth = sd / "depth" / (Pad6(im) + ".png");
+        if (IsFile(depth)) {
+          if (!(image.depth_scale > 0))
+            throw FormatError(camf.string(), std::to_string(im) + ".depth_scale",
+                              "missing, and " + depth.string() + " needs it");
+          v.depth = fs::relative(depth, o.root).string();
+          v.depth_scale_mm = image.depth_scale;
+        }
         v.K = image.K;
         v.R = b.R;
         v.t = b.t;
@@ -341,6 +353,15 @@ Dataset LoadRenderFolders(const fs::path& root) {
       v.key = fs::path(image).stem().string();
       if (const Json* m = in.Find(vj_i, "mask", path))
         v.mask = fs::relative(dir / in.String(*m, path + ".mask"), root).string();
+      if (const Json* dp = in.Find(vj_i, "depth", path)) {
+        // views.json's depth.depth_scale is in object units per step; GROP reads an object unit
+        // as a metre (Zero123's Blender scenes), so millimetres per step are 1000 times it.
+        const Json& dd = in.Get(doc, "depth", "");
+        const double s = in.Number(in.Get(dd, "depth_scale", "depth"), "depth.depth_scale");
+        if (!(s > 0)) in.Fail("depth.depth_scale", "must be > 0");
+        v.depth = fs::relative(dir / in.String(*dp, path + ".depth"), root).string();
+        v.depth_scale_mm = 1000.0 * s;
+      }
       v.K = in.Mat3At(in.Get(vj_i, "K", path), path + ".K");
       v.R = in.Mat3At(in.Get(vj_i, "R", path), path + ".R");
       std::string why;

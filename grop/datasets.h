@@ -34,6 +34,11 @@ struct DatasetView {
   std::string key;     // unique within the object; used in pair ids ("000002-000047-3", "007")
   std::string image;   // relative to the dataset root
   std::string mask;    // relative path of the visibility mask, or "" (RGBA alpha is the mask)
+  // Depth image relative to the root, or "" (docs/depth.md): 16-bit, camera z in millimetres =
+  // value * depth_scale_mm. BOP: depth/IMID.png with scene_camera.json's depth_scale; render
+  // folders: NNN_depth.png with views.json's depth.depth_scale, object units read as metres.
+  std::string depth;
+  double depth_scale_mm = 0;
   Mat3 K = Mat3::Identity();
   Mat3 R = Mat3::Identity();  // object-to-camera, OpenCV axes
   Vec3 t = Vec3::Zero();      // object-to-camera translation, dataset units
@@ -85,6 +90,7 @@ struct BopInstance {
 struct BopImage {
   int id = 0;                          // the image id (the key of the scene's files)
   Mat3 K = Mat3::Identity();           // scene_camera.json's cam_K
+  double depth_scale = 0;              // scene_camera.json's depth_scale (mm per step), 0 if none
   std::vector<BopInstance> instances;  // in scene_gt.json's order (its index is the mask's)
 };
 // One scene's scene_gt.json, scene_gt_info.json and scene_camera.json: every image of

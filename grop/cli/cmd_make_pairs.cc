@@ -7,6 +7,7 @@
 #include "grop/datasets.h"
 #include "grop/error.h"
 #include "grop/pair_list.h"
+#include "pairs/depth.h"
 #include "pairs/protocols.h"
 #include "pairs/synth.h"
 
@@ -30,6 +31,9 @@ struct MakePairsArgs {
   std::string cache = "data/grop-synth";
   int synth_objects = 0;  // 0: 128 test objects, 512 training objects
   int views = 12, size = 256, threads = 0;
+  // Depth (docs/depth.md): "" none, "dataset" the dataset's own, "model" rendered models (BOP).
+  std::string depth, depth_dir;
+  double depth_scale = 0.1;  // --depth model: millimetres per PNG step
 };
 
 constexpr const char* kDefaultLists = "pairs/lists";
@@ -73,6 +77,37 @@ void Write(PairList list, const fs::path& out) {
   WritePairList(out, list);
   std::cout << "wrote " << out.string() << ": " << list.pairs.size() << " pairs, "
             << list.Objects().size() << " objects, sha256 " << list.sha256 << "\n";
+}
+
+// `out.json` -> `out.depth.json`: the depth-carrying twin of a published list.
+fs::path DepthPath(const fs::path& out) {
+  fs::path p = out;
+  const std::string stem = p.stem().string();
+  return p.replace_filename(stem + ".depth" + p.extension().string());
+}
+
+// The list with each view's depth from `dataset` (--depth dataset), named NAME-depth.
+PairList WithDatasetDepth(PairList list, const Dataset& dataset) {
+  pairs::AttachDatasetDepth(list, dataset);
+  list.name += "-depth";
+  return list;
+}
+
+// --depth as asked, on a list drawn from `dataset`.
+void AttachRequestedDepth(PairList& list, const Dataset& dataset, const MakePairsArgs& a) {
+  if (a.depth.empty()) return;
+  if (a.depth == "dataset") {
+    pairs::AttachDatasetDepth(list, dataset);
+    return;
+  }
+  pairs::ModelDepthOptions mo;
+  mo.out_dir = a.depth_dir.empty()
+                   ? fs::path("data") / ((list.name.empty() ? "list" : list.name) + "-model-depth")
+                   : fs::path(a.depth_dir);
+  mo.depth_scale_mm = a.depth_scale;
+  mo.threads = a.threads;
+  pairs::AttachModelDepth(list, dataset, mo);
+  std::cout << "rendered model depth into " << mo.out_dir.string() << "\n";
 }
 
 // Writes the list to --out as asked: one file per --jitter-levels level (OUT.jitter-L.json), or
@@ -122,11 +157,14 @@ int RunSynth(const MakePairsArgs& a) {
   const std::string default_name =
       a.self_pairs_only ? std::string(kSanityName) + (a.split == "test" ? "" : "-" + a.split)
                         : "grop-synth-" + a.split;
-  const PairList list = make(a.self_pairs_only, a.name.empty() ? default_name : a.name);
+  PairList list = make(a.self_pairs_only, a.name.empty() ? default_name : a.name);
   if (!a.out.empty()) {
+    AttachRequestedDepth(list, dataset, a);
     WriteRequested(list, a);
     return 0;
   }
+  if (!a.depth.empty() && a.depth != "dataset")
+    throw UsageError("--depth model: GROP-Synth's renders carry the renderer's depth already");
   if (a.split == "train") {
     Write(list, fs::path(a.cache) / (default_name + ".json"));
     return 0;
@@ -134,10 +172,17 @@ int RunSynth(const MakePairsArgs& a) {
   const fs::path dir = kDefaultLists;
   const fs::path sanity = dir / (std::string(kSanityName) + ".json");
   // The sanity list and its mini subset (4 pairs of every object, as the mini list).
+  // Each published list without depth (its hash unchanged), then its depth-carrying twin
+  // NAME.depth.json: the same pairs, with the renderer's depth (docs/depth.md).
+  auto write_both = [&](const PairList& l, const fs::path& path) {
+    Write(l, path);
+    Write(WithDatasetDepth(l, dataset), DepthPath(path));
+  };
   auto write_sanity = [&](const PairList& s) {
-    Write(s, sanity);
-    Write(pairs::SubsetPerObject(s, kMiniPerObject, a.seed, std::string(kSanityName) + "-mini"),
-          dir / (std::string(kSanityName) + "-mini.json"));
+    write_both(s, sanity);
+    write_both(
+        pairs::SubsetPerObject(s, kMiniPerObject, a.seed, std::string(kSanityName) + "-mini"),
+        dir / (std::string(kSanityName) + "-mini.json"));
   };
   if (a.self_pairs_only) {
     write_sanity(list);
@@ -148,7 +193,7 @@ int RunSynth(const MakePairsArgs& a) {
       pairs::SubsetPerObject(list, kMiniPerObject, a.seed, "grop-synth-mini");
   for (const auto& [base, path] : {std::pair<const PairList*, fs::path>{&list, full},
                                    std::pair<const PairList*, fs::path>{&mini_list, mini}}) {
-    Write(*base, path);
+    write_both(*base, path);
     for (double level : kDefaultLevels)
       Write(pairs::JitterVariant(*base, level), LevelPath(path, level));
   }
@@ -185,7 +230,9 @@ int RunMakePairs(const MakePairsArgs& a) {
     o.pairs_per_object = a.pairs_per_object;
     o.min_visib_px = a.min_visib_px;
     o.name = a.name;
-    list = pairs::MakeLinemodPairs(LoadBop(lo), o);
+    const Dataset dataset = LoadBop(lo);
+    list = pairs::MakeLinemodPairs(dataset, o);
+    AttachRequestedDepth(list, dataset, a);
   } else if (a.protocol == "objaverse") {
     const std::string kind = DetectDatasetKind(a.root);
     if (kind == "bop")
@@ -202,6 +249,9 @@ int RunMakePairs(const MakePairsArgs& a) {
     o.max_pairs = a.max_pairs;
     o.name = a.name;
     list = pairs::MakeObjaversePairs(d, o);
+    if (a.depth == "model")
+      throw UsageError("--depth model: needs a BOP dataset (models and annotated poses)");
+    AttachRequestedDepth(list, d, a);
   } else {
     throw UsageError("unknown protocol \"" + a.protocol +
                      "\" (known: synth, linemod, lmo, objaverse)");
@@ -258,6 +308,17 @@ Command AddMakePairsCommand(CLI::App& app) {
   sub->add_option("--pairs", a->max_pairs,
                   "Objaverse, synth: draw this many pairs (training lists)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--depth", a->depth,
+                  "Attach each view's depth (docs/depth.md): dataset (a BOP dataset's depth/, a "
+                  "render folder's NNN_depth.png) | model (BOP: each object's model rendered at "
+                  "its annotated pose; recorded as such in protocol.depth)")
+      ->check(CLI::IsMember({"dataset", "model"}));
+  sub->add_option("--depth-dir", a->depth_dir,
+                  "--depth model: folder for the rendered depth PNGs (default "
+                  "data/NAME-model-depth)");
+  sub->add_option("--depth-scale", a->depth_scale, "--depth model: millimetres per depth PNG step")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub->add_option("--cache", a->cache, "Synth: folder of the cached renders (SPLIT/ under it)")
       ->capture_default_str();
   sub->add_option("--synth-objects", a->synth_objects,
