@@ -11,6 +11,7 @@ add_library(grop_baselines
   register.cc
   relative_pose.cc
   sparse.cc
+  zsp_geometry.cc
 )
 target_include_directories(grop_baselines PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(grop_baselines
@@ -34,8 +35,9 @@ target_compile_definitions(grop_learned_baselines PRIVATE GROP_SOURCE_DIR="${PRO
 target_link_libraries(grop_learned_baselines PUBLIC grop_learned_config grop_ours grop_learn)
 
 # grop_xfeat_baselines: the feature-matching baselines on pretrained networks (`xfeat-lg`,
-# `xfeat-dense`): XFeat and LighterGlue (grop_nets, LibTorch) with the geometry above.
-add_library(grop_xfeat_baselines xfeat_matching.cc)
+# `xfeat-dense`) and ZSP (`zsp`, on XFeat's dense descriptors and depth): XFeat and LighterGlue
+# (grop_nets, LibTorch) with the geometry above.
+add_library(grop_xfeat_baselines xfeat_matching.cc zsp.cc)
 target_link_libraries(grop_xfeat_baselines PUBLIC grop_baselines grop_nets
   PRIVATE opencv_video)
 grop_torch_cxx(grop_learned_baselines grop_xfeat_baselines)

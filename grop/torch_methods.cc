@@ -3,6 +3,7 @@
 #include "baselines/learned/regress.h"
 #include "baselines/learned/relpose.h"
 #include "baselines/xfeat_matching.h"
+#include "baselines/zsp.h"
 #include "grop/error.h"
 #include "grop/learn/trainer.h"
 #include "grop/learn/weights_file.h"
@@ -20,6 +21,8 @@ std::vector<std::pair<MethodInfo, MethodFactory>> TorchMethods() {
                    [](const Options& o) -> std::unique_ptr<Method> {
                      return std::make_unique<baselines::XFeatMatchMethod>(o, "dense");
                    });
+  // ZSP (zero-shot, needs depth) on XFeat's dense descriptors.
+  out.emplace_back(baselines::ZspMethodInfo(), baselines::CreateZspMethod);
   // ours; head=energy is the paper's RelPose* ablation: RelPose's energy head on the 3D-aware
   // backbone, i.e. `relpose` weights trained with encoder=ours, run through the relpose method.
   MethodInfo ours_info = ours::OursMethodInfo();

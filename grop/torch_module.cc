@@ -33,8 +33,8 @@ extern "C" int __lsan_is_turned_off() {
 namespace grop {
 
 const std::vector<std::string>& TorchMethodNames() {
-  static const std::vector<std::string> names = {"xfeat-lg", "xfeat-dense", "ours", "relpose",
-                                                 "regress"};
+  static const std::vector<std::string> names = {"xfeat-lg", "xfeat-dense", "zsp",
+                                                 "ours",     "relpose",     "regress"};
   return names;
 }
 

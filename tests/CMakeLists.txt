@@ -58,6 +58,10 @@ if(GROP_WITH_TORCH)
                 baselines/rendered_views.cc)
   target_link_libraries(grop_xfeat_matching_test PRIVATE grop_xfeat_baselines grop_renderers)
   grop_torch_cxx(grop_ours_test grop_learned_baselines_test grop_nets_test grop_xfeat_matching_test)
+  # zsp on rendered views with the renderer's depth (docs/depth.md).
+  grop_add_test(grop_zsp_method_test baselines/zsp_test.cc baselines/rendered_views.cc)
+  target_link_libraries(grop_zsp_method_test PRIVATE grop_xfeat_baselines grop_renderers)
+  grop_torch_cxx(grop_zsp_method_test)
   if(GROP_TORCH_METHODS)  # needs `grop train`
     grop_add_test(grop_train_cli_test grop/cli/train_cli_test.cc)
     target_link_libraries(grop_train_cli_test PRIVATE grop_ours grop_pairs)
@@ -76,6 +80,9 @@ grop_add_test(grop_baselines_test
   baselines/rendered_views.cc
 )
 target_link_libraries(grop_baselines_test PRIVATE grop_baselines grop_renderers)
+# ZSP's geometry without a network (baselines/zsp_geometry.h): builds in seconds.
+grop_add_test(grop_zsp_test baselines/zsp_geometry_test.cc)
+target_link_libraries(grop_zsp_test PRIVATE grop_baselines)
 
 # The registry, the runner and `grop run` / `methods` / `merge` (issue 5).
 add_library(grop_run_fixture STATIC grop/run_fixture.cc)
@@ -86,6 +93,15 @@ target_link_libraries(grop_runner_test PRIVATE grop_run_fixture grop_builtin_met
 grop_add_test(grop_run_cli_test grop/cli/run_cli_test.cc grop/cli/run_output_test.cc)
 target_link_libraries(grop_run_cli_test PRIVATE grop_run_fixture)
 add_dependencies(grop_run_cli_test grop)
+# Depth in lists, views, crops, make-pairs and the exec protocol (docs/depth.md).
+grop_add_test(grop_depth_test grop/depth_test.cc)
+target_link_libraries(grop_depth_test PRIVATE grop_run_fixture grop_pairs grop_renderers)
+# A C++ plugin that asks for depth (the SDK's side of it).
+add_library(grop_depth_probe_plugin MODULE grop/depth_probe_plugin.cc)
+target_link_libraries(grop_depth_probe_plugin PRIVATE grop_core)
+target_compile_definitions(grop_depth_test PRIVATE
+  GROP_DEPTH_PROBE_PLUGIN="$<TARGET_FILE:grop_depth_probe_plugin>")
+add_dependencies(grop_depth_test grop grop_depth_probe_plugin)
 grop_add_test(grop_exec_method_test grop/exec_method_test.cc)
 target_link_libraries(grop_exec_method_test PRIVATE grop_run_fixture grop_builtin_methods)
 add_dependencies(grop_exec_method_test grop)
@@ -143,7 +159,12 @@ if(GROP_BUILD_BENCHMARKS)
                                                             benchmark::benchmark)
     add_executable(grop_nets_bench nets/nets_bench.cc)
     target_link_libraries(grop_nets_bench PRIVATE grop_nets benchmark::benchmark)
-    grop_torch_cxx(grop_ours_bench grop_learned_bench grop_xfeat_matching_bench grop_nets_bench)
+    add_executable(grop_zsp_bench baselines/zsp_bench.cc baselines/rendered_views.cc)
+    target_include_directories(grop_zsp_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(grop_zsp_bench PRIVATE grop_xfeat_baselines grop_renderers
+                                                 benchmark::benchmark)
+    grop_torch_cxx(grop_ours_bench grop_learned_bench grop_xfeat_matching_bench grop_nets_bench
+                   grop_zsp_bench)
   endif()
   # Runner overhead per pair with `identity` (README, "Speed of the runner").
   add_executable(grop_runner_bench grop/runner_bench.cc)

@@ -102,6 +102,17 @@ cv::Mat RenderedObject::View(const Mat3& K, const Mat3& R, const Vec3& t, int si
   return rgb;
 }
 
+cv::Mat RenderedObject::Depth(const Mat3& K, const Mat3& R, const Vec3& t, int size) const {
+  render::RenderRequest rq;
+  rq.mesh = mesh_;
+  rq.K = K;
+  rq.R = R;
+  rq.t = t;
+  rq.width = rq.height = size;
+  rq.want_color = rq.want_mask = false;
+  return renderer_->Render(rq).depth;
+}
+
 Mat3 AxisAngleDeg(const Vec3& axis, double deg) {
   return Eigen::AngleAxisd(RadFromDeg(deg), axis.normalized()).toRotationMatrix();
 }
@@ -127,6 +138,20 @@ RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string&
   s.pair.reference.crop = object.View(s.pair.reference.K_crop, R_ref, t, 256);
   s.pair.query.crop = object.View(s.pair.query.K_crop, R_query, t, 256);
   s.R_gt = R_query * R_ref.transpose();
+  return s;
+}
+
+RenderedScene MakeRenderedDepthScene(const RenderedObject& object, const std::string& id,
+                                     double angle_deg, const Vec3& axis, double roll_deg,
+                                     const Mat3& K_query) {
+  RenderedScene s = MakeRenderedScene(object, id, angle_deg, axis, roll_deg, K_query);
+  const Mat3 R_ref = RotX(-0.5) * RotY(0.4);
+  const Mat3 R_query = RotZ(RadFromDeg(roll_deg)) * AxisAngleDeg(axis, angle_deg) * R_ref;
+  const Vec3 t(0, 0, 2.0);
+  s.pair.reference.depth = object.Depth(s.pair.reference.K_crop, R_ref, t, 256);
+  s.pair.query.depth = object.Depth(s.pair.query.K_crop, R_query, t, 256);
+  s.pair.reference.mask = s.pair.reference.depth > 0;
+  s.pair.query.mask = s.pair.query.depth > 0;
   return s;
 }
 

@@ -31,6 +31,8 @@ class RenderedObject {
   // pose x_cam = R x_obj + t: CV_8UC3 RGB, premultiplied by coverage over a black (zero)
   // background.
   cv::Mat View(const Mat3& K, const Mat3& R, const Vec3& t, int size) const;
+  // The same camera's depth: CV_32FC1 camera z (object units, read as metres), 0 = no surface.
+  cv::Mat Depth(const Mat3& K, const Mat3& R, const Vec3& t, int size) const;
 
  private:
   std::unique_ptr<render::Renderer> renderer_;
@@ -56,6 +58,13 @@ RenderedScene MakeRenderedScene(const RenderedObject& object, const std::string&
                                 double angle_deg, const Vec3& axis = Vec3(0.3, 1.0, 0.2),
                                 double roll_deg = 0.0,
                                 const Mat3& K_query = CropK(400, 125.0, 129.0));
+
+// MakeRenderedScene with each view's depth crop (ViewInput::depth, from the renderer) and mask
+// crop (ViewInput::mask: 255 where the depth is non-zero), for the depth methods (zsp).
+RenderedScene MakeRenderedDepthScene(const RenderedObject& object, const std::string& id,
+                                     double angle_deg, const Vec3& axis = Vec3(0.3, 1.0, 0.2),
+                                     double roll_deg = 0.0,
+                                     const Mat3& K_query = CropK(400, 125.0, 129.0));
 
 // How often `method` is within 5 degrees at 20 degrees apart: test objects 0-7 (with fine detail)
 // about three axes, query intrinsics `K_query` (MakeRenderedScene); printed with `label`.
