@@ -440,6 +440,21 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   write_prov(stopped ? "interrupted" : "running");
 
   const std::filesystem::path root = DatasetRoot(list);
+  // dataset.depth_root (make-pairs --depth model, docs/depth.md): the folder the views' depth
+  // paths are relative to, itself relative to the list's folder; default the dataset root.
+  std::filesystem::path depth_root;
+  if (const auto it = list.dataset.find("depth_root");
+      wants_depth && it != list.dataset.end() && it->is_string()) {
+    depth_root = it->get<std::string>();
+    if (depth_root.is_relative() && !list.source.empty())
+      depth_root = list.source.parent_path() / depth_root;
+  }
+  auto with_depth_root = [&](const PairView& v) {
+    PairView out = v;
+    if (!out.depth.empty() && std::filesystem::path(out.depth).is_relative())
+      out.depth = (depth_root / out.depth).string();
+    return out;
+  };
   std::atomic<size_t> next{0};
   std::atomic<bool> halt{false};
   std::mutex mu;  // guards appender, progress, summary, fatal
@@ -461,8 +476,13 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
         vo.full_image = method.info.wants_full_images;
         vo.depth = wants_depth;
         vo.mask = wants_masks;
-        in.reference = MakeViewInput(root, pair.reference, vo);
-        in.query = MakeViewInput(root, pair.query, vo);
+        if (depth_root.empty()) {
+          in.reference = MakeViewInput(root, pair.reference, vo);
+          in.query = MakeViewInput(root, pair.query, vo);
+        } else {
+          in.reference = MakeViewInput(root, with_depth_root(pair.reference), vo);
+          in.query = MakeViewInput(root, with_depth_root(pair.query), vo);
+        }
         row = RunOne(m, in, o.time_limit_s);
       } catch (const RunInterrupted&) {
         break;  // a stop was requested mid-pair: no row, --resume runs it again

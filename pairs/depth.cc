@@ -143,14 +143,19 @@ void AttachModelDepth(PairList& list, const Dataset& dataset, const ModelDepthOp
   for (int i = 0; i < threads; ++i) pool.emplace_back(work);
   for (auto& t : pool) t.join();
   if (!failure.empty()) throw std::runtime_error("--depth model: " + failure);
-  const fs::path root = fs::absolute(dataset.root).lexically_normal();
+  // The depth paths are relative to dataset.depth_root (the out_dir, absolute here; make-pairs
+  // writes it relative to the list's folder, as dataset.root), so the hashed pairs do not depend
+  // on where the files are.
+  const fs::path depth_root = fs::absolute(o.out_dir).lexically_normal();
   for (Pair& p : list.pairs) {
     const PairViews v = Find(index, p);
     for (auto [pv, dv] : {std::pair{&p.reference, v.ref}, std::pair{&p.query, v.query}}) {
-      pv->depth = fs::absolute(file_of.at(dv)).lexically_normal().lexically_relative(root).string();
+      pv->depth =
+          fs::absolute(file_of.at(dv)).lexically_normal().lexically_relative(depth_root).string();
       pv->depth_scale = o.depth_scale_mm;
     }
   }
+  list.dataset["depth_root"] = depth_root.string();
   list.protocol["depth"] = {
       {"source", "model"},
       {"how",

@@ -31,7 +31,9 @@ struct ModelDepthOptions {
   int threads = 0;                // renderer threads (0: every core)
 };
 // Renders each view's model depth (BOP datasets; see above) and attaches it. The depth paths
-// are stored relative to the dataset root (the files may live anywhere).
+// are relative to the header's `dataset.depth_root` (set here to out_dir, absolute; `grop
+// make-pairs` stores it relative to the list's folder, as dataset.root), which the runner uses
+// for them instead of the dataset root.
 void AttachModelDepth(PairList& list, const Dataset& dataset, const ModelDepthOptions& options);
 
 }  // namespace grop::pairs

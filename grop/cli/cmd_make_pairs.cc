@@ -74,6 +74,11 @@ void Write(PairList list, const fs::path& out) {
   const fs::path root = list.dataset.at("root").get<std::string>();
   const fs::path dir = fs::absolute(out).parent_path();
   list.dataset["root"] = fs::absolute(root).lexically_normal().lexically_relative(dir).string();
+  if (list.dataset.contains("depth_root"))  // --depth model's folder, likewise
+    list.dataset["depth_root"] = fs::absolute(list.dataset["depth_root"].get<std::string>())
+                                     .lexically_normal()
+                                     .lexically_relative(dir)
+                                     .string();
   WritePairList(out, list);
   std::cout << "wrote " << out.string() << ": " << list.pairs.size() << " pairs, "
             << list.Objects().size() << " objects, sha256 " << list.sha256 << "\n";

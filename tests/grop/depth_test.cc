@@ -298,7 +298,10 @@ TEST(DepthRenderTest, ModelDepthOfLmoMiniLiesOnTheModels) {
   for (const Pair& p : list.pairs)
     for (const PairView* v : {&p.reference, &p.query}) {
       EXPECT_EQ(v->depth_scale, 0.1);
-      const ViewInput in = MakeViewInput(d.root, *v, o);
+      PairView at = *v;  // as the runner resolves it: relative to dataset.depth_root
+      at.depth = (fs::path(list.dataset.at("depth_root").get<std::string>()) / v->depth).string();
+      EXPECT_TRUE(fs::is_regular_file(at.depth)) << at.depth;
+      const ViewInput in = MakeViewInput(d.root, at, o);
       ASSERT_FALSE(in.depth.empty()) << p.id;
       const auto& tj = v->extra.at("t");
       const Vec3 t(tj[0].get<double>(), tj[1].get<double>(), tj[2].get<double>());
@@ -316,6 +319,41 @@ TEST(DepthRenderTest, ModelDepthOfLmoMiniLiesOnTheModels) {
       EXPECT_GT(n, 1000) << p.id;
       EXPECT_EQ(outside, 0) << p.id;
     }
+}
+
+// The same through the command line: make-pairs --depth model writes the depth beside the list
+// (dataset.depth_root relative to the list's folder) and a run that asks for depth finds it.
+TEST(DepthRenderTest, MakePairsDepthModelRunsThroughGropRun) {
+  const fs::path data = testing::SharedDataDir();
+  if (data.empty()) GTEST_SKIP() << "../shared/data is absent";
+  TempDir tmp;
+  auto mk = RunGrop({"make-pairs", "--protocol", "lmo", "--root", (data / "lmo-mini").string(),
+                     "--pairs-per-object", "2", "--out", (tmp / "lists/l.json").string(), "--depth",
+                     "model", "--depth-dir", (tmp / "md").string()});
+  ASSERT_EQ(mk.exit_code, 0) << mk.err;
+  const PairList list = ReadPairList(tmp / "lists/l.json");
+  EXPECT_EQ(list.dataset.at("depth_root"), "../md");
+  EXPECT_EQ(list.protocol.at("depth").at("source"), "model");
+  // Without --depth: the same pairs (ids, views, boxes), only the depth fields differ.
+  mk = RunGrop({"make-pairs", "--protocol", "lmo", "--root", (data / "lmo-mini").string(),
+                "--pairs-per-object", "2", "--out", (tmp / "lists/bare.json").string()});
+  ASSERT_EQ(mk.exit_code, 0) << mk.err;
+  PairList bare = ReadPairList(tmp / "lists/bare.json"), stripped = list;
+  for (Pair& p : stripped.pairs)
+    for (PairView* v : {&p.reference, &p.query}) v->depth.clear(), v->depth_scale = 0;
+  SerializePairList(stripped);
+  EXPECT_EQ(stripped.sha256, bare.sha256);
+  const auto r = RunGrop({"run", "--method", "exec", "--set",
+                          "cmd=python3 " GROP_SOURCE_DIR "/tests/grop/depth_plugin.py", "--set",
+                          "depth=true", "--pairs", (tmp / "lists/l.json").string(), "--out",
+                          (tmp / "r.csv").string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto rows = ReadResults(tmp / "r.csv").rows;
+  ASSERT_EQ(rows.size(), list.pairs.size());
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.status, Status::kOk) << row.message;
+    EXPECT_GT(row.score, 0.5) << row.message;  // LM-O objects are about a metre away
+  }
 }
 
 // ---- The exec protocol and bad depth through `grop run` ------------------------------------
