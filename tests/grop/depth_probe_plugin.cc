@@ -3,9 +3,11 @@
 // mean non-zero depth of the reference crop in metres, and a message with each view's count of
 // non-zero depth pixels and of mask pixels (-1: no mask), as tests/grop/depth_plugin.py does
 // through the exec protocol.
+#include <memory>
 #include <opencv2/core.hpp>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "grop/sdk/grop_plugin.h"
 

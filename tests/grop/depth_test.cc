@@ -6,8 +6,11 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "grop/datasets.h"
 #include "grop/error.h"
@@ -149,8 +152,9 @@ TEST(DepthReaderTest, WrongTypeSizeScaleOrBytesNameTheFile) {
             std::string::npos);
 }
 
-// A depth image whose value at source pixel (u, v) is 1 + u + 640 v millimetres: each crop pixel's
-// depth says which source pixel it came from, which must be the nearest to A^-1 (i, j).
+// A depth image whose value at source pixel (u, v) is 1 + u + 640 v millimetres (rows 10-91 of the
+// box stay below 65536): each crop pixel's depth says which source pixel it came from, which must
+// be the nearest to A^-1 (i, j).
 TEST(DepthReaderTest, TheDepthCropTakesTheNearestSourcePixelOfTheRgbCrop) {
   TempDir tmp;
   cv::Mat rgb(480, 640, CV_8UC3, cv::Scalar(40, 80, 120));
@@ -165,7 +169,7 @@ TEST(DepthReaderTest, TheDepthCropTakesTheNearestSourcePixelOfTheRgbCrop) {
   view.depth = "depth.png";
   view.depth_scale = 1.0;
   view.K << 570, 0, 319.5, 0, 570, 239.5, 0, 0, 1;
-  view.bbox = {100.25, 50.5, 81, 81};  // upsampled 256/81: several crop pixels per source pixel
+  view.bbox = {100.25, 10.5, 81, 81};  // upsampled 256/81: several crop pixels per source pixel
   ViewInputOptions o;
   o.depth = true;
   const ViewInput in = MakeViewInput(tmp.path(), view, o);
@@ -180,7 +184,6 @@ TEST(DepthReaderTest, TheDepthCropTakesTheNearestSourcePixelOfTheRgbCrop) {
       const Vec2 src = t.ToImage(Vec2(i, j));
       const long code = std::lround(z * 1000.0) - 1;
       const long u = code % 640, v = code / 640;
-      if (v > 100) continue;  // the code wraps at 65536 (row 102): checked rows 50-100
       EXPECT_LE(std::abs(src.x() - u), 0.5 + 1e-6) << i << "," << j;
       EXPECT_LE(std::abs(src.y() - v), 0.5 + 1e-6) << i << "," << j;
       ++checked;
@@ -220,7 +223,8 @@ TEST(DepthRenderTest, ListedRendererDepthLiftsOntoTheObject) {
   po.protocol = "synth";
   po.test_objects = -1;
   PairList list = pairs::MakeObjaversePairs(d, po);
-  const std::string bare_sha = (SerializePairList(list), list.sha256);
+  SerializePairList(list);
+  const std::string bare_sha = list.sha256;
   pairs::AttachDatasetDepth(list, d);
   EXPECT_EQ(list.protocol["depth"]["source"], "renderer");
   SerializePairList(list);
@@ -235,6 +239,8 @@ TEST(DepthRenderTest, ListedRendererDepthLiftsOntoTheObject) {
       ASSERT_FALSE(in.mask.empty());
       const auto& tj = v->extra.at("t");
       const Vec3 t(tj[0].get<double>(), tj[1].get<double>(), tj[2].get<double>());
+      // t is the dataset's; GROP-Synth's cameras look at the object's centre (t along z), which
+      // the in-plane turn of a query leaves where it is.
       const Mat3 Kinv = in.K_crop.inverse();
       double lo = 1e9, hi = -1e9;
       int n = 0, off_mask = 0;
@@ -307,12 +313,12 @@ TEST(DepthRenderTest, ModelDepthOfLmoMiniLiesOnTheModels) {
       const Vec3 t(tj[0].get<double>(), tj[1].get<double>(), tj[2].get<double>());
       const auto& [blo, bhi] = bounds.at(p.object);
       int n = 0, outside = 0;
+      const Mat3 Kinv = in.K_crop.inverse();
       for (int y = 0; y < in.depth.rows; ++y)
         for (int x = 0; x < in.depth.cols; ++x) {
           const float z = in.depth.at<float>(y, x);
           if (z <= 0) continue;
-          const Vec3 X =
-              v->R.transpose() * (1000.0 * z * (in.K_crop.inverse() * Vec3(x, y, 1)) - t);
+          const Vec3 X = v->R.transpose() * (1000.0 * z * (Kinv * Vec3(x, y, 1)) - t);
           ++n;
           for (int k = 0; k < 3; ++k) outside += X[k] < blo[k] - 2.0 || X[k] > bhi[k] + 2.0;
         }
@@ -457,13 +463,18 @@ TEST_F(DepthRun, AListWithoutDepthGivesNullAndAMethodThatDoesNotAskReadsNone) {
 }
 
 TEST_F(DepthRun, BadDepthStopsTheRunWithOneLineNamingTheFileAndKeepsTheRows) {
-  // The fourth pair's query depth (in list order, one thread): rows of the first three stay.
-  const std::string bad = list_.pairs[3].query.depth;
-  bool shared = false;
-  for (int i = 0; i < 3; ++i)
+  // The first pair (after the first) with a view whose depth no earlier pair uses: with one
+  // thread the rows before it are written, then the run stops on that file.
+  std::string bad;
+  size_t kept = 0;
+  std::set<std::string> used;
+  for (size_t i = 0; i < list_.pairs.size() && bad.empty(); ++i) {
     for (const PairView* v : {&list_.pairs[i].reference, &list_.pairs[i].query})
-      shared |= v->depth == bad;
-  ASSERT_FALSE(shared) << "the fixture's fourth query shares its image with an earlier pair";
+      if (i > 0 && bad.empty() && !used.count(v->depth)) bad = v->depth, kept = i;
+    used.insert(list_.pairs[i].reference.depth);
+    used.insert(list_.pairs[i].query.depth);
+  }
+  ASSERT_FALSE(bad.empty());
   struct Case {
     cv::Mat image;  // empty: the file is removed
     std::string want;
@@ -481,12 +492,12 @@ TEST_F(DepthRun, BadDepthStopsTheRunWithOneLineNamingTheFileAndKeepsTheRows) {
     EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find((tmp_ / bad).string()), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
-    EXPECT_EQ(Rows().size(), 3u) << r.err;
+    EXPECT_EQ(Rows().size(), kept) << r.err;
   }
   // A list naming depth without its scale is refused before any pair runs.
   Json doc = Json::parse(ReadFile(tmp_ / "depth.json"));
   doc["pairs"][0]["reference"].erase("depth_scale");
-  WriteText(tmp_ / "noscale.json", doc.dump());
+  testing::WriteText(tmp_ / "noscale.json", doc.dump());
   const auto r = Run("noscale.json", true);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("pairs[0].reference.depth_scale: missing"), std::string::npos) << r.err;
