@@ -34,7 +34,9 @@ TEST(ZspTest, RecoversAKnownRotationBetweenRenderedViews) {
   const testing::RenderedObject object(4);
   auto zsp = Zsp();
   for (double angle : {10.0, 25.0}) {
-    const auto s = testing::MakeRenderedDepthScene(object, "a" + std::to_string(angle), angle);
+    std::string id = "angle-";
+    id += std::to_string(static_cast<int>(angle));
+    const auto s = testing::MakeRenderedDepthScene(object, id, angle);
     const Prediction p = zsp->Predict(s.pair);
     ASSERT_EQ(p.status, Status::kOk) << p.message;
     EXPECT_LT(GeodesicAngleDeg(p.R, s.R_gt), 3.0) << angle << ": " << p.message;
