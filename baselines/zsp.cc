@@ -240,8 +240,10 @@ MethodInfo ZspMethodInfo() {
       OptionSpec::Double("upscale", d.upscale,
                          "crop resize before XFeat (one descriptor cell = 8 / upscale pixels)",
                          0.25, 4),
-      OptionSpec::Int("top_k", d.top_k, "correspondences kept by cyclical distance (ZSP's K)", 3,
-                      100000),
+      OptionSpec::Int("top_k", d.top_k,
+                      "correspondences kept by cyclical distance (ZSP's K is 50 of 784 DINO "
+                      "patches; these are 4,096 cells)",
+                      3, 100000),
       OptionSpec::Int("turns", d.turns,
                       "query quarter turns tried (1, 2 or 4), the one with most inliers kept", 1,
                       4),

@@ -12,7 +12,7 @@
 // 3. ZSP's correspondences: for every reference cell, its nearest query cell by cosine and that
 //    one's nearest reference cell; the cyclical distance is how far the round trip lands from
 //    where it started (0 for best buddies); the `top_k` cells of least cyclical distance are kept
-//    (zsp_geometry.h).
+//    (zsp_geometry.h; 500 by default, ZSP's 50 with --set top_k=50, see ZspOptions).
 // 4. Each matched cell lifted to 3D with its view's depth and the crop's intrinsics
 //    (z K_crop^-1 (u, v, 1)); the rotation from a RANSAC over three-point rigid fits
 //    (Eigen::umeyama, no scale: both views' depth are in metres), refined on the inliers.
@@ -40,11 +40,15 @@ namespace grop::baselines {
 struct ZspOptions {
   std::string xfeat_weights;  // "" = the shipped nets/weights/xfeat.onnx
   double upscale = 2.0;       // crop resize before the network (cell = 8 / upscale crop px)
-  int top_k = 50;             // correspondences kept by cyclical distance (ZSP's K)
-  int turns = 4;              // query quarter turns tried: 1, 2 or 4
-  bool use_masks = true;      // the views' masks where given (else the non-zero depth)
-  int threads = 1;            // LibTorch threads of the network (0: every core)
-  uint64_t seed = 0;          // RANSAC, with the pair id
+  // Correspondences kept by cyclical distance. ZSP's K is 50 of DINO-S/8's 28 x 28 = 784 patches;
+  // the 64 x 64 XFeat cells here are 5 times as many, and on the first 150 pairs of the in-plane
+  // sanity list K = 50 was within 15 degrees on 84.7% of them, 200 on 94.7%, 500 on 98.7%
+  // (docs/depth.md, "Measured"): the default is 500, --set top_k=50 is ZSP's count.
+  int top_k = 500;
+  int turns = 4;          // query quarter turns tried: 1, 2 or 4
+  bool use_masks = true;  // the views' masks where given (else the non-zero depth)
+  int threads = 1;        // LibTorch threads of the network (0: every core)
+  uint64_t seed = 0;      // RANSAC, with the pair id
   RigidRansacOptions ransac;
   void Check() const;  // throws UsageError naming the field
 };

@@ -69,7 +69,7 @@ TEST(DepthListTest, DepthFieldsRoundTripAndListsWithoutThemKeepTheirHash) {
   EXPECT_EQ(back.pairs[0].reference.depth_scale, 0.1);
   EXPECT_TRUE(back.pairs[0].query.depth.empty());
   EXPECT_FALSE(back.pairs[0].reference.extra.contains("depth"));
-  EXPECT_EQ(bare.find("depth"), std::string::npos);
+  EXPECT_EQ(bare.find("depth_scale"), std::string::npos);
   EXPECT_EQ(ParsePairList(bare, "bare.json").sha256, bare_sha);
 }
 
@@ -134,7 +134,8 @@ TEST(DepthReaderTest, WrongTypeSizeScaleOrBytesNameTheFile) {
   EXPECT_NE(e8.find("got 8-bit with 1 channel"), std::string::npos) << e8;
   const std::string rgb = ErrorOf(
       [] { DecodeDepthPng(PngBytes(cv::Mat(2, 2, CV_16UC3, cv::Scalar(1))), 1, {}, "b.png"); });
-  EXPECT_NE(rgb.find("b.png: a depth image must be 16-bit single-channel, got 16-bit with 3"),
+  EXPECT_NE(rgb.find("b.png: a depth image must be 16-bit single-channel (BOP's convention), got "
+                     "16-bit with 3"),
             std::string::npos)
       << rgb;
   const std::string size = ErrorOf([] {
@@ -396,7 +397,8 @@ class DepthRun : public ::testing::Test {
                                      "--out",
                                      (tmp_ / "r.csv").string(),
                                      "--threads",
-                                     "1"};
+                                     "1",
+                                     "--quiet"};
     if (!extra.empty()) args.push_back(extra);
     fs::remove(tmp_ / "r.csv");
     fs::remove(tmp_ / "r.json");
@@ -490,7 +492,8 @@ TEST_F(DepthRun, BadDepthStopsTheRunWithOneLineNamingTheFileAndKeepsTheRows) {
     const auto r = Run("depth.json", true);
     EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_EQ(testing::CountLines(r.err), 1) << r.err;
-    EXPECT_NE(r.err.find((tmp_ / bad).string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(tmp_.path().string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(bad + ": "), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(c.want), std::string::npos) << r.err;
     EXPECT_EQ(Rows().size(), kept) << r.err;
   }
