@@ -36,12 +36,12 @@ PairViews Find(const std::map<std::pair<std::string, std::string>, const Dataset
   const size_t b = p.id.rfind(':');
   const size_t a = b == std::string::npos || b == 0 ? std::string::npos : p.id.rfind(':', b - 1);
   if (a == std::string::npos)
-    throw UsageError("pair \"" + p.id + "\": not an OBJECT:REFKEY:QUERYKEY id");
+    throw UsageError("pair " + Quoted(p.id) + ": not an OBJECT:REFKEY:QUERYKEY id");
   const std::string rk = p.id.substr(a + 1, b - a - 1), qk = p.id.substr(b + 1);
   PairViews out;
   auto r = index.find({p.object, rk}), q = index.find({p.object, qk});
   if (r == index.end() || q == index.end())
-    throw UsageError("pair \"" + p.id + "\": view " + p.object + ":" +
+    throw UsageError("pair " + Quoted(p.id) + ": view " + p.object + ":" +
                      (r == index.end() ? rk : qk) + " is not in the dataset");
   out.ref = r->second;
   out.query = q->second;
