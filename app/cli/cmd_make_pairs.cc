@@ -250,8 +250,8 @@ int RunCapture(const MakePairsArgs& a) {
             << list.dataset.at("model").get<std::string>() << ", " << pr.at("views") << " views, "
             << pr.at("usable_views") << " usable, " << skipped.size() << " skipped";
   for (size_t i = 0; i < skipped.size() && i < 5; ++i)
-    std::cout << (i ? "; " : " (") << Printable(skipped[i].at("image").get<std::string>())
-              << ": " << skipped[i].at("why").get<std::string>();
+    std::cout << (i ? "; " : " (") << Printable(skipped[i].at("image").get<std::string>()) << ": "
+              << skipped[i].at("why").get<std::string>();
   if (!skipped.empty()) std::cout << (skipped.size() > 5 ? "; ...)" : ")");
   std::cout << ", " << pr.at("undistorted_views") << " undistorted; region "
             << pr.at("region").dump() << "\n";
