@@ -92,7 +92,11 @@ std::string Printable(std::string_view value, std::size_t max_bytes) {
 }
 
 std::string Quoted(std::string_view value, std::size_t max_bytes) {
-  return "\"" + Printable(value, max_bytes) + "\"";
+  // Built by appends: GCC 12 -O3 reports a false -Wrestrict for "\"" + std::string&&.
+  std::string out = "\"";
+  out += Printable(value, max_bytes);
+  out += '"';
+  return out;
 }
 
 std::string OneLine(std::string_view message) {

@@ -21,7 +21,10 @@ bool IsSpace(char c) {
 
 // Where the value of `'key':` starts in the header dict (spaces skipped), or npos.
 size_t HeaderValue(const std::string& header, const std::string& key) {
-  const std::string quoted = "'" + Printable(key) + "'";
+  // Built by appends: GCC 12 -O3 reports a false -Wrestrict for "'" + std::string&& here.
+  std::string quoted = "'";
+  quoted += Printable(key);
+  quoted += "'";
   size_t at = header.find(quoted);
   if (at == std::string::npos) return at;
   at += quoted.size();
