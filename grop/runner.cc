@@ -329,6 +329,8 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   const auto wall0 = Clock::now();
   RunSummary summary;
   const int crop_size = CropSizeFor(method.info, method.options);
+  const bool wants_depth = WantsDepth(method.info, method.options);
+  const bool wants_masks = WantsMasks(method.info, method.options);
   const int workers = method.info.internally_parallel ? 1 : o.threads;
   // One pair per worker already fills the cores: OpenCV's own thread pool inside each pair
   // (SIFT, warps) would oversubscribe them. Internally parallel methods keep it.
@@ -448,6 +450,21 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
   write_prov(stopped ? "interrupted" : "running");
 
   const std::filesystem::path root = DatasetRoot(list);
+  // dataset.depth_root (make-pairs --depth model, docs/depth.md): the folder the views' depth
+  // paths are relative to, itself relative to the list's folder; default the dataset root.
+  std::filesystem::path depth_root;
+  if (const auto it = list.dataset.find("depth_root");
+      wants_depth && it != list.dataset.end() && it->is_string()) {
+    depth_root = it->get<std::string>();
+    if (depth_root.is_relative() && !list.source.empty())
+      depth_root = list.source.parent_path() / depth_root;
+  }
+  auto with_depth_root = [&](const PairView& v) {
+    PairView out = v;
+    if (!out.depth.empty() && std::filesystem::path(out.depth).is_relative())
+      out.depth = (depth_root / out.depth).string();
+    return out;
+  };
   std::atomic<size_t> next{0};
   std::atomic<bool> halt{false};
   std::mutex mu;  // guards appender, progress, summary, fatal
@@ -464,9 +481,18 @@ RunSummary RunPairs(const PairList& list, const RunMethod& method, const RunOpti
       try {
         PairInput in;
         in.pair_id = pair.id;
-        const bool full = method.info.wants_full_images;
-        in.reference = MakeViewInput(root, pair.reference, crop_size, full);
-        in.query = MakeViewInput(root, pair.query, crop_size, full);
+        ViewInputOptions vo;
+        vo.crop_size = crop_size;
+        vo.full_image = method.info.wants_full_images;
+        vo.depth = wants_depth;
+        vo.mask = wants_masks;
+        if (depth_root.empty()) {
+          in.reference = MakeViewInput(root, pair.reference, vo);
+          in.query = MakeViewInput(root, pair.query, vo);
+        } else {
+          in.reference = MakeViewInput(root, with_depth_root(pair.reference), vo);
+          in.query = MakeViewInput(root, with_depth_root(pair.query), vo);
+        }
         row = PredictRow(m, in, o.time_limit_s);
       } catch (const RunInterrupted&) {
         break;  // a stop was requested mid-pair: no row, --resume runs it again
