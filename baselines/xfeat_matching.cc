@@ -7,21 +7,13 @@
 
 #include "baselines/image_mask.h"
 #include "grop/error.h"
+#include "grop/learn/tensor.h"
 #include "grop/learn/trainer.h"
 #include "nets/lighterglue.h"
 #include "nets/xfeat.h"
 
 namespace grop::baselines {
 namespace {
-
-// CV_8UC3 RGB -> [3, H, W] float in [0, 1].
-torch::Tensor RgbTensor(const cv::Mat& rgb) {
-  CV_Assert(rgb.type() == CV_8UC3 && rgb.isContinuous());
-  return torch::from_blob(rgb.data, {rgb.rows, rgb.cols, 3}, torch::kUInt8)
-      .permute({2, 0, 1})
-      .to(torch::kFloat32)
-      .div(255.0);
-}
 
 // CV_8U mask (255 = valid) -> [H, W] bool (copied).
 torch::Tensor MaskTensor(const cv::Mat& mask) {
@@ -163,7 +155,7 @@ Correspondences XFeatMatcher::Correspond(const cv::Mat& rgb_ref, const cv::Mat& 
       cv::resize(im, im, {in_w, in_h}, 0, 0, cv::INTER_LINEAR);
       cv::resize(m, m, {in_w, in_h}, 0, 0, cv::INTER_NEAREST);
     }
-    batch.push_back(RgbTensor(im.isContinuous() ? im : im.clone()));
+    batch.push_back(learn::RgbToUnitTensor(im.isContinuous() ? im : im.clone()));
     valid.push_back(MaskTensor(m.isContinuous() ? m : m.clone()));
   }
   const nets::XFeatOutput out = nets_->xfeat->forward(torch::stack(batch));

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "grop/error.h"
+#include "grop/learn/tensor.h"
 #include "grop/learn/trainer.h"
 #include "grop/random.h"
 #include "nets/xfeat.h"
@@ -15,18 +16,8 @@ namespace grop::baselines {
 
 namespace {
 
-// CV_8UC3 RGB -> [3, H, W] float in [0, 1] (copied).
-torch::Tensor RgbTensor(const cv::Mat& rgb) {
-  const cv::Mat c = rgb.isContinuous() ? rgb : rgb.clone();
-  CV_Assert(c.type() == CV_8UC3);
-  return torch::from_blob(c.data, {c.rows, c.cols, 3}, torch::kUInt8)
-      .permute({2, 0, 1})
-      .to(torch::kFloat32)
-      .div(255.0);
-}
-
 // A quarter turn k (0-3) clockwise on screen, as cv::rotate does it.
-cv::Mat Turn(const cv::Mat& m, int k) {
+cv::Mat QuarterTurn(const cv::Mat& m, int k) {
   cv::Mat out;
   switch (k & 3) {
     case 0:
@@ -45,7 +36,7 @@ cv::Mat Turn(const cv::Mat& m, int k) {
 }
 
 // A point of the image turned by k back to the original w x h image's pixels (centre convention).
-cv::Point2d Unturn(const cv::Point2d& p, int k, int w, int h) {
+cv::Point2d QuarterUnturn(const cv::Point2d& p, int k, int w, int h) {
   switch (k & 3) {
     case 0:
       return p;
@@ -124,15 +115,15 @@ Prediction ZspMethod::Predict(const PairInput& pair) {
   const cv::Mat q_support = Support(qry, options_.use_masks);
   std::vector<int> turn_of = {0};
   for (int k = 0; k < 4; k += step) {
-    images.push_back(Turn(qry.crop, k));
-    support.push_back(Turn(q_support, k));
+    images.push_back(QuarterTurn(qry.crop, k));
+    support.push_back(QuarterTurn(q_support, k));
     turn_of.push_back(k);
   }
   std::vector<torch::Tensor> batch;
   for (const cv::Mat& im : images) {
     cv::Mat r = im;
     if (im.cols != in_w || im.rows != in_h) cv::resize(im, r, {in_w, in_h}, 0, 0, cv::INTER_LINEAR);
-    batch.push_back(RgbTensor(r));
+    batch.push_back(learn::RgbToUnitTensor(r));
   }
   const torch::Tensor desc = torch::nn::functional::normalize(
       net_->xfeat->Descriptors(torch::stack(batch)),
@@ -179,7 +170,8 @@ Prediction ZspMethod::Predict(const PairInput& pair) {
     for (const CyclicalMatch& cm : m) {
       Vec3 a, q;
       if (!LiftPixel(ref.depth, ref.K_crop, ref_cells.xy[cm.ref], &a)) continue;
-      if (!LiftPixel(qry.depth, qry.K_crop, Unturn(q_cells.xy[cm.query], k, w, h), &q)) continue;
+      if (!LiftPixel(qry.depth, qry.K_crop, QuarterUnturn(q_cells.xy[cm.query], k, w, h), &q))
+        continue;
       src.push_back(a);
       dst.push_back(q);
     }

@@ -26,6 +26,17 @@ torch::Tensor CropToTensor(const cv::Mat& rgb, int out) {
   return t.div_(127.5).sub_(1.0);  // (x / 255 - 0.5) / 0.5
 }
 
+torch::Tensor RgbToUnitTensor(const cv::Mat& rgb) {
+  if (rgb.empty() || rgb.type() != CV_8UC3)
+    throw std::invalid_argument("RgbToUnitTensor: expected an 8-bit 3-channel image");
+  const cv::Mat c = rgb.isContinuous() ? rgb : rgb.clone();
+  // .to() copies, so the tensor does not point into `c` once it is returned.
+  return torch::from_blob(c.data, {c.rows, c.cols, 3}, torch::kUInt8)
+      .permute({2, 0, 1})
+      .to(torch::kFloat32)
+      .div(255.0);
+}
+
 torch::Tensor RotationsToTensor(const std::vector<Mat3>& rs) {
   torch::Tensor t = torch::empty({static_cast<int64_t>(rs.size()), 3, 3}, torch::kFloat32);
   auto a = t.accessor<float, 3>();

@@ -17,6 +17,10 @@ namespace grop::learn {
 // `out` differs from the crop size (the encoder's internal input size).
 torch::Tensor CropToTensor(const cv::Mat& rgb, int out);
 
+// An 8-bit RGB image (CV_8UC3, any size) to a float tensor [3, H, W] in [0, 1] (x / 255): the
+// input of the pretrained XFeat network (nets/xfeat.h), for every method that runs it on a crop.
+torch::Tensor RgbToUnitTensor(const cv::Mat& rgb);
+
 // Rotations to a float tensor [n, 3, 3] and back.
 torch::Tensor RotationsToTensor(const std::vector<Mat3>& rs);
 Mat3 TensorToRotation(const torch::Tensor& r);  // [3, 3]
