@@ -25,6 +25,8 @@ import os
 import re
 import sys
 
+from doc_tables import column_spec  # beside this script (Python puts its folder on the path)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 METRICS = {"angular error": "mean", "acc @ $30": "acc30", "acc @ $15": "acc15"}
 README_NAMES = {"ours": "Ours", "regress": "Regress", "relpose": "RelPose"}
@@ -158,14 +160,7 @@ def main():
             m = MARK.match(line.strip())
             if not m:
                 continue
-            spec, row_col = {}, 1
-            for item in m.group(1).split():
-                key, _, value = item.partition("=")
-                if key == "row":
-                    row_col = int(value)
-                else:
-                    table, _, fields = value.partition(":")
-                    spec[int(key)] = (table, fields.split("/"))
+            row_col, spec = column_spec(m.group(1), "row")
             for n, row in tables_after(lines, i)[2:]:
                 column = re.sub(r"`|\*\*", "", row[row_col - 1]).split(" (")[0].strip()
                 for col, (table, names) in spec.items():

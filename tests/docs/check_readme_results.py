@@ -36,6 +36,8 @@ import os
 import re
 import sys
 
+from doc_tables import column_spec  # beside this script (Python puts its folder on the path)
+
 FIGURES = re.compile(r"^<!-- figures: (.*) -->$")
 HEADLINE = ["grop-synth-mini", "grop-synth-test", "grop-synth-inplane-mini", "lmo-mini"]
 MARK = re.compile(r"^<!-- leaderboard: (\S+\.leaderboard\.csv) -->$")
@@ -144,14 +146,7 @@ def check_doc_figures(root, page, errors):
         m = FIGURES.match(line.strip())
         if not m:
             continue
-        spec, method_col = {}, 1
-        for item in m.group(1).split():
-            key, _, value = item.partition("=")
-            if key == "method":
-                method_col = int(value)
-            else:
-                board, _, fields = value.partition(":")
-                spec[int(key)] = (board, fields.split("/"))
+        method_col, spec = column_spec(m.group(1), "method")
         j = i + 1
         while j < len(lines) and not lines[j].startswith("|"):
             j += 1
